@@ -1,0 +1,143 @@
+"""Strict loading of case files (ROS 2 parameter-file YAML) and of plain dicts.
+
+A case file has exactly one top-level entry (``/**`` or a node name) holding
+``ros__parameters``. Every key of :data:`drill_twin.case.schema.CASE_KEYS` must be present,
+no other key may be, and each value must have its type and lie in its range. Any violation
+raises :class:`CaseError` naming the key; nothing is loaded half-way.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+from pathlib import Path
+from typing import Any, Mapping
+
+from drill_twin.case.schema import CASE_KEYS, DIAMETER_PAIRS, KEYS_BY_NAME
+
+SHIPPED_ALIASES = {
+    "case1": "case1_500m",
+    "case2": "case2_2000m",
+    "case3": "case3_5700m",
+}
+
+
+class CaseError(ValueError):
+    """A case file or parameter set is invalid. The message names the key and the fix."""
+
+
+def _config_dirs() -> list[Path]:
+    dirs = []
+    if os.environ.get("DRILL_TWIN_CONFIG_DIR"):
+        dirs.append(Path(os.environ["DRILL_TWIN_CONFIG_DIR"]))
+    dirs.append(Path(__file__).resolve().parents[2] / "config")  # source tree / editable install
+    dirs.append(Path(sys.prefix) / "share" / "drill_twin" / "config")  # pip / colcon install
+    return dirs
+
+
+def shipped_cases() -> dict[str, Path]:
+    """Names of the case files shipped in ``config/``, mapped to their paths."""
+    found: dict[str, Path] = {}
+    for d in _config_dirs():
+        if d.is_dir():
+            for p in sorted(d.glob("case*.yaml")):
+                found.setdefault(p.stem, p)
+    return found
+
+
+def case_path(name_or_path: str | os.PathLike) -> Path:
+    """Resolve a shipped case name (``case2`` or ``case2_2000m``) or a file path."""
+    text = str(name_or_path)
+    p = Path(text)
+    if p.suffix in (".yaml", ".yml") or os.sep in text:
+        if not p.is_file():
+            raise CaseError(f"case file not found: {p}")
+        return p
+    shipped = shipped_cases()
+    stem = SHIPPED_ALIASES.get(text, text)
+    if stem not in shipped:
+        names = ", ".join(sorted(set(SHIPPED_ALIASES) | set(shipped)))
+        raise CaseError(f"unknown case {text!r}; shipped cases are: {names}; or give a .yaml path")
+    return shipped[stem]
+
+
+def _ros_parameters(doc: Any, source: str) -> Mapping[str, Any]:
+    if not isinstance(doc, Mapping) or len(doc) != 1:
+        raise CaseError(f"{source}: expected one top-level entry such as '/**:' holding "
+                        f"'ros__parameters:', got {type(doc).__name__}"
+                        f"{' with ' + str(len(doc)) + ' entries' if isinstance(doc, Mapping) else ''}")
+    (node_key, body), = doc.items()
+    if not isinstance(body, Mapping) or "ros__parameters" not in body or len(body) != 1:
+        raise CaseError(f"{source}: '{node_key}' must hold exactly one key, 'ros__parameters'")
+    params = body["ros__parameters"]
+    if not isinstance(params, Mapping):
+        raise CaseError(f"{source}: 'ros__parameters' must be a mapping of key: value")
+    return params
+
+
+def _check_value(name: str, value: Any, source: str) -> Any:
+    key = KEYS_BY_NAME[name]
+    if key.kind is str:
+        if not isinstance(value, str):
+            raise CaseError(f"{source}: '{name}' must be a string, got {value!r}")
+        return value
+    if isinstance(value, bool) or not isinstance(value, float):
+        hint = f" (write {value}.0, not {value}: ROS 2 reads it as an integer)" \
+            if isinstance(value, int) and not isinstance(value, bool) else ""
+        raise CaseError(f"{source}: '{name}' must be a double [{key.unit}], "
+                        f"got {type(value).__name__} {value!r}{hint}")
+    if not math.isfinite(value):
+        raise CaseError(f"{source}: '{name}' must be finite, got {value!r}")
+    if key.minimum is not None:
+        if key.exclusive_min and value <= key.minimum:
+            raise CaseError(f"{source}: '{name}' must be > {key.minimum} [{key.unit}], got {value!r}")
+        if value < key.minimum:
+            raise CaseError(f"{source}: '{name}' must be >= {key.minimum} [{key.unit}], got {value!r}")
+    if key.maximum is not None and value > key.maximum:
+        raise CaseError(f"{source}: '{name}' must be in [{key.minimum}, {key.maximum}] "
+                        f"[{key.unit}], got {value!r}")
+    return value
+
+
+def validate_parameters(params: Mapping[str, Any], source: str = "case") -> dict[str, Any]:
+    """Check a full parameter mapping against the schema and return a clean copy."""
+    unknown = sorted(set(params) - set(KEYS_BY_NAME))
+    if unknown:
+        from difflib import get_close_matches
+        hints = []
+        for u in unknown:
+            close = get_close_matches(u, KEYS_BY_NAME, n=1)
+            hints.append(f"'{u}'" + (f" (did you mean '{close[0]}'?)" if close else ""))
+        raise CaseError(f"{source}: unknown key(s) {', '.join(hints)}")
+    missing = [k.name for k in CASE_KEYS if k.name not in params]
+    if missing:
+        raise CaseError(f"{source}: missing key(s) {', '.join(repr(m) for m in missing)}")
+    clean = {k.name: _check_value(k.name, params[k.name], source) for k in CASE_KEYS}
+    for inner, outer in DIAMETER_PAIRS:
+        if clean[inner] >= clean[outer]:
+            raise CaseError(f"{source}: '{inner}' ({clean[inner]} m) must be smaller than "
+                            f"'{outer}' ({clean[outer]} m)")
+    if clean["coulomb_friction_coefficient"] > clean["static_friction_coefficient"]:
+        raise CaseError(f"{source}: 'coulomb_friction_coefficient' "
+                        f"({clean['coulomb_friction_coefficient']}) must not exceed "
+                        f"'static_friction_coefficient' ({clean['static_friction_coefficient']})")
+    return clean
+
+
+def load_case(name_or_path: str | os.PathLike = "case2"):
+    """Load and validate a case: a shipped name (``"case2"``) or a path to a YAML file.
+
+    Returns a :class:`drill_twin.case.Case`. Raises :class:`CaseError` on any bad input.
+    """
+    import yaml
+
+    from drill_twin.case.derived import Case
+
+    path = case_path(name_or_path)
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise CaseError(f"{path}: not valid YAML: {exc}") from None
+    params = validate_parameters(_ros_parameters(doc, str(path)), str(path))
+    return Case(**params)

@@ -1,0 +1,1 @@
+"""The ``drill-twin`` command and its subcommands (one module each)."""

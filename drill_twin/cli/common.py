@@ -1,0 +1,78 @@
+"""Helpers every subcommand shares: bad-input errors, output paths, progress, rpm."""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from contextlib import contextmanager
+from pathlib import Path
+
+RAD_S_PER_RPM = 2.0 * math.pi / 60.0
+
+
+class BadInput(Exception):
+    """Bad options or input files: reported on one line, exit code 2."""
+
+
+@contextmanager
+def bad_input_from(*exc_types):
+    """Turn the core's ValueError-style exceptions into :class:`BadInput`."""
+    try:
+        yield
+    except exc_types as exc:
+        raise BadInput(str(exc)) from None
+
+
+def output_path(path: str | os.PathLike | None, overwrite: bool = True) -> Path | None:
+    """Check, before any work, that ``path`` can be written; create its folder."""
+    if path is None:
+        return None
+    p = Path(path)
+    if p.exists() and p.is_dir():
+        raise BadInput(f"output path {p} is a directory")
+    if p.exists() and not overwrite:
+        raise BadInput(f"output file {p} exists; pass --overwrite to replace it")
+    try:
+        p.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise BadInput(f"cannot create the folder for {p}: {exc.strerror}") from None
+    if not os.access(p.parent, os.W_OK) or (p.exists() and not os.access(p, os.W_OK)):
+        raise BadInput(f"output path {p} is not writable")
+    return p
+
+
+def output_dir(path: str | os.PathLike) -> Path:
+    p = Path(path)
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise BadInput(f"cannot create output folder {p}: {exc.strerror}") from None
+    if not os.access(p, os.W_OK):
+        raise BadInput(f"output folder {p} is not writable")
+    return p
+
+
+class Progress:
+    """A progress bar on stderr: redrawn in place on a terminal, every 10 % otherwise."""
+
+    def __init__(self, label: str, stream=None, enabled: bool = True):
+        self.label, self.stream, self.enabled = label, stream or sys.stderr, enabled
+        self.tty = getattr(self.stream, "isatty", lambda: False)()
+        self.start, self.last_decile = time.monotonic(), -1
+
+    def __call__(self, fraction: float) -> None:
+        if not self.enabled:
+            return
+        fraction = min(max(fraction, 0.0), 1.0)
+        elapsed = time.monotonic() - self.start
+        eta = elapsed * (1 - fraction) / fraction if fraction > 0 else float("nan")
+        bar = "#" * int(30 * fraction)
+        text = f"{self.label} [{bar:<30}] {100 * fraction:5.1f}% {elapsed:6.1f} s (eta {eta:5.1f} s)"
+        if self.tty:
+            self.stream.write("\r" + text + ("\n" if fraction >= 1.0 else ""))
+            self.stream.flush()
+        elif int(fraction * 10) > self.last_decile:
+            self.last_decile = int(fraction * 10)
+            print(text, file=self.stream, flush=True)

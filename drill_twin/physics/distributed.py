@@ -1,0 +1,120 @@
+"""The distributed-lumped (hybrid) model: the drill pipe as a lossless torsional line.
+
+Eq 21 with ``w(s) = coth(s tau)`` is exactly two travelling waves (MODEL_NOTES §2):
+
+    T_1(t) - xi w_rt(t) = T_2(t - tau) - xi w_b(t - tau)     up-going wave, arrives at the top
+    T_2(t) + xi w_b(t)  = T_1(t - tau) + xi w_rt(t - tau)    down-going wave, arrives at the bit
+
+With the arriving waves ``a(t) = [T_2 - xi w_b](t - tau)`` and ``b(t) = [T_1 + xi w_rt](t - tau)``
+each end sees a damper ``xi`` plus a known input, so the model is two ODEs plus two delay lines:
+
+    J_ms dw_rt/dt = T_rt - (C_ms + xi) w_rt - a(t)
+    J_eb dw_b/dt  = b(t) - (xi + C_eb) w_b - T_fb,     T_ab = b(t) - (xi + C_eb) w_b
+
+The delay lines are ring buffers of the emitted waves, sampled every step and read at age tau
+with linear interpolation. Cost O(1) per step at any depth; memory O(tau/dt). The step is
+Heun's method; both stages read known history because ``dt <= tau``.
+"""
+
+import math
+
+import numpy as np
+
+from drill_twin.physics._jit import njit
+from drill_twin.physics.friction import bit_acceleration, slip_direction, sticks_at_crossing
+
+# state vector layout
+W_RT, W_B, TH_RT, TH_B, STUCK, HEAD = range(6)
+N_STATE = 6
+# parameter vector layout
+J_MS, J_EB, XI, C_MS, C_EB, T_SB, T_CB, GAMMA, DELAY_STEPS = range(9)
+# history rows: waves emitted at the top (going down) and at the bottom (going up)
+DOWN, UP = 0, 1
+
+
+def distributed_parameters(case, dt_s: float) -> np.ndarray:
+    """Pack a case into the kernel's parameter vector (the delay is in steps of ``dt_s``)."""
+    return np.array([
+        case.drive_inertia_kg_m2, case.bha_inertia_kg_m2, case.pipe_impedance_nm_s_rad,
+        case.drive_damping_nm_s_rad, case.bha_damping_nm_s_rad,
+        case.static_friction_torque_nm, case.coulomb_friction_torque_nm,
+        case.friction_decay_s_rad, case.wave_travel_time_s / dt_s,
+    ], dtype=np.float64)
+
+
+def history_length(delay_steps: float) -> int:
+    """Ring-buffer length that holds every sample up to age ``delay_steps + 1``."""
+    return int(math.floor(delay_steps)) + 2
+
+
+def distributed_initial_state(delay_steps: float) -> tuple[np.ndarray, np.ndarray]:
+    """At rest, untwisted, bit stuck: zero waves everywhere in the pipe."""
+    x = np.zeros(N_STATE)
+    x[STUCK] = 1.0
+    return x, np.zeros((2, history_length(delay_steps)))
+
+
+@njit
+def _delayed(hist, row, head, age_steps):
+    """Wave value ``age_steps`` (>= 0, fractional) older than the sample at ``head``."""
+    m = hist.shape[1]
+    i0 = int(math.floor(age_steps))
+    f = age_steps - i0
+    v0 = hist[row, (head - i0) % m]
+    if f == 0.0:
+        return v0
+    return (1.0 - f) * v0 + f * hist[row, (head - i0 - 1) % m]
+
+
+@njit
+def arriving_waves(x, hist, p):
+    """(a, b): the up-going wave at the top and the down-going wave at the bit, now [N m]."""
+    head = int(x[HEAD])
+    return _delayed(hist, UP, head, p[DELAY_STEPS]), _delayed(hist, DOWN, head, p[DELAY_STEPS])
+
+
+@njit
+def _rates(p, table_torque_nm, direction, w_rt, w_b, a, b):
+    dw_rt = (table_torque_nm - (p[C_MS] + p[XI]) * w_rt - a) / p[J_MS]
+    dw_b = bit_acceleration(direction, w_b, b - (p[XI] + p[C_EB]) * w_b, p[J_EB],
+                            p[T_SB], p[T_CB], p[GAMMA])
+    return dw_rt, dw_b
+
+
+@njit
+def distributed_step(x, hist, p, table_torque_nm, dt_s):
+    """Advance the D-L state ``x`` and wave history ``hist`` in place by one step."""
+    head = int(x[HEAD])
+    m = hist.shape[1]
+    a0 = _delayed(hist, UP, head, p[DELAY_STEPS])
+    b0 = _delayed(hist, DOWN, head, p[DELAY_STEPS])
+    a1 = _delayed(hist, UP, head, p[DELAY_STEPS] - 1.0)
+    b1 = _delayed(hist, DOWN, head, p[DELAY_STEPS] - 1.0)
+    w_rt, w_b = x[W_RT], x[W_B]
+    d = slip_direction(x[STUCK] != 0.0, w_b, b0 - (p[XI] + p[C_EB]) * w_b, p[T_SB])
+    if d == 0.0:
+        w_b = 0.0
+    a_rt1, a_b1 = _rates(p, table_torque_nm, d, w_rt, w_b, a0, b0)
+    a_rt2, a_b2 = _rates(p, table_torque_nm, d, w_rt + dt_s * a_rt1, w_b + dt_s * a_b1, a1, b1)
+    w_rt_n = w_rt + 0.5 * dt_s * (a_rt1 + a_rt2)
+    w_b_n = w_b + 0.5 * dt_s * (a_b1 + a_b2)
+    stuck = d == 0.0
+    if sticks_at_crossing(d, w_b_n, b1, p[T_SB]):
+        w_b_n = 0.0
+        stuck = True
+    x[TH_RT] += 0.5 * dt_s * (w_rt + w_rt_n)
+    x[TH_B] += 0.5 * dt_s * (w_b + w_b_n)
+    x[W_RT] = w_rt_n
+    x[W_B] = w_b_n
+    x[STUCK] = 1.0 if stuck else 0.0
+    head = (head + 1) % m
+    hist[DOWN, head] = a1 + 2.0 * p[XI] * w_rt_n   # T_1 + xi w_rt, emitted at the top
+    hist[UP, head] = b1 - 2.0 * p[XI] * w_b_n      # T_2 - xi w_b, emitted at the bit
+    x[HEAD] = head
+
+
+@njit
+def distributed_outputs(x, hist, p):
+    """(surface pipe torque T_1, torque on bit T_ab) [N m] for the current state."""
+    a, b = arriving_waves(x, hist, p)
+    return p[XI] * x[W_RT] + a, b - (p[XI] + p[C_EB]) * x[W_B]

@@ -1,0 +1,144 @@
+"""The offline driver: a compiled loop over the one plant step, open or closed loop.
+
+``simulate()`` runs in chunks so that long runs show progress, stop on Ctrl-C between
+chunks and keep only every ``output_dt_s`` sample in memory.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+import numpy as np
+
+from drill_twin.control.kernel import control_step
+from drill_twin.physics._jit import njit
+from drill_twin.physics.plant import Plant, plant_outputs, plant_step
+from drill_twin.physics.result import COLUMNS, SimResult
+
+CHUNK_STEPS = 250_000
+(COL_T, COL_W_RT, COL_W_B, COL_T_AB, COL_T_SURF, COL_T_RT, COL_TH_RT, COL_TH_B) = range(len(COLUMNS))
+
+
+@njit
+def _write_row(out, i, model, x, hist, p, t, table_torque, idx):
+    surface, bit = plant_outputs(model, x, hist, p)
+    out[i, 0] = t
+    out[i, 1] = x[idx[0]]
+    out[i, 2] = x[idx[1]]
+    out[i, 3] = bit
+    out[i, 4] = surface
+    out[i, 5] = table_torque
+    out[i, 6] = x[idx[2]]
+    out[i, 7] = x[idx[3]]
+
+
+@njit
+def run_chunk(model, x, hist, p, idx, dt_s, k0, n_steps, torque, ctrl_kind, cstate, gains,
+              setpoint_rad_s, ctrl_every, held, out_every, out, row):
+    """Advance ``n_steps`` steps from global step ``k0``; return the next output row.
+
+    Open loop (``ctrl_kind < 0``): step j uses ``torque[j]`` (or ``torque[0]`` if it has one
+    element). Closed loop: every ``ctrl_every`` steps the law reads the state and the held
+    table torque ``held[0]`` is updated (zero-order hold), as the lockstep rig does.
+    """
+    for j in range(n_steps):
+        k = k0 + j
+        if ctrl_kind >= 0:
+            if k % ctrl_every == 0:
+                surface, _ = plant_outputs(model, x, hist, p)
+                motor = control_step(ctrl_kind, cstate, gains, setpoint_rad_s, x[idx[0]],
+                                     surface, ctrl_every * dt_s)
+                held[0] = gains[2] * motor
+            u = held[0]
+        elif torque.shape[0] == 1:
+            u = torque[0]
+        else:
+            u = torque[j]
+        if k % out_every == 0:
+            _write_row(out, row, model, x, hist, p, k * dt_s, u, idx)
+            row += 1
+        plant_step(model, x, hist, p, u, dt_s)
+    return row
+
+
+def _steps(value_s: float, dt_s: float, what: str) -> int:
+    if not (isinstance(value_s, (int, float)) and math.isfinite(value_s) and value_s > 0):
+        raise ValueError(f"{what} must be a positive number of seconds, got {value_s!r}")
+    n = int(round(value_s / dt_s))
+    if n < 1 or abs(n * dt_s - value_s) > 1e-6 * max(value_s, dt_s):
+        raise ValueError(f"{what}={value_s:g} s must be a whole number of steps of dt_s={dt_s:g} s")
+    return n
+
+
+def _torque_samples(torque, t: np.ndarray) -> np.ndarray:
+    if callable(torque):
+        try:
+            vals = np.asarray(torque(t), dtype=float)
+            if vals.shape != t.shape:
+                raise ValueError
+        except (TypeError, ValueError):
+            vals = np.array([float(torque(float(ti))) for ti in t])
+    else:
+        vals = np.array([float(torque)])
+    if not np.all(np.isfinite(vals)):
+        raise ValueError("table_torque_nm produced a non-finite value")
+    return vals
+
+
+def simulate(case, model: str = "distributed", table_torque_nm: float | Callable | None = None,
+             duration_s: float = 60.0, dt_s: float = 1e-3, output_dt_s: float | None = None,
+             controller=None, control_period_s: float = 0.01,
+             progress: Callable[[float], None] | None = None) -> SimResult:
+    """Run one case from rest and return a :class:`SimResult` (SI arrays).
+
+    ``case``: a :class:`~drill_twin.case.Case` or a shipped name / YAML path.
+    ``model``: ``"lumped"`` or ``"distributed"``.
+    ``table_torque_nm``: the rotary-table torque T_rt = n T_m [N m], a number or a function of
+    time (sampled at each step start, zero-order hold). Give it, or a ``controller`` (a law from
+    :mod:`drill_twin.control`) updated every ``control_period_s`` from the table speed and the
+    surface pipe torque.
+    ``output_dt_s``: keep one sample per this interval (a multiple of ``dt_s``; default every
+    step). ``progress`` is called with the fraction done after each chunk.
+    """
+    if isinstance(case, (str, bytes)) or hasattr(case, "__fspath__"):
+        from drill_twin.case import load_case
+        case = load_case(case)
+    if (table_torque_nm is None) == (controller is None):
+        raise ValueError("give exactly one of table_torque_nm and controller")
+    if table_torque_nm is not None and not callable(table_torque_nm):
+        if not (isinstance(table_torque_nm, (int, float)) and math.isfinite(table_torque_nm)):
+            raise ValueError(f"table_torque_nm must be a finite number [N m], "
+                             f"got {table_torque_nm!r}")
+    plant = Plant(case, model, dt_s)
+    dt = plant.dt_s
+    n_steps = _steps(duration_s, dt, "duration_s")
+    out_every = 1 if output_dt_s is None else _steps(output_dt_s, dt, "output_dt_s")
+    ctrl_every = _steps(control_period_s, dt, "control_period_s") if controller else 1
+    out = np.empty((n_steps // out_every + 1, len(COLUMNS)))
+    idx = np.array([plant._index(n) for n in ("W_RT", "W_B", "TH_RT", "TH_B")], dtype=np.int64)
+    kind, gains, cstate, setpoint = -1, np.zeros(8), np.zeros(4), 0.0
+    if controller is not None:
+        kind, gains, cstate = controller.kind, controller.gains_vector(case), controller.new_state()
+        setpoint = controller.setpoint_rad_s
+    held = np.zeros(1)
+    row, k = 0, 0
+    while k < n_steps:
+        n = min(CHUNK_STEPS, n_steps - k)
+        torque = np.zeros(1) if controller is not None else \
+            _torque_samples(table_torque_nm, (k + np.arange(n)) * dt)
+        row = run_chunk(plant.model_id, plant.state, plant.history, plant.params, idx, dt, k, n,
+                        torque, kind, cstate, gains, setpoint, ctrl_every, held, out_every,
+                        out, row)
+        k += n
+        if progress is not None:
+            progress(k / n_steps)
+    plant.steps = n_steps
+    last_u = held[0] if controller is not None else float(
+        _torque_samples(table_torque_nm, np.array([n_steps * dt]))[-1])
+    if n_steps % out_every == 0:
+        _write_row(out, row, plant.model_id, plant.state, plant.history, plant.params,
+                   n_steps * dt, last_u, idx)
+        row += 1
+    return SimResult(data=out[:row], case=case, model=model, dt_s=dt,
+                     controller=None if controller is None else controller.describe())
