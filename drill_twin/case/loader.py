@@ -31,8 +31,11 @@ def _config_dirs() -> list[Path]:
     dirs = []
     if os.environ.get("DRILL_TWIN_CONFIG_DIR"):
         dirs.append(Path(os.environ["DRILL_TWIN_CONFIG_DIR"]))
-    dirs.append(Path(__file__).resolve().parents[2] / "config")  # source tree / editable install
-    dirs.append(Path(sys.prefix) / "share" / "drill_twin" / "config")  # pip / colcon install
+    here = Path(__file__).resolve()
+    dirs.append(here.parents[2] / "config")  # source tree / editable install
+    # colcon/setup.py install: <prefix>/lib/pythonX.Y/site-packages/drill_twin/case/loader.py
+    dirs.append(here.parents[5] / "share" / "drill_twin" / "config")
+    dirs.append(Path(sys.prefix) / "share" / "drill_twin" / "config")  # pip into a venv
     return dirs
 
 
