@@ -34,7 +34,9 @@ def _config_dirs() -> list[Path]:
     here = Path(__file__).resolve()
     dirs.append(here.parents[2] / "config")  # source tree / editable install
     # colcon/setup.py install: <prefix>/lib/pythonX.Y/site-packages/drill_twin/case/loader.py
-    dirs.append(here.parents[5] / "share" / "drill_twin" / "config")
+    # (a shallow source checkout such as /src/drill_twin/case has fewer parents: skip it)
+    if len(here.parents) > 5:
+        dirs.append(here.parents[5] / "share" / "drill_twin" / "config")
     dirs.append(Path(sys.prefix) / "share" / "drill_twin" / "config")  # pip into a venv
     return dirs
 
