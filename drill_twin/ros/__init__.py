@@ -1,0 +1,1 @@
+"""ROS 2 adapters (rclpy): thin nodes over the pure core. Import rclpy only from here."""

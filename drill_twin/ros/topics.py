@@ -1,0 +1,29 @@
+"""The rig's topic contract: names, joint names and message layout (users code against it).
+
+* ``/drill/joint_states`` (sensor_msgs/JointState), published by the simulator:
+  ``name = ["rotary_table", "bit"]``, ``position`` [rad], ``velocity`` [rad/s],
+  ``effort = [surface pipe torque, torque on bit T_ab]`` [N m], ``header.stamp`` = sim time.
+* ``/drill/motor_torque_cmd`` (std_msgs/Float64): motor-side torque [N m]; the table gets n T_m.
+* ``/clock`` (rosgraph_msgs/Clock): published by the simulator whenever it owns time (lockstep).
+* ``/diagnostics`` (diagnostic_msgs/DiagnosticArray): the simulator's command counters, 1 Hz of
+  sim time.
+"""
+
+JOINT_STATES = "/drill/joint_states"
+MOTOR_TORQUE_CMD = "/drill/motor_torque_cmd"
+CLOCK = "/clock"
+DIAGNOSTICS = "/diagnostics"
+
+JOINT_NAMES = ("rotary_table", "bit")
+EFFORT_NAMES = ("surface_torque_nm", "bit_torque_nm")
+
+#: (topic, message type as "pkg/msg/Name") of everything the rig publishes
+RIG_TOPICS = (
+    (JOINT_STATES, "sensor_msgs/msg/JointState"),
+    (MOTOR_TORQUE_CMD, "std_msgs/msg/Float64"),
+    (CLOCK, "rosgraph_msgs/msg/Clock"),
+    (DIAGNOSTICS, "diagnostic_msgs/msg/DiagnosticArray"),
+)
+
+SIMULATOR_NODE = "drill_simulator"
+CONTROLLER_NODE = "drill_controller"
