@@ -7,6 +7,7 @@ of inertia of a tube section ``rho * l * Jp`` [kg m^2].
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import asdict, dataclass, replace
 
 
@@ -48,9 +49,22 @@ class Case:
         return asdict(self)
 
     def with_changes(self, **changes) -> "Case":
-        """A new validated case with some keys changed; raises CaseError if invalid."""
-        from drill_twin.case.loader import validate_parameters
+        """A new validated case with some keys changed; raises CaseError if invalid.
 
+        Python integers (``weight_on_bit_n=60000``) are taken as doubles here; only a YAML
+        file must write doubles as ``1.0``, because ROS 2 types its parameters from the text.
+        """
+        from drill_twin.case.loader import validate_parameters
+        from drill_twin.case.schema import KEYS_BY_NAME
+
+        def as_double(name, value):
+            key = KEYS_BY_NAME.get(name)
+            if key is not None and key.kind is float and isinstance(value, numbers.Integral) \
+                    and not isinstance(value, bool):
+                return float(value)
+            return value
+
+        changes = {k: as_double(k, v) for k, v in changes.items()}
         params = validate_parameters({**self.to_dict(), **changes}, source=self.case_name)
         return replace(self, **params)
 

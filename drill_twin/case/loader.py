@@ -94,6 +94,11 @@ def _check_value(name: str, value: Any, source: str) -> Any:
                         f"got {type(value).__name__} {value!r}{hint}")
     if not math.isfinite(value):
         raise CaseError(f"{source}: '{name}' must be finite, got {value!r}")
+    if key.minimum is not None and key.maximum is not None:
+        if not key.minimum <= value <= key.maximum:
+            raise CaseError(f"{source}: '{name}' must be in [{key.minimum:g}, {key.maximum:g}] "
+                            f"[{key.unit}], got {value!r}")
+        return value
     if key.minimum is not None:
         if key.exclusive_min and value <= key.minimum:
             raise CaseError(f"{source}: '{name}' must be > {key.minimum} [{key.unit}], got {value!r}")
@@ -130,6 +135,34 @@ def validate_parameters(params: Mapping[str, Any], source: str = "case") -> dict
     return clean
 
 
+def _yaml_problem(exc) -> str:
+    """PyYAML's multi-line report as one line: what is wrong and where."""
+    mark = getattr(exc, "problem_mark", None)
+    problem = getattr(exc, "problem", None) or str(exc)
+    where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+    return where + " ".join(str(problem).split())
+
+
+def _strict_loader():
+    """A safe YAML loader that rejects a key written twice (PyYAML keeps the last silently)."""
+    import yaml
+
+    class StrictLoader(yaml.SafeLoader):
+        def construct_mapping(self, node, deep=False):
+            seen = set()
+            for key_node, _ in node.value:
+                key = self.construct_object(key_node, deep=deep)
+                if not isinstance(key, (str, int, float, bool)):
+                    continue  # unhashable keys: SafeLoader reports them itself
+                if key in seen:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"key {key!r} is given twice", key_node.start_mark)
+                seen.add(key)
+            return super().construct_mapping(node, deep=deep)
+
+    return StrictLoader
+
+
 def load_case(name_or_path: str | os.PathLike = "case2"):
     """Load and validate a case: a shipped name (``"case2"``) or a path to a YAML file.
 
@@ -141,8 +174,14 @@ def load_case(name_or_path: str | os.PathLike = "case2"):
 
     path = case_path(name_or_path)
     try:
-        doc = yaml.safe_load(path.read_text())
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CaseError(f"{path}: cannot read the case file: {exc}") from None
+    try:
+        doc = yaml.load(text, Loader=_strict_loader())
     except yaml.YAMLError as exc:
-        raise CaseError(f"{path}: not valid YAML: {exc}") from None
+        raise CaseError(f"{path}: not valid YAML: {_yaml_problem(exc)}") from None
+    if doc is None:
+        raise CaseError(f"{path}: the file is empty; expected '/**:' holding 'ros__parameters:'")
     params = validate_parameters(_ros_parameters(doc, str(path)), str(path))
     return Case(**params)

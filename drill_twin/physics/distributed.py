@@ -55,15 +55,26 @@ def distributed_initial_state(delay_steps: float) -> tuple[np.ndarray, np.ndarra
 
 
 @njit
+def _wrap(i, m):
+    """Ring index ``i`` (at most one length out of range) folded into ``[0, m)``."""
+    if i < 0:
+        return i + m
+    if i >= m:
+        return i - m
+    return i
+
+
+@njit
 def _delayed(hist, row, head, age_steps):
-    """Wave value ``age_steps`` (>= 0, fractional) older than the sample at ``head``."""
+    """Wave value ``age_steps`` (>= 0, fractional) older than the sample at ``head``.
+
+    Linear interpolation between the two stored samples around that age.
+    """
     m = hist.shape[1]
     i0 = int(math.floor(age_steps))
     f = age_steps - i0
-    v0 = hist[row, (head - i0) % m]
-    if f == 0.0:
-        return v0
-    return (1.0 - f) * v0 + f * hist[row, (head - i0 - 1) % m]
+    j = _wrap(head - i0, m)
+    return (1.0 - f) * hist[row, j] + f * hist[row, _wrap(j - 1, m)]
 
 
 @njit
@@ -83,13 +94,24 @@ def _rates(p, table_torque_nm, direction, w_rt, w_b, a, b):
 
 @njit
 def distributed_step(x, hist, p, table_torque_nm, dt_s):
-    """Advance the D-L state ``x`` and wave history ``hist`` in place by one step."""
+    """Advance the D-L state ``x`` and wave history ``hist`` in place by one step.
+
+    Heun's method: stage 1 at ``t`` reads the arriving waves of age ``tau`` (a0, b0), stage 2
+    at ``t + dt`` those of age ``tau - dt`` (a1, b1), both already in the history since
+    ``dt <= tau``. Friction mode is frozen over the step, with stick detection at its end.
+    """
     head = int(x[HEAD])
     m = hist.shape[1]
-    a0 = _delayed(hist, UP, head, p[DELAY_STEPS])
-    b0 = _delayed(hist, DOWN, head, p[DELAY_STEPS])
-    a1 = _delayed(hist, UP, head, p[DELAY_STEPS] - 1.0)
-    b1 = _delayed(hist, DOWN, head, p[DELAY_STEPS] - 1.0)
+    # ring slots of ages i0 + 1, i0 and i0 - 1 around the delay tau/dt = i0 + f
+    i0 = int(math.floor(p[DELAY_STEPS]))
+    f = p[DELAY_STEPS] - i0
+    j_mid = _wrap(head - i0, m)
+    j_old = _wrap(j_mid - 1, m)
+    j_new = _wrap(j_mid + 1, m)
+    a0 = (1.0 - f) * hist[UP, j_mid] + f * hist[UP, j_old]
+    b0 = (1.0 - f) * hist[DOWN, j_mid] + f * hist[DOWN, j_old]
+    a1 = (1.0 - f) * hist[UP, j_new] + f * hist[UP, j_mid]
+    b1 = (1.0 - f) * hist[DOWN, j_new] + f * hist[DOWN, j_mid]
     w_rt, w_b = x[W_RT], x[W_B]
     d = slip_direction(x[STUCK] != 0.0, w_b, b0 - (p[XI] + p[C_EB]) * w_b, p[T_SB])
     if d == 0.0:
@@ -107,7 +129,7 @@ def distributed_step(x, hist, p, table_torque_nm, dt_s):
     x[W_RT] = w_rt_n
     x[W_B] = w_b_n
     x[STUCK] = 1.0 if stuck else 0.0
-    head = (head + 1) % m
+    head = _wrap(head + 1, m)
     hist[DOWN, head] = a1 + 2.0 * p[XI] * w_rt_n   # T_1 + xi w_rt, emitted at the top
     hist[UP, head] = b1 - 2.0 * p[XI] * w_b_n      # T_2 - xi w_b, emitted at the bit
     x[HEAD] = head

@@ -7,6 +7,7 @@ chunks and keep only every ``output_dt_s`` sample in memory.
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Callable
 
 import numpy as np
@@ -42,28 +43,40 @@ def run_chunk(model, x, hist, p, idx, dt_s, k0, n_steps, torque, ctrl_kind, csta
     element). Closed loop: every ``ctrl_every`` steps the law reads the state and the held
     table torque ``held[0]`` is updated (zero-order hold), as the lockstep rig does.
     """
+    # countdowns instead of k % every: integer division is a large part of a step's cost
+    to_ctrl = (-k0) % ctrl_every
+    to_out = (-k0) % out_every
+    constant = torque.shape[0] == 1
+    u = torque[0]
     for j in range(n_steps):
-        k = k0 + j
         if ctrl_kind >= 0:
-            if k % ctrl_every == 0:
+            if to_ctrl == 0:
                 surface, _ = plant_outputs(model, x, hist, p)
                 motor = control_step(ctrl_kind, cstate, gains, setpoint_rad_s, x[idx[0]],
                                      surface, ctrl_every * dt_s)
                 held[0] = gains[2] * motor
+                to_ctrl = ctrl_every
+            to_ctrl -= 1
             u = held[0]
-        elif torque.shape[0] == 1:
-            u = torque[0]
-        else:
+        elif not constant:
             u = torque[j]
-        if k % out_every == 0:
-            _write_row(out, row, model, x, hist, p, k * dt_s, u, idx)
+        if to_out == 0:
+            _write_row(out, row, model, x, hist, p, (k0 + j) * dt_s, u, idx)
             row += 1
+            to_out = out_every
+        to_out -= 1
         plant_step(model, x, hist, p, u, dt_s)
     return row
 
 
+def _is_number(value) -> bool:
+    """A real, finite number (numpy scalars included, booleans not)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_)) \
+        and math.isfinite(value)
+
+
 def _steps(value_s: float, dt_s: float, what: str) -> int:
-    if not (isinstance(value_s, (int, float)) and math.isfinite(value_s) and value_s > 0):
+    if not (_is_number(value_s) and value_s > 0):
         raise ValueError(f"{what} must be a positive number of seconds, got {value_s!r}")
     n = int(round(value_s / dt_s))
     if n < 1 or abs(n * dt_s - value_s) > 1e-6 * max(value_s, dt_s):
@@ -78,7 +91,11 @@ def _torque_samples(torque, t: np.ndarray) -> np.ndarray:
             if vals.shape != t.shape:
                 raise ValueError
         except (TypeError, ValueError):
-            vals = np.array([float(torque(float(ti))) for ti in t])
+            try:
+                vals = np.array([float(torque(float(ti))) for ti in t])
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"table_torque_nm(t) must return a number of N m for a time "
+                                 f"in s: {exc}") from None
     else:
         vals = np.array([float(torque)])
     if not np.all(np.isfinite(vals)):
@@ -107,7 +124,7 @@ def simulate(case, model: str = "distributed", table_torque_nm: float | Callable
     if (table_torque_nm is None) == (controller is None):
         raise ValueError("give exactly one of table_torque_nm and controller")
     if table_torque_nm is not None and not callable(table_torque_nm):
-        if not (isinstance(table_torque_nm, (int, float)) and math.isfinite(table_torque_nm)):
+        if not _is_number(table_torque_nm):
             raise ValueError(f"table_torque_nm must be a finite number [N m], "
                              f"got {table_torque_nm!r}")
     plant = Plant(case, model, dt_s)
