@@ -1,0 +1,91 @@
+"""``drill-twin map``: stick-slip map of weight on bit against the surface rpm set-point."""
+
+from __future__ import annotations
+
+import argparse
+
+from drill_twin.cli.common import BadInput, Progress, bad_input_from
+from drill_twin.cli.sweep import (SweepFailed, add_grid_options, check_outputs,
+                                  reported_failures, run_settings, scheduler_from)
+
+LAW_CHOICES = ("pi", "soft_torque", "ztorque", "open_loop")
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "map", help="stick-slip map: WOB against surface rpm set-point, speed loop closed",
+        description="For every (weight on bit, set-point) cell, run the case from rest with "
+                    "the speed controller closed and judge the steady state. Writes one CSV "
+                    "row per cell: wob_n,setpoint_rpm,mean_table_speed_rpm,regime,ssi,"
+                    "stick_fraction,peak_bit_speed_rpm, and optionally a heat map of the "
+                    "stick-slip severity with the smooth/stick-slip boundary (the safe "
+                    "operating window). Cells run in parallel over all cores, or on a Dask "
+                    "cluster.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("--case", default="case2", help="shipped case (case1, case2, case3) or a "
+                   "path to a case YAML file")
+    p.add_argument("--model", default="distributed", choices=("distributed", "lumped"),
+                   help="drill-string model")
+    p.add_argument("--wob-range", default="40000:120000:2000", metavar="START:STOP:STEP",
+                   help="weight on bit W_ob [N], STOP included")
+    p.add_argument("--rpm-range", default="20:200:5", metavar="START:STOP:STEP",
+                   help="surface speed set-point [rpm], STOP included")
+    p.add_argument("--controller", default="pi", choices=LAW_CHOICES,
+                   help="speed control law (drill_twin.control)")
+    p.add_argument("--gain", action="append", default=[], metavar="NAME=VALUE",
+                   help="override a controller gain, e.g. kp_nm_s_rad=3000 (SI; repeatable)")
+    add_grid_options(p)
+    p.set_defaults(func=run)
+
+
+def parse_gains(items) -> dict:
+    gains = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        try:
+            if not sep:
+                raise ValueError
+            gains[name.strip()] = float(value)
+        except ValueError:
+            raise BadInput(f"--gain expects NAME=NUMBER, got {item!r}") from None
+    return gains
+
+
+def run(args) -> int:
+    from drill_twin.case import CaseError, load_case
+    from drill_twin.control import make_controller
+    from drill_twin.physics import DtError, check_dt
+    from drill_twin.sweep import RangeError, TableError, parse_range
+    from drill_twin.sweep.stick_map import map_cells, run_map
+
+    csv, png = check_outputs(args)
+    gains = parse_gains(args.gain)
+    with bad_input_from(CaseError, DtError, RangeError, ValueError):
+        case = load_case(args.case)
+        wobs = parse_range(args.wob_range, "--wob-range", "N")
+        rpms = parse_range(args.rpm_range, "--rpm-range", "rpm")
+        check_dt(case, args.model, args.dt)
+        map_cells(case, args.model, args.controller, wobs, rpms[:1])   # every WOB validates
+        make_controller(args.controller, case, setpoint_rpm=rpms[0], **gains)
+    settings = run_settings(args)
+    print(f"case {case.case_name}, {args.model} model, {args.controller} control: "
+          f"{len(wobs)} x {len(rpms)} cells of {settings.duration_s:g} s from rest, steady "
+          f"state over t >= {settings.window_start_s:g} s", flush=True)
+    try:
+        with scheduler_from(args) as client, bad_input_from(TableError), \
+                reported_failures("map", csv):
+            res = run_map(case, args.model, args.controller, wobs, rpms, settings,
+                          overrides=gains, out=csv, resume=args.resume, workers=args.workers,
+                          scheduler=client, progress=Progress("map", enabled=not args.quiet))
+    except SweepFailed:
+        return 1
+    counts = res.counts()
+    print(f"cells: {counts['smooth']} smooth, {counts['stick_slip']} stick-slip, "
+          f"{counts['stopped']} stopped")
+    print(f"wrote {csv}")
+    if png:
+        from drill_twin.sweep.plots import plot_map
+
+        plot_map(res, png)
+        print(f"wrote {png}")
+    return 0
