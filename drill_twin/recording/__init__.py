@@ -1,0 +1,12 @@
+"""Recording ROS 2 topics into MCAP files that rosbag2 (Jazzy), Foxglove and rosbags open.
+
+* :mod:`~drill_twin.recording.writer`: the pure writing core (ros2 profile, chunk policy,
+  salvage on disk full), no ROS import;
+* :mod:`~drill_twin.recording.msgdefs`, :mod:`~drill_twin.recording.qos`: the rosbag2
+  conventions for message definitions and QoS metadata;
+* :mod:`~drill_twin.recording.cdr`: vectorised CDR for JointState, Float64 and Clock;
+* :mod:`~drill_twin.recording.reader`: streaming reading that tolerates a cut-off file;
+* :mod:`~drill_twin.recording.offline`: ``write_result_mcap`` for offline runs.
+
+The live recorder node is :class:`drill_twin.ros.recorder_node.RecorderNode`.
+"""

@@ -1,0 +1,64 @@
+"""Write an offline :class:`~drill_twin.physics.SimResult` as the MCAP a live rig recording is.
+
+Per kept sample, in this order and all at the simulation time t (log_time = publish_time =
+header.stamp = t, so that an offline run replays on simulation time):
+
+* ``/clock`` (``rosgraph_msgs/msg/Clock``) = t;
+* ``/drill/joint_states`` (``sensor_msgs/msg/JointState``), the rig's topic contract:
+  ``name = [rotary_table, bit]``, position = [table angle, bit angle] [rad], velocity =
+  [table speed, bit speed] [rad/s], effort = [surface pipe torque, torque on bit T_ab] [N m];
+* ``/drill/motor_torque_cmd`` (``std_msgs/msg/Float64``) = applied T_rt / n [N m], the
+  motor-side torque that gives the table torque through the gear ratio n.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drill_twin.recording import cdr
+from drill_twin.recording.qos import contract_qos
+from drill_twin.recording.writer import RecordingWriter
+
+JOINT_NAMES = ("rotary_table", "bit")
+TOPICS = {"/clock": "rosgraph_msgs/msg/Clock",
+          "/drill/joint_states": "sensor_msgs/msg/JointState",
+          "/drill/motor_torque_cmd": "std_msgs/msg/Float64"}
+BLOCK_SAMPLES = 20_000
+
+
+def write_result_mcap(res, path, overwrite: bool = True, progress=None,
+                      compression: str = "zstd"):
+    """Write ``res`` to ``path`` (see the module doc); returns the path.
+
+    The caller checks the path first (``drill-twin simulate`` does, honouring
+    ``--overwrite``), so by default an existing file is replaced.
+    """
+    t_ns = np.round(np.asarray(res.time_s, dtype=float) * 1e9).astype(np.int64)
+    motor_nm = np.asarray(res.table_torque_nm, dtype=float) / float(res.case.gear_ratio)
+    pos = np.column_stack([res.table_angle_rad, res.bit_angle_rad])
+    vel = np.column_stack([res.table_speed_rad_s, res.bit_speed_rad_s])
+    eff = np.column_stack([res.surface_torque_nm, res.bit_torque_nm])
+    writer = RecordingWriter(path, overwrite=overwrite, chunk_interval_s=1.0, fsync=False,
+                             compression=compression)
+    for topic, type_name in TOPICS.items():
+        writer.add_topic(topic, type_name, offered_qos=[contract_qos()])
+    n = len(t_ns)
+    for lo in range(0, n, BLOCK_SAMPLES):
+        hi = min(n, lo + BLOCK_SAMPLES)
+        clock = cdr.encode_clock(t_ns[lo:hi])
+        joints = cdr.encode_joint_states(t_ns[lo:hi], JOINT_NAMES, pos[lo:hi], vel[lo:hi],
+                                         eff[lo:hi])
+        cmds = cdr.encode_float64(motor_nm[lo:hi])
+        for i in range(hi - lo):
+            t, now = int(t_ns[lo + i]), t_ns[lo + i] * 1e-9
+            writer.write("/clock", clock[i], t, t, now_s=now)
+            writer.write("/drill/joint_states", joints[i], t, t, now_s=now)
+            writer.write("/drill/motor_torque_cmd", cmds[i], t, t, now_s=now)
+        if writer.failed:
+            break
+        if progress is not None:
+            progress(hi / n)
+    writer.close()
+    if writer.failed:
+        raise OSError(writer.failed)
+    return writer.path
