@@ -99,15 +99,17 @@ def intact_prefix(f, size: int) -> tuple[int, bool]:
         pos = end
 
 
-def _summary(f):
+def open_summary(f):
+    """(seeking reader, summary) of an open file; (None, None) if it has no summary."""
+    from mcap.exceptions import McapError
     from mcap.reader import SeekingReader
 
     try:
         f.seek(0)
         reader = SeekingReader(f)
         return reader, reader.get_summary()
-    except Exception:       # a cut-off file ends in the middle of a record, not in a footer
-        return None, None
+    except (McapError, struct.error, ValueError, OSError):
+        return None, None       # a cut-off file ends inside a record, not in a footer
 
 
 def iter_records(path):
@@ -140,7 +142,7 @@ def iter_messages(path, topics=None):
     path = Path(path)
     wanted = None if topics is None else set(topics)
     with open(path, "rb") as f:
-        reader, summary = _summary(f)
+        reader, summary = open_summary(f)
         if summary is not None and summary.chunk_indexes:
             for schema, channel, msg in reader.iter_messages(topics=wanted, log_time_order=True):
                 yield RawMessage(channel.topic, schema.name if schema else "", msg.log_time,
@@ -191,7 +193,7 @@ def describe(path) -> McapInfo:
     size = path.stat().st_size
     with open(path, "rb") as f:
         end, footer = intact_prefix(f, size)
-        reader, summary = _summary(f)
+        reader, summary = open_summary(f)
         if summary is not None:
             header = reader.get_header()
             stats = summary.statistics

@@ -1,0 +1,104 @@
+"""``drill-twin replay``: republish a recorded MCAP file, like ``ros2 bag play``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from drill_twin.cli.common import BadInput, Progress
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "replay", help="republish a recorded MCAP file with its original timing",
+        description="Republish the topics of an MCAP recording (ours or any rosbag2 MCAP) as "
+                    "the raw recorded bytes, in log-time order, with the recorded spacing "
+                    "divided by --rate. /clock goes out from the recording (its /clock "
+                    "messages, else the header stamps) so that nodes with use_sim_time:=true "
+                    "follow the recorded simulation time. A cut-off recording (killed "
+                    "recorder) replays up to its last whole chunk. Ctrl-C stops (exit 130).",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("mcap", help="the recording (.mcap)")
+    p.add_argument("--rate", type=float, default=1.0, help="playback speed factor [-] "
+                   "(2.0 = twice as fast)")
+    p.add_argument("--topics", nargs="+", metavar="TOPIC", help="replay only these topics "
+                   "(default: all recorded ones)")
+    p.add_argument("--loop", action="store_true", help="start again at the end, until Ctrl-C")
+    p.add_argument("--no-clock", action="store_true", help="do not publish /clock")
+    p.add_argument("--wait-subscribers", type=float, default=0.0, metavar="S",
+                   help="wait up to S seconds for a subscriber on every topic before starting "
+                        "[s] (messages sent before discovery are lost, as with ros2 bag play)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def _check(args):
+    from drill_twin.recording.reader import McapReadError, describe
+
+    path = Path(args.mcap)
+    if not path.is_file():
+        raise BadInput(f"recording {path} not found")
+    if not args.rate > 0:
+        raise BadInput(f"--rate must be > 0, got {args.rate:g}")
+    if args.wait_subscribers < 0:
+        raise BadInput("--wait-subscribers must be >= 0 [s]")
+    try:
+        info = describe(path)
+    except (McapReadError, OSError, ValueError) as exc:
+        raise BadInput(f"cannot read {path}: {exc}") from None
+    if args.topics:
+        missing = [t for t in args.topics if t not in info.topics]
+        if missing:
+            raise BadInput(f"not in {path.name}: {', '.join(missing)} (it has "
+                           f"{', '.join(sorted(info.topics)) or 'no topics'})")
+    return info
+
+
+def run(args) -> int:
+    info = _check(args)
+    import time
+
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    from drill_twin.ros.replay_node import ReplayNode
+
+    span_s = ((info.end_ns or 0) - (info.start_ns or 0)) * 1e-9 / args.rate
+    note = "" if info.complete else " (cut off: replaying up to its last whole chunk)"
+    print(f"replaying {info.path} ({info.message_count} messages, {span_s:.1f} s at rate "
+          f"{args.rate:g}){note}", flush=True)
+    # Python's own SIGINT handling: Ctrl-C raises KeyboardInterrupt -> exit 130
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    node = executor = None
+    try:
+        node = ReplayNode(info.path, rate=args.rate, topics=args.topics, loop=args.loop,
+                          clock=not args.no_clock, start_paused=True)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        deadline = time.monotonic() + args.wait_subscribers
+        while args.wait_subscribers and not node.matched() and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        node.start()
+        progress = Progress("replay", enabled=not args.quiet and not args.loop and span_s > 5)
+        t0 = time.monotonic()
+        while not node.finished:
+            executor.spin_once(timeout_sec=0.1)
+            if span_s > 0:
+                progress((time.monotonic() - t0) / span_s)
+        progress(1.0)
+        print("published " + ", ".join(f"{t}: {n}" for t, n in sorted(node.published.items())))
+    finally:
+        if executor is not None:
+            executor.shutdown()
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    from drill_twin.cli.main import main
+
+    sys.exit(main(["replay", *sys.argv[1:]]))

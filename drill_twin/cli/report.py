@@ -1,0 +1,60 @@
+"""``drill-twin report``: figures and a Markdown summary of a recorded run."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from drill_twin.cli.common import BadInput, Progress, output_dir
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "report", help="PNG figures and a Markdown stick-slip summary of an MCAP recording",
+        description="Read a JointState topic of an MCAP recording (ours, or any rosbag2 MCAP) "
+                    "chunk by chunk and write into --out: speeds.png (table and bit speed "
+                    "[rpm] vs time), bit_torque.png, torque_vs_speed.png (torque on bit vs "
+                    "bit speed, as the paper's Figs 12-13), phase.png (bit speed vs twist) "
+                    "and report.md with the stick-slip severity, stick time fraction, number "
+                    "and period of stick-slip cycles and peak bit speed over mean table "
+                    "speed. The torque on bit is the bit joint's effort.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("mcap", help="the recording (.mcap); a cut-off one is read up to its last "
+                   "whole chunk")
+    p.add_argument("--out", default="report", help="output folder")
+    p.add_argument("--topic", default="/drill/joint_states", help="sensor_msgs/JointState "
+                   "topic to analyse")
+    p.add_argument("--start", type=float, default=None, metavar="S",
+                   help="metrics window starts S seconds after the first sample [s] "
+                        "(default: the second half of the run)")
+    p.add_argument("--table-joint", default="rotary_table", help="joint name of the rotary "
+                   "table")
+    p.add_argument("--bit-joint", default="bit", help="joint name of the bit")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from drill_twin.report.run_report import ReportError, write_report
+
+    path = Path(args.mcap)
+    if not path.is_file():
+        raise BadInput(f"recording {path} not found")
+    if args.start is not None and args.start < 0:
+        raise BadInput("--start must be >= 0 [s]")
+    out = output_dir(args.out)
+    progress = Progress("report", enabled=not args.quiet and path.stat().st_size > 20e6)
+    try:
+        md = write_report(path, out, topic=args.topic, progress=progress, start_s=args.start,
+                          table_joint=args.table_joint, bit_joint=args.bit_joint)
+    except ReportError as exc:
+        raise BadInput(str(exc)) from None
+    print(f"wrote {md} and its figures in {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    from drill_twin.cli.main import main
+
+    sys.exit(main(["report", *sys.argv[1:]]))

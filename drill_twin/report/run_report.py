@@ -1,0 +1,134 @@
+"""A run report from an MCAP recording: PNG figures and a Markdown summary.
+
+Works on our recordings and on any rosbag2 MCAP with a ``sensor_msgs/msg/JointState`` topic:
+the table and bit joints are picked by name, the torque on bit is the bit joint's effort,
+the surface torque the table joint's, the twist is table position minus bit position.
+Time is the header stamp (or the receive time when the stamps do not advance), counted from
+the first sample. The metrics are :func:`drill_twin.metrics.summarize` over the full-rate
+samples; the file is read chunk by chunk.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from drill_twin.metrics import summarize
+from drill_twin.report import figures
+from drill_twin.report.markdown import render
+from drill_twin.report.mcap_reader import first_message, iter_batches
+from drill_twin.report.series import Growing, Thinned
+
+JOINT_STATE = "sensor_msgs/msg/JointState"
+FIGURE_ROWS = 200_000
+REPORT_NAME = "report.md"
+
+
+class ReportError(ValueError):
+    """The recording cannot give this report (missing topic, joint, or samples)."""
+
+
+def _check_topic(info, topic, joints):
+    js = sorted(t for t, i in info.topics.items() if i.type_name == JOINT_STATE)
+    if topic not in info.topics:
+        raise ReportError(f"{info.path.name} has no topic {topic} (JointState topics: "
+                          f"{', '.join(js) or 'none'})")
+    if info.topics[topic].type_name != JOINT_STATE:
+        raise ReportError(f"{topic} is {info.topics[topic].type_name}, not {JOINT_STATE}")
+    first = first_message(info.path, topic)
+    if first is None:
+        raise ReportError(f"{topic} has no messages in {info.path.name}")
+    missing = [j for j in joints if j not in first.name]
+    if missing:
+        raise ReportError(f"joint {', '.join(missing)} not in {topic} (its names: "
+                          f"{', '.join(first.name) or 'none'}); choose with --table-joint/"
+                          "--bit-joint")
+
+
+def read_series(path, topic, joints, progress=None, capacity=0):
+    """Full-rate (t, table speed, bit speed) and thinned figure rows
+    (t, w_rt, w_b, surface torque, bit torque, twist), time base name, first time [ns]."""
+    full, thin = Growing(3, capacity), Thinned(6, FIGURE_ROWS)
+    base = t0 = None
+    for b in iter_batches(path, topic, joints, progress):
+        if base is None:
+            moving = len(b) < 2 or np.ptp(b.stamp_ns) > 0
+            base = "header stamps" if moving else "receive times (stamps do not advance)"
+            clock = b.stamp_ns if moving else b.log_ns
+            t0 = int(clock[0])
+        ns = b.stamp_ns if base == "header stamps" else b.log_ns
+        t = (ns - t0) * 1e-9
+        w = b.velocity
+        full.add(np.column_stack([t, w[:, 0], w[:, 1]]))
+        thin.add(np.column_stack([t, w[:, 0], w[:, 1], b.effort[:, 0], b.effort[:, 1],
+                                  b.position[:, 0] - b.position[:, 1]]))
+    return full.data, thin.data, base, t0
+
+
+def _in_time_order(a: np.ndarray) -> np.ndarray:
+    if len(a) > 1 and np.any(np.diff(a[:, 0]) < 0):
+        return a[np.argsort(a[:, 0], kind="stable")]
+    return a
+
+
+def write_report(mcap_path, out_dir, topic: str = "/drill/joint_states", progress=None,
+                 start_s: float | None = None, table_joint: str = "rotary_table",
+                 bit_joint: str = "bit") -> Path:
+    """Write the figures and ``report.md`` into ``out_dir``; returns the Markdown path.
+
+    ``start_s``: the metrics window (and the torque-speed and phase figures) start this many
+    seconds after the first sample (default: the second half). ``progress(fraction)`` is
+    called while the file is read. Raises :class:`ReportError` on unusable input.
+    """
+    from drill_twin.recording.reader import McapReadError, describe
+
+    try:
+        info = describe(mcap_path)
+    except (McapReadError, OSError) as exc:
+        raise ReportError(f"cannot read {mcap_path}: {exc}") from None
+    joints = (table_joint, bit_joint)
+    _check_topic(info, topic, joints)
+    full, thin, base, _ = read_series(info.path, topic, joints, progress,
+                                      info.topics[topic].count)
+    full, thin = _in_time_order(full), _in_time_order(thin)
+    if not np.isfinite(full[:, 1:]).all():
+        raise ReportError(f"{topic}: the joints {table_joint}/{bit_joint} have no velocity")
+    try:
+        s = summarize(full[:, 0], full[:, 1], full[:, 2], start_s=start_s)
+    except ValueError as exc:
+        raise ReportError(str(exc)) from None
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    names, notes = _figures(out, thin, (s.window_start_s, s.window_end_s), info.path.name)
+    if not np.isfinite(thin[:, 4]).any():
+        notes.append(f"`{bit_joint}` has no effort: no torque figures.")
+    text = render(info=info, topic=topic, joints=joints, samples=len(full), time_base=base,
+                  t_span=(float(full[0, 0]), float(full[-1, 0])), summary=s, figures=names,
+                  notes=notes)
+    path = out / REPORT_NAME
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def _figures(out: Path, thin: np.ndarray, window, name: str):
+    t, w_rt, w_b, t_s, t_b, twist = thin.T
+    win = thin[(t >= window[0]) & (t <= window[1])]
+    made, notes = [], []
+    made.append(("Rotary-table and bit speed",
+                 figures.speeds(out / "speeds.png", t, w_rt, w_b, window, name).name))
+    if np.isfinite(t_b).any():
+        made.append(("Torque on bit", figures.bit_torque(
+            out / "bit_torque.png", t, t_b, t_s, window, name).name))
+        made.append(("Torque on bit vs bit speed (metrics window, cf. the paper's Figs 12-13)",
+                     figures.torque_vs_speed(out / "torque_vs_speed.png", win[:, 2], win[:, 4],
+                                             name).name))
+    if np.isfinite(win[:, 5]).all() and len(win):
+        x, label = win[:, 5], "twist $\\theta_{rt} - \\theta_b$ [rad]"
+    else:
+        x, label = np.gradient(win[:, 2], win[:, 0]) if len(win) > 1 else win[:, 2] * 0, \
+            "bit acceleration [rad/s$^2$]"
+        notes.append("no joint positions: the phase portrait uses the bit acceleration.")
+    made.append(("Phase portrait of the bit (metrics window)",
+                 figures.phase_portrait(out / "phase.png", x, win[:, 2], label, name).name))
+    return made, notes
