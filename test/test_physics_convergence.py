@@ -1,0 +1,78 @@
+"""Convergence in dt of the stick-slip figures (MODEL_NOTES §3 acceptance test).
+
+The plants handle sticking explicitly (a stuck bit is held at exactly zero speed), so stick
+fraction, stick-slip period and peak bit speed must settle as dt shrinks, and must not hinge
+on the speed band the metric uses to call a sample "stuck".
+"""
+
+import numpy as np
+import pytest
+
+from drill_twin.case import load_case
+from drill_twin.metrics import summarize
+from drill_twin.physics import simulate
+
+DURATION_S = 60.0
+COARSE_S, FINE_S = 1e-3, 2.5e-4
+BANDS_RAD_S = (1e-6, 1e-4, 1e-3, 1e-2)
+
+POINTS = [("case2", "lumped", 9250.0), ("case2", "distributed", 9250.0),
+          ("case1", "lumped", 12000.0), ("case1", "distributed", 12000.0),
+          ("case3", "distributed", 10000.0)]
+
+
+@pytest.fixture(scope="module", params=POINTS, ids=lambda p: "-".join(map(str, p)))
+def runs(request):
+    name, model, torque = request.param
+    case = load_case(name)
+    return {dt: simulate(case, model=model, table_torque_nm=torque, duration_s=DURATION_S,
+                         dt_s=dt) for dt in (COARSE_S, FINE_S)}
+
+
+def _summaries(runs, band):
+    return [summarize(r.time_s, r.table_speed_rad_s, r.bit_speed_rad_s,
+                      stick_band_rad_s=band) for r in (runs[COARSE_S], runs[FINE_S])]
+
+
+def _rel(a, b):
+    return abs(a - b) / abs(b)
+
+
+def test_stick_fraction_and_peak_bit_speed_converge_in_dt(runs):
+    coarse, fine = _summaries(runs, 1e-3)
+    assert fine.regime == coarse.regime == "stick_slip"
+    assert _rel(coarse.stick_fraction, fine.stick_fraction) < 0.01
+    assert _rel(coarse.bit_speed_max_rad_s, fine.bit_speed_max_rad_s) < 0.01
+    assert coarse.stick_cycles == fine.stick_cycles >= 2
+    assert _rel(coarse.stick_period_s, fine.stick_period_s) < 0.01
+    assert _rel(coarse.mean_table_speed_rad_s, fine.mean_table_speed_rad_s) < 0.01
+
+
+@pytest.mark.parametrize("band", BANDS_RAD_S)
+def test_convergence_holds_for_every_stick_band(runs, band):
+    coarse, fine = _summaries(runs, band)
+    assert _rel(coarse.stick_fraction, fine.stick_fraction) < 0.01
+    assert _rel(coarse.bit_speed_max_rad_s, fine.bit_speed_max_rad_s) < 0.01
+
+
+def test_stick_fraction_hardly_depends_on_the_band(runs):
+    """Only the few samples of each breakaway and each stop lie inside a band.
+
+    Up to the default band (1e-3 rad/s = 0.01 rpm) that is under 3 % of the stuck time; a
+    band ten times wider also counts the slow first milliseconds after breakaway (about 6 %
+    more stuck time in case 1, whose stick phases are short).
+    """
+    fractions = [_summaries(runs, band)[1].stick_fraction for band in BANDS_RAD_S[:3]]
+    assert (max(fractions) - min(fractions)) / max(fractions) < 0.03
+
+
+def test_a_stuck_bit_is_held_at_exactly_zero(runs):
+    """No chatter through zero: the plant has no band of its own."""
+    w_b = runs[FINE_S].bit_speed_rad_s
+    tiny = (np.abs(w_b) < 1e-9)
+    assert tiny.mean() > 0.05
+    assert np.all(w_b[tiny] == 0.0)
+    # while stuck the bit does not creep: its angle is constant over each stuck stretch
+    theta = runs[FINE_S].bit_angle_rad
+    both = tiny[1:] & tiny[:-1]
+    assert np.all(np.diff(theta)[both] == 0.0)
