@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 from drill_twin.cli.common import BadInput, Progress, bad_input_from, output_path
+
+LONG_RUN_STEPS = 2_000_000   # show a progress bar beyond this many steps
 
 
 def add_parser(sub) -> None:
@@ -44,17 +47,18 @@ def add_run_options(p) -> None:
 
 def run(args) -> int:
     from drill_twin.case import CaseError, load_case
-    from drill_twin.physics import DtError, simulate
+    from drill_twin.physics import DtError, check_dt, simulate
 
     csv = output_path(args.out)
     png = output_path(args.plot)
     mcap = output_path(args.mcap, overwrite=args.overwrite)
     with bad_input_from(CaseError, DtError, ValueError):
         case = load_case(args.case)
+        dt = check_dt(case, args.model, args.dt)
+        long_run = math.isfinite(args.duration) and args.duration / dt > LONG_RUN_STEPS
         res = simulate(case, model=args.model, table_torque_nm=args.table_torque,
-                       duration_s=args.duration, dt_s=args.dt, output_dt_s=args.output_dt,
-                       progress=Progress("simulate", enabled=not args.quiet
-                                         and args.duration / args.dt > 2e6))
+                       duration_s=args.duration, dt_s=dt, output_dt_s=args.output_dt,
+                       progress=Progress("simulate", enabled=not args.quiet and long_run))
         summary = res.summary(args.transient)
     print(f"case {case.case_name}, {args.model} model, T_rt = {args.table_torque:.1f} N m, "
           f"{args.duration:g} s at dt = {args.dt:g} s")
