@@ -97,7 +97,7 @@ def test_decimated_output_is_the_full_run_at_those_times(case2, model):
 
 @pytest.mark.parametrize("model", MODELS)
 def test_torque_as_a_function_of_time(case2, model):
-    """Vectorised and scalar-only functions give the same run; each step holds T(t_k)."""
+    """Vectorised and scalar-only functions give the same run; step k holds T(t_k + dt/2)."""
     def vectorised(t):
         return 9000.0 + 1500.0 * np.sin(0.7 * t)
 
@@ -107,7 +107,7 @@ def test_torque_as_a_function_of_time(case2, model):
     a = simulate(case2, model=model, table_torque_nm=vectorised, duration_s=5.0)
     b = simulate(case2, model=model, table_torque_nm=scalar_only, duration_s=5.0)
     assert np.array_equal(a.data, b.data)
-    assert np.allclose(a.table_torque_nm, vectorised(a.time_s), rtol=1e-15, atol=0.0)
+    assert np.allclose(a.table_torque_nm, vectorised(a.time_s + 0.5e-3), rtol=1e-15, atol=0.0)
     c = simulate(case2, model=model, table_torque_nm=9000.0, duration_s=5.0)
     assert not np.array_equal(a.bit_speed_rad_s, c.bit_speed_rad_s)
 

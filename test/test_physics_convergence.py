@@ -76,3 +76,34 @@ def test_a_stuck_bit_is_held_at_exactly_zero(runs):
     theta = runs[FINE_S].bit_angle_rad
     both = tiny[1:] & tiny[:-1]
     assert np.all(np.diff(theta)[both] == 0.0)
+
+
+def _smooth_torque(t):
+    return 9000.0 + 3000.0 * np.sin(0.9 * np.asarray(t, dtype=float))
+
+
+@pytest.mark.parametrize("model", ["lumped", "distributed"])
+def test_the_step_is_second_order_on_a_smooth_run(model):
+    """Frictionless, time-varying torque: the error vs a dt/16 run drops ~4x per halving.
+
+    For the D-L model the pipe is made exactly 0.628 s long (a whole number of steps), so
+    the check isolates Heun's stages; the delay-line interpolation is checked against the
+    chain and by the energy balance. A first-order slip (a stage reading the wrong wave, or
+    the input held from the step start) would give ratios near 2.
+    """
+    base = load_case("case2")
+    case = base.with_changes(weight_on_bit_n=0.0, pipe_length_m=0.628 * base.wave_speed_m_s)
+
+    def run(dt):
+        return simulate(case, model=model, table_torque_nm=_smooth_torque, duration_s=20.0,
+                        dt_s=dt, output_dt_s=0.01)
+
+    ref = run(1.25e-4)
+    errors = []
+    for dt in (2e-3, 1e-3, 5e-4):
+        r = run(dt)
+        errors.append(max(np.abs(r.table_speed_rad_s - ref.table_speed_rad_s).max(),
+                          np.abs(r.bit_speed_rad_s - ref.bit_speed_rad_s).max()))
+    ratios = [a / b for a, b in zip(errors, errors[1:])]
+    assert all(r > 3.5 for r in ratios), (errors, ratios)
+    assert errors[1] < 1e-6 * np.abs(ref.table_speed_rad_s).max()   # dt = 1 ms: ~2e-7 relative

@@ -26,7 +26,7 @@ def test_plant_step_is_bit_identical_to_simulate(model):
         rows.append((plant.time_s, plant.table_speed_rad_s, plant.bit_speed_rad_s, bit, surface,
                      plant.table_angle_rad, plant.bit_angle_rad))
         if k < n:
-            plant.step(float(_torque(k * 1e-3)))
+            plant.step(float(_torque((k + 0.5) * 1e-3)))   # simulate() holds T(t_k + dt/2)
     rows = np.array(rows)
     names = ("time_s", "table_speed_rad_s", "bit_speed_rad_s", "bit_torque_nm",
              "surface_torque_nm", "table_angle_rad", "bit_angle_rad")

@@ -112,7 +112,9 @@ def simulate(case, model: str = "distributed", table_torque_nm: float | Callable
     ``case``: a :class:`~drill_twin.case.Case` or a shipped name / YAML path.
     ``model``: ``"lumped"`` or ``"distributed"``.
     ``table_torque_nm``: the rotary-table torque T_rt = n T_m [N m], a number or a function of
-    time (sampled at each step start, zero-order hold). Give it, or a ``controller`` (a law from
+    time, sampled at the middle of each step, ``T(t_k + dt/2)``, and held over the step (so a
+    smooth T(t) keeps the step second-order; ``table_torque_nm`` in the result is that held
+    value, on the row of the step's start). Give it, or a ``controller`` (a law from
     :mod:`drill_twin.control`) updated every ``control_period_s`` from the table speed and the
     surface pipe torque.
     ``output_dt_s``: keep one sample per this interval (a multiple of ``dt_s``; default every
@@ -143,7 +145,7 @@ def simulate(case, model: str = "distributed", table_torque_nm: float | Callable
     while k < n_steps:
         n = min(CHUNK_STEPS, n_steps - k)
         torque = np.zeros(1) if controller is not None else \
-            _torque_samples(table_torque_nm, (k + np.arange(n)) * dt)
+            _torque_samples(table_torque_nm, (k + np.arange(n) + 0.5) * dt)
         row = run_chunk(plant.model_id, plant.state, plant.history, plant.params, idx, dt, k, n,
                         torque, kind, cstate, gains, setpoint, ctrl_every, held, out_every,
                         out, row)
@@ -152,7 +154,7 @@ def simulate(case, model: str = "distributed", table_torque_nm: float | Callable
             progress(k / n_steps)
     plant.steps = n_steps
     last_u = held[0] if controller is not None else float(
-        _torque_samples(table_torque_nm, np.array([n_steps * dt]))[-1])
+        _torque_samples(table_torque_nm, np.array([(n_steps + 0.5) * dt]))[-1])
     if n_steps % out_every == 0:
         _write_row(out, row, plant.model_id, plant.state, plant.history, plant.params,
                    n_steps * dt, last_u, idx)
