@@ -72,17 +72,14 @@ class SafeOutput:
         return self._pos
 
     def _drain(self) -> None:
-        view = memoryview(self._buf)
-        done = 0
-        try:
-            while done < len(view):
-                n = os.write(self._fd, view[done:])
-                if n <= 0:
-                    raise OSError(errno.EIO, "short write")
-                done += n
-        finally:
-            view.release()
-            del self._buf[:done]
+        # after an error the rest is dropped anyway: salvage() cuts back to the last commit
+        data, self._buf = bytes(self._buf), bytearray()
+        view, done = memoryview(data), 0
+        while done < len(data):
+            n = os.write(self._fd, view[done:])
+            if n <= 0:
+                raise OSError(errno.EIO, "short write")
+            done += n
 
     def flush(self) -> None:
         self._drain()
@@ -110,7 +107,7 @@ class SafeOutput:
         chunk, which a streaming reader still reads."""
         if self._fd is None:
             return False
-        self._buf.clear()
+        self._buf = bytearray()
         ok = False
         try:
             os.ftruncate(self._fd, self.committed_offset)

@@ -200,7 +200,9 @@ class RecorderNode(Node):
 
     @property
     def counts(self) -> Counts:
-        return Counts(received=dict(self._received), written=self.writer.written)
+        written = {t: 0 for t in self._received}
+        written.update(self.writer.written)
+        return Counts(received=dict(self._received), written=written)
 
     def close(self) -> Counts:
         """Stop receiving, finish the file (summary, index, footer); idempotent. Returns and

@@ -1,0 +1,152 @@
+"""RecorderNode in-process: what is published is what rosbags reads back from the file."""
+
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64, String
+
+from drill_twin.recording.output import OutputPathError
+from drill_twin.recording.reader import describe, iter_messages
+from drill_twin.ros import qos as rig_qos
+from drill_twin.ros.recorder_node import RecorderNode
+
+N = 300
+
+
+@pytest.fixture
+def ros():
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    nodes = []
+    yield ctx, ex, nodes
+    for n in nodes:
+        n.destroy_node()
+    ex.shutdown()
+    rclpy.shutdown(context=ctx)
+
+
+def spin_until(ex, cond, timeout=15.0, what="condition"):
+    end = time.monotonic() + timeout
+    while not cond():
+        if time.monotonic() > end:
+            raise AssertionError(f"timed out waiting for {what}")
+        ex.spin_once(timeout_sec=0.02)
+
+
+def _read_back(path):
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    with AnyReader([path], default_typestore=get_typestore(Stores.EMPTY)) as r:
+        types = {c.topic: (c.msgtype, c.msgcount) for c in r.connections}
+        msgs = {}
+        for c, log_ns, raw in r.messages():
+            msgs.setdefault(c.topic, []).append((log_ns, r.deserialize(raw, c.msgtype)))
+    return types, msgs
+
+
+def test_recorded_topics_types_counts_and_values_match_what_was_published(ros, tmp_path):
+    ctx, ex, nodes = ros
+    rec = RecorderNode(context=ctx, output_path=tmp_path / "run.mcap")
+    pub_node = Node("test_rig", context=ctx)
+    nodes += [pub_node, rec]
+    ex.add_node(rec)
+    ex.add_node(pub_node)
+    js = pub_node.create_publisher(JointState, "/drill/joint_states", rig_qos.state_qos())
+    # deep reliable histories: a burst from this test must not outrun DDS resends
+    cmd = pub_node.create_publisher(Float64, "/drill/motor_torque_cmd", rig_qos.state_qos())
+    clk = pub_node.create_publisher(Clock, "/clock", rig_qos.state_qos())
+    spin_until(ex, lambda: all(p.get_subscription_count() for p in (js, cmd, clk)),
+               what="the recorder to match")
+    t_before = time.time_ns()
+    rng = np.random.default_rng(1)
+    sent = rng.normal(size=(N, 4))
+    for i in range(N):
+        stamp_ns = 1_000_000 * i + 7
+        m = JointState(name=["rotary_table", "bit"], position=[i * 0.1, -i * 0.1],
+                       velocity=list(sent[i, :2]), effort=list(sent[i, 2:]))
+        m.header.stamp.sec, m.header.stamp.nanosec = divmod(stamp_ns, 10**9)
+        c = Clock()
+        c.clock = m.header.stamp
+        clk.publish(c)
+        js.publish(m)
+        cmd.publish(Float64(data=float(i)))
+        ex.spin_once(timeout_sec=0)
+    spin_until(ex, lambda: rec.counts.total_received == 3 * N, what="all messages")
+    counts = rec.close()
+    assert counts.written == {"/drill/joint_states": N, "/drill/motor_torque_cmd": N,
+                              "/clock": N, "/diagnostics": 0}
+    assert counts.received == counts.written
+    types, msgs = _read_back(rec.writer.path)
+    assert types == {"/drill/joint_states": ("sensor_msgs/msg/JointState", N),
+                     "/drill/motor_torque_cmd": ("std_msgs/msg/Float64", N),
+                     "/clock": ("rosgraph_msgs/msg/Clock", N)}
+    got = [m for _, m in msgs["/drill/joint_states"]]
+    np.testing.assert_array_equal([m.velocity for m in got], sent[:, :2])
+    np.testing.assert_array_equal([m.effort for m in got], sent[:, 2:])
+    assert [m.data for _, m in msgs["/drill/motor_torque_cmd"]] == [float(i) for i in range(N)]
+    logs = [t for t, _ in msgs["/drill/joint_states"]]
+    assert t_before <= logs[0] and np.all(np.diff(logs) >= 0) and logs[-1] <= time.time_ns()
+    pubs = {m.topic: [] for m in iter_messages(rec.writer.path)}
+    for m in iter_messages(rec.writer.path):
+        pubs[m.topic].append((m.log_time_ns, m.publish_time_ns))
+    assert [p for _, p in pubs["/drill/joint_states"]] == [10**6 * i + 7 for i in range(N)]
+    assert [p for _, p in pubs["/clock"]] == [10**6 * i + 7 for i in range(N)]
+    assert all(lg == p for lg, p in pubs["/drill/motor_torque_cmd"])   # no stamp: receive time
+    info = describe(rec.writer.path)
+    assert info.complete and info.compression == {"zstd"}
+    assert info.topics["/drill/joint_states"].qos[0]["reliability"] == "reliable"
+
+
+def test_unknown_topic_type_is_discovered_and_best_effort_publishers_are_followed(ros, tmp_path):
+    ctx, ex, nodes = ros
+    rec = RecorderNode(context=ctx, output_path=tmp_path / "run.mcap",
+                       topics=["/drill/controller/diagnostics", "/drill/motor_torque_cmd"])
+    pub_node = Node("test_pubs", context=ctx)
+    nodes += [pub_node, rec]
+    ex.add_node(rec)
+    ex.add_node(pub_node)
+    diag = pub_node.create_publisher(String, "/drill/controller/diagnostics", 10)
+    best = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+    cmd = pub_node.create_publisher(Float64, "/drill/motor_torque_cmd", best)
+    i = 0
+
+    def publish_and_check():
+        nonlocal i
+        i += 1
+        diag.publish(String(data=f"d{i}"))
+        cmd.publish(Float64(data=float(i)))
+        r = rec.counts.received
+        return r["/drill/controller/diagnostics"] >= 5 and r["/drill/motor_torque_cmd"] >= 5
+
+    spin_until(ex, publish_and_check, what="discovery of the type and of the best-effort offer")
+    counts = rec.close()
+    assert counts.written == counts.received
+    types, msgs = _read_back(rec.writer.path)
+    assert types["/drill/controller/diagnostics"][0] == "std_msgs/msg/String"
+    got = [m.data for _, m in msgs["/drill/controller/diagnostics"]]
+    assert got == [f"d{k}" for k in range(int(got[0][1:]), int(got[0][1:]) + len(got))]
+    qos = describe(rec.writer.path).topics["/drill/motor_torque_cmd"].qos
+    assert [q["reliability"] for q in qos] == ["best_effort"]
+
+
+def test_an_existing_output_fails_at_start_and_leaves_the_context_usable(ros, tmp_path):
+    ctx, ex, nodes = ros
+    taken = tmp_path / "run.mcap"
+    taken.write_bytes(b"an earlier run")
+    with pytest.raises(OutputPathError, match="exists"):
+        RecorderNode(context=ctx, output_path=taken)
+    assert taken.read_bytes() == b"an earlier run"
+    rec = RecorderNode(context=ctx, output_path=taken, overwrite=True)
+    nodes.append(rec)
+    assert rec.get_name() == "drill_recorder"
+    rec.close()
+    assert describe(taken).complete
