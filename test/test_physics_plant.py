@@ -151,15 +151,15 @@ def test_set_case_round_trip_restores_the_waves_closely():
     history, torques = plant.history.copy(), np.array(plant.torques_nm())
     ordered_before = np.roll(history, -int(plant.state[5]) - 1, axis=1)   # oldest first
     plant.set_case(case.with_changes(pipe_length_m=2300.0))
-    # the torques at both ends stay put (to the resampling error) at the switch
-    assert np.abs(np.array(plant.torques_nm()) - torques).max() < 1e-3 * np.abs(torques).max()
+    # the torques at both ends stay put (to the O(dt^2) resampling error) at the switch
+    assert np.abs(np.array(plant.torques_nm()) - torques).max() < 1e-5 * np.abs(torques).max()
     plant.set_case(case)
     ordered_after = np.roll(plant.history, -int(plant.state[5]) - 1, axis=1)
     assert ordered_after.shape == ordered_before.shape
     scale = np.abs(history).max()
-    # measured: 7e-4 max, 2e-5 rms of the largest wave value
-    assert np.abs(ordered_after - ordered_before).max() < 5e-3 * scale
-    assert np.sqrt(np.mean((ordered_after - ordered_before) ** 2)) < 2e-4 * scale
+    # measured: 2e-4 max, 8e-6 rms of the largest wave value
+    assert np.abs(ordered_after - ordered_before).max() < 1e-3 * scale
+    assert np.sqrt(np.mean((ordered_after - ordered_before) ** 2)) < 5e-5 * scale
 
 
 # --- the closed-loop driver ---------------------------------------------------------------

@@ -184,7 +184,11 @@ def _remap_waves(hist, head, old, new):
         return np.interp(age, ages, ordered[row])
 
     n_new = dl.history_length(a_new)
-    s_down = np.clip(np.arange(n_new) / a_new, 0.0, 1.0)   # down-wave of age j sits at j/A
+    # down-wave of age j sits at s = j/A, up-wave of age j at 1 - j/A. The oldest sample is
+    # just past the far end (s > 1); it only partners the interpolation at age A, so take
+    # it from the old waves that already passed there rather than clamping it to s = 1,
+    # which would make the arriving wave jump by O(dt) times its slope.
+    s_down = np.arange(n_new) / a_new
     ordered_new = np.empty((2, n_new))
     for row, s in ((dl.DOWN, s_down), (dl.UP, 1.0 - s_down)):  # up-wave of age j at 1 - j/A
         down = at(dl.DOWN, s * a_old)
