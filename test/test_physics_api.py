@@ -198,3 +198,32 @@ def test_exactly_one_input(case2):
 def test_unknown_model(case2):
     with pytest.raises(ValueError, match="lumped, distributed"):
         simulate(case2, model="hybrid", table_torque_nm=9250.0, duration_s=1.0)
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_reversed_torque_gives_the_mirror_run(case2, model):
+    """Sign conventions: friction opposes motion either way, so -T_rt mirrors every signal."""
+    ahead = simulate(case2, model=model, table_torque_nm=9250.0, duration_s=30.0)
+    back = simulate(case2, model=model, table_torque_nm=-9250.0, duration_s=30.0)
+    assert np.array_equal(ahead.time_s, back.time_s)
+    assert np.array_equal(ahead.data[:, 1:], -back.data[:, 1:])
+    assert ahead.summary().regime == "stick_slip"
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_dt_limit_guards_a_real_instability(model, monkeypatch):
+    """With a stiff drive damper, Heun diverges beyond 2/rate; the guard (0.5/rate) refuses it."""
+    import drill_twin.physics.plant as plant_module
+
+    stiff = load_case("case2").with_changes(drive_damping_nm_s_rad=2.0e5)
+    limit = max_dt_s(stiff, model)
+    with pytest.raises(DtError):
+        simulate(stiff, model=model, table_torque_nm=9250.0, duration_s=400 * 5 * limit,
+                 dt_s=5 * limit)
+    monkeypatch.setattr(plant_module, "check_dt", lambda case, model, dt: float(dt))
+    unguarded = plant_module.Plant(stiff, model, 5 * limit)
+    unguarded.step(9250.0, 400)
+    assert not abs(unguarded.table_speed_rad_s) < 1.0      # blown up (huge or nan)
+    guarded = plant_module.Plant(stiff, model, limit)
+    guarded.step(9250.0, 400 * 5)
+    assert abs(guarded.table_speed_rad_s) < 9250.0 / 2.0e5 * 1.01
