@@ -30,11 +30,14 @@ RPM = 60.0 / (2.0 * math.pi)
 
 
 def _median_time(fn, repeats=REPEATS):
+    """Median wall time of ``fn()``; short calls get more repeats (the machine is noisy)."""
     times = []
-    for _ in range(repeats):
+    while len(times) < repeats:
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
+        if len(times) == 1 and times[0] < 0.05:
+            repeats = max(repeats, 15)
     return statistics.median(times)
 
 
@@ -250,19 +253,28 @@ def vs_solve_ivp_stick_slip() -> None:
         y, nfev = _rk45(case, torque, duration, t_eval, band_rad_s=band)
         t = _median_time(lambda: _rk45(case, torque, duration, t_eval, band_rad_s=band), repeats)
         e_sf, e_pk = errors(summarize(t_eval, y[0], y[1]))
-        timings[band] = (t, max(e_sf, e_pk))
+        timings[band] = (t, e_sf, e_pk)
         print(f"          RK45 rtol 1e-6, Karnopp band {band:.1e} rad/s: {t:7.3f} s "
               f"({nfev} RHS calls), stick-fraction error {e_sf:.1e}, peak error {e_pk:.1e}")
-    for dt in (1e-3, 5e-3):
+    loose_t, loose_sf, loose_pk = timings[1e-4]
+    matched = None
+    for dt in (1e-3, 5e-3, 1e-2):
         def ours():
             return simulate(case, model="lumped", table_torque_nm=torque, duration_s=duration,
                             dt_s=dt)
         res = ours()
         e_sf, e_pk = errors(summarize(res.time_s, res.table_speed_rad_s, res.bit_speed_rad_s))
         t = _median_time(ours)
-        ratios = ", ".join(f"{tb / t:.0f}x vs band {b:.0e}" for b, (tb, _) in timings.items())
-        print(f"          lumped Heun dt = {dt * 1e3:.0f} ms: {t * 1e3:6.2f} ms, stick-fraction "
+        ratios = ", ".join(f"{v[0] / t:.0f}x vs band {b:.0e}" for b, v in timings.items())
+        print(f"          lumped Heun dt = {dt * 1e3:2.0f} ms: {t * 1e3:6.2f} ms, stick-fraction "
               f"error {e_sf:.1e}, peak error {e_pk:.1e}: {ratios}")
+        if e_sf <= loose_sf and e_pk <= loose_pk:
+            matched = (dt, t)
+    if matched:
+        print(f"          at matched accuracy with the 1e-4 band (largest dt with both errors no "
+              f"larger, "
+              f"{matched[0] * 1e3:.0f} ms): {loose_t / matched[1]:.0f}x faster; with the paper's "
+              f"band (1e-6 rpm), {timings[1.0e-6 / RPM][0] / matched[1]:.0f}x")
 
 
 def main() -> None:
