@@ -51,7 +51,8 @@ def _machine() -> str:
     import numba
 
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    return (f"{time.strftime('%Y-%m-%d %H:%M %Z')}, {cores} cores, {model}, "
+    load = ", load average {:.1f}".format(os.getloadavg()[0]) if hasattr(os, "getloadavg") else ""
+    return (f"{time.strftime('%Y-%m-%d %H:%M %Z')}, {cores} cores, {model}{load}, "
             f"numpy {np.__version__}, numba {numba.__version__}")
 
 
