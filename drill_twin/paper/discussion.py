@@ -17,6 +17,10 @@ def _pct(x) -> str:
     return f"{100 * x:.0f} %"
 
 
+def _signed(x) -> str:
+    return f"{100 * x:+.0f} %"
+
+
 def torques(studies) -> list[str]:
     off, speed_err, wob, whatif_speed, whatif_wobs = [], [], [], [], set()
     for name, s in studies.items():
@@ -66,10 +70,11 @@ def minimum(studies, config) -> list[str]:
                 long_errs.append(s.long_sweep.minimum(m).speed_rpm / p.speed_rpm - 1)
     if not errs:
         return []
-    text = (f"**Minimum speeds.** Ours differ from the paper's by {_pct(min(errs))} to "
-            f"{_pct(max(errs))} with {config.duration_s:g} s runs")
+    text = (f"**Minimum speeds.** Ours differ from the paper's by {_signed(min(errs))} to "
+            f"{_signed(max(errs))} with {config.duration_s:g} s runs")
     if long_errs:
-        text += (f", and by {_pct(min(long_errs))} to {_pct(max(long_errs))} with the long-run "
+        text += (f", and by {_signed(min(long_errs))} to {_signed(max(long_errs))} with the "
+                 f"long-run "
                  f"check: at the lowest torques the bit breaks free a few times after the "
                  f"start and then sticks for good, so the lowest level that still 'rotates' "
                  f"depends on when the window starts. The paper does not state its run length")
@@ -97,9 +102,11 @@ def peaks(studies) -> list[str]:
     whole = s.cycle_peaks("distributed", True)
     return [f"**Bit-speed peaks at 2000 m, 50 rpm.** In the steady-state window our D-L peaks "
             f"repeat ({dl.min():.0f}-{dl.max():.0f} rpm), unlike the paper's 120-140 rpm. "
-            f"Counted from rest they rise from {whole.min():.0f} to {whole.max():.0f} rpm over "
-            f"the start-up; the paper's varying peaks may be that transient (its §6.2 says the "
-            f"difference between the models grows 'with an increase in the simulation time').",
+            f"Counted from rest they span {whole.min():.0f}-{whole.max():.0f} rpm"
+            + (", the first cycle lowest: they grow over the start-up, and the paper's varying "
+               "peaks may be that transient (its §6.2 says the difference between the models "
+               "grows 'with an increase in the simulation time')" if whole.size and
+               whole[0] == whole.min() else "") + ".",
             ""]
 
 

@@ -81,9 +81,26 @@ def torque_figure(study, path: Path) -> Path:
     return _save(plt, fig, path)
 
 
+PALETTE_COLORS = 64
+
+
 def _save(plt, fig, path):
-    fig.savefig(path, dpi=DPI)
+    """Save at ``DPI`` as a 64-colour palette PNG: these figures are committed, and a palette
+    keeps them to a third of the size with no visible change (pillow ships with matplotlib)."""
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=DPI)
     plt.close(fig)
+    try:
+        from PIL import Image
+    except ImportError:  # pragma: no cover - pillow is a matplotlib dependency
+        Path(path).write_bytes(buf.getvalue())
+        return Path(path)
+    buf.seek(0)
+    with Image.open(buf) as im:
+        im.convert("RGB").quantize(colors=PALETTE_COLORS, method=Image.Quantize.MEDIANCUT) \
+            .save(path, optimize=True)
     return Path(path)
 
 
@@ -94,9 +111,7 @@ def case_figures(study, out_dir: Path) -> dict:
     sweep_png = out_dir / f"{study.name}_sweep.png"
     fig = plot_sweep(study.sweep, title=_title(
         study, f"constant-torque sweep from rest, {study.sweep.settings.duration_s:g} s runs"))
-    fig.savefig(sweep_png, dpi=DPI)
-    pyplot().close(fig)
-    figs["sweep"] = sweep_png
+    figs["sweep"] = _save(pyplot(), fig, sweep_png)
     for label in ("critical", "minimum", "50 rpm"):
         p = speed_figure(study, label, out_dir / f"{study.name}_{label.replace(' ', '')}.png")
         if p is not None:

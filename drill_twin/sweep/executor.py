@@ -3,8 +3,9 @@
 Two standard executors, no home-made task farm:
 
 * locally, :class:`concurrent.futures.ProcessPoolExecutor`. Workers come from a
-  ``forkserver`` that has imported :mod:`drill_twin.sweep.warm`, so each forked worker starts
-  with the compiled numba core already loaded (no per-worker compile or cache load). When a
+  ``forkserver`` that has imported :mod:`drill_twin.sweep.worker_boot`, so each forked worker
+  starts with the compiled numba core already loaded (no per-worker compile or cache load)
+  and ignores Ctrl-C, which only the parent handles. When a
   worker dies (segfault, OOM kill, ``kill -9``) the pool breaks; the tasks that had not
   returned are submitted again on a fresh pool. Only a pool that keeps breaking without
   finishing anything (``max_restarts`` times in a row) ends the run, with :class:`WorkerLost`.
@@ -63,7 +64,7 @@ def _mp_context():
     methods = multiprocessing.get_all_start_methods()
     if "forkserver" in methods:
         ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(["drill_twin.sweep.warm"])
+        ctx.set_forkserver_preload(["drill_twin.sweep.worker_boot"])
         return ctx
     return multiprocessing.get_context("spawn")  # pragma: no cover - Windows
 

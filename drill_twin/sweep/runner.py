@@ -16,6 +16,10 @@ from drill_twin.sweep.executor import default_workers, run_tasks
 from drill_twin.sweep.table import ResultTable
 
 FLOAT_FORMAT = ".10g"
+# Cells per task: enough physics steps to dwarf the ~1 ms a task costs to ship and collect,
+# few enough that Ctrl-C (which lets running tasks finish) answers within a fraction of a second
+STEPS_PER_TASK = 1_000_000
+MAX_CELLS_PER_TASK = 8
 
 
 def fmt(value) -> str:
@@ -33,7 +37,7 @@ def run_grid(cells: list[Cell], settings: RunSettings, row_of: Callable[[CellRes
              table: ResultTable | None = None, resume: bool = False,
              workers: int | None = None, scheduler=None,
              progress: Callable[[float], None] | None = None,
-             batch_size: int = 8) -> dict[tuple, dict]:
+             batch_size: int | None = None) -> dict[tuple, dict]:
     """Compute every cell not already in ``table`` (when resuming); return all rows by key.
 
     ``row_of`` maps a result to its CSV row (a dict of strings). The table, if given, is
@@ -49,6 +53,9 @@ def run_grid(cells: list[Cell], settings: RunSettings, row_of: Callable[[CellRes
     todo = [c for c in cells if c.key not in done]
     n_workers = 1 if scheduler is None and (workers or default_workers()) <= 1 else \
         (workers or default_workers())
+    if batch_size is None:
+        steps = settings.duration_s / settings.dt_s
+        batch_size = max(1, min(MAX_CELLS_PER_TASK, int(STEPS_PER_TASK // steps)))
     tasks = batched(todo, n_batches_min=4 * n_workers, max_size=batch_size)
     total, count = len(cells), len(done)
     if progress is not None:

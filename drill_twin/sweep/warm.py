@@ -1,6 +1,7 @@
 """Importing this module loads (or compiles) the numba core once, in the importing process.
 
-The local sweep pool's ``forkserver`` preloads it, so every worker forked from the server
+The local sweep pool's ``forkserver`` preloads it (through :mod:`drill_twin.sweep.worker_boot`),
+so every worker forked from the server
 inherits the compiled machine code instead of reading numba's on-disk cache itself (about
 0.4 s per worker) or, after an edit of the physics, recompiling (several seconds per worker).
 """
