@@ -200,3 +200,18 @@ def test_open_loop_controller_path_matches_constant_torque(model):
     direct = simulate(case, model=model, table_torque_nm=applied, duration_s=20.0)
     assert np.array_equal(closed.data, direct.data)
     assert closed.controller == {"law": "open_loop_stub"}
+
+
+def test_lumped_set_case_keeps_the_pipe_torque():
+    """A lumped pipe-length change rescales the twist, so the torque and the motion carry on."""
+    case = load_case("case2")
+    plant = Plant(case, "lumped", 1e-3)
+    plant.step(13700.0, 60_000)                      # smooth rotation near 150 rpm
+    speed = plant.table_speed_rad_s
+    surface, bit = plant.torques_nm()
+    plant.set_case(case.with_changes(pipe_length_m=3000.0))
+    new_surface, new_bit = plant.torques_nm()
+    assert abs(new_surface - surface) < 1e-9 * abs(surface)
+    assert abs(new_bit - bit) < 1e-9 * abs(surface)
+    plant.step(13700.0, 5_000)
+    assert abs(plant.table_speed_rad_s - speed) < 1e-3 * speed

@@ -158,13 +158,16 @@ class Plant:
     def set_case(self, case) -> None:
         """Swap in new case constants (say a new WOB) and keep the motion going.
 
-        The lumped model keeps its speeds and twist. The D-L model keeps the torque and
-        speed profiles along the pipe, re-sampled to the new wave travel time and re-split
-        into waves with the new impedance.
+        Both models keep the pipe torque, so a change of stiffness does not kick the string:
+        the lumped model keeps its speeds and rescales its twist to hold K_dp * twist; the D-L
+        model keeps the torque and speed profiles along the pipe, re-sampled to the new wave
+        travel time and re-split into waves with the new impedance.
         """
         check_dt(case, self.model, self.dt_s)
         new = parameters(case, self.model, self.dt_s)
-        if self.model_id == DISTRIBUTED:
+        if self.model_id == LUMPED:
+            self.state[lm.TWIST] *= self.params[lm.K_DP] / new[lm.K_DP]
+        else:
             self.history, self.state[dl.HEAD] = _remap_waves(
                 self.history, int(self.state[dl.HEAD]), self.params, new)
         self.params = new
