@@ -18,9 +18,13 @@ DPI = 110
 
 
 def _save(fig, path):
+    import matplotlib
+
     plt = _pyplot()
     fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
+    # Agg rasterises a long dense line in one piece unless chunked: 4x the memory
+    with matplotlib.rc_context({"agg.path.chunksize": 10_000}):
+        fig.savefig(path, dpi=DPI)
     plt.close(fig)
     return path
 
@@ -31,29 +35,58 @@ def _shade(ax, window):
                    label="metrics window")
 
 
+ZOOM_S = 20.0     # a run longer than 2 ZOOM_S also gets a panel of its last ZOOM_S seconds
+
+
+def _panels(t_s, title):
+    """One axis for a short run; for a long one, the whole run above its last ZOOM_S s."""
+    long_run = len(t_s) > 1 and t_s[-1] - t_s[0] > 2 * ZOOM_S
+    fig, axes = _pyplot().subplots(2 if long_run else 1, 1, figsize=(10, 6.5 if long_run else 4),
+                                   squeeze=False)
+    axes = list(axes[:, 0])
+    axes[0].set_title(title)
+    if long_run:
+        axes[1].set_xlim(t_s[-1] - ZOOM_S, t_s[-1])
+        axes[1].set_title(f"last {ZOOM_S:g} s", fontsize=9)
+    return fig, axes
+
+
+def _tail(t_s, *ys, long_axis=False):
+    if not long_axis:
+        return (t_s, *ys)
+    sel = t_s >= t_s[-1] - ZOOM_S
+    return (t_s[sel], *(y[sel] for y in ys))
+
+
 def speeds(path, t_s, table_rad_s, bit_rad_s, window=None, title=""):
     """Table and bit speed [rpm] against time [s]."""
-    fig, ax = _pyplot().subplots(figsize=(10, 4))
-    ax.plot(t_s, table_rad_s * RPM_PER_RAD_S, lw=1.2, label="rotary table")
-    ax.plot(t_s, bit_rad_s * RPM_PER_RAD_S, lw=0.9, label="bit")
-    _shade(ax, window)
-    ax.set(xlabel="time [s]", ylabel="speed [rpm]", title=title or "speeds")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="upper right")
+    fig, axes = _panels(t_s, title or "speeds")
+    for i, ax in enumerate(axes):
+        t, w_rt, w_b = _tail(t_s, table_rad_s, bit_rad_s, long_axis=i == 1)
+        ax.plot(t, w_b * RPM_PER_RAD_S, lw=0.9, color="tab:orange", label="bit")
+        ax.plot(t, w_rt * RPM_PER_RAD_S, lw=1.2, color="tab:blue", label="rotary table")
+        _shade(ax, window)
+        ax.set(xlabel="time [s]", ylabel="speed [rpm]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper right")
     return _save(fig, path)
 
 
 def bit_torque(path, t_s, bit_torque_nm, surface_torque_nm=None, window=None, title=""):
     """Torque on bit T_ab [kN m] (and the surface pipe torque) against time [s]."""
-    fig, ax = _pyplot().subplots(figsize=(10, 4))
-    if surface_torque_nm is not None and np.isfinite(surface_torque_nm).any():
-        ax.plot(t_s, surface_torque_nm / 1e3, color="tab:gray", lw=0.8,
-                label="surface pipe torque")
-    ax.plot(t_s, bit_torque_nm / 1e3, color="tab:red", lw=0.9, label="torque on bit $T_{ab}$")
-    _shade(ax, window)
-    ax.set(xlabel="time [s]", ylabel="torque [kN m]", title=title or "torque on bit")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="upper right")
+    fig, axes = _panels(t_s, title or "torque on bit")
+    surface = surface_torque_nm is not None and np.isfinite(surface_torque_nm).any()
+    for i, ax in enumerate(axes):
+        t, t_b, t_s_nm = _tail(t_s, bit_torque_nm,
+                               surface_torque_nm if surface else bit_torque_nm,
+                               long_axis=i == 1)
+        if surface:
+            ax.plot(t, t_s_nm / 1e3, color="tab:gray", lw=0.8, label="surface pipe torque")
+        ax.plot(t, t_b / 1e3, color="tab:red", lw=0.9, label="torque on bit $T_{ab}$")
+        _shade(ax, window)
+        ax.set(xlabel="time [s]", ylabel="torque [kN m]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper right")
     return _save(fig, path)
 
 

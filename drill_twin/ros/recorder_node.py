@@ -199,6 +199,11 @@ class RecorderNode(Node):
                 self.stop_future.set_result(self.failed)
 
     @property
+    def topics(self) -> list:
+        """The topic names this recorder records (subscribed or waiting for discovery)."""
+        return sorted(self._received)
+
+    @property
     def counts(self) -> Counts:
         written = {t: 0 for t in self._received}
         written.update(self.writer.written)
@@ -231,6 +236,7 @@ def main(args=None) -> int:
 
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
+    from rclpy.experimental import EventsExecutor
     from rclpy.signals import SignalHandlerOptions
     from rclpy.utilities import remove_ros_args
 
@@ -241,6 +247,8 @@ def main(args=None) -> int:
     parser.add_argument("--overwrite", action="store_true", help="replace an existing file")
     parser.add_argument("--topics", nargs="+", metavar="TOPIC", help="topics to record, each "
                         f"/name or /name:pkg/msg/Type (default: {' '.join(DEFAULT_TOPICS)})")
+    parser.add_argument("--executor", choices=("events", "single"), default="events",
+                        help="rclpy executor (events: rclpy.experimental.EventsExecutor)")
     opts = parser.parse_args(remove_ros_args(args=argv)[1:])
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     stop = []
@@ -253,7 +261,7 @@ def main(args=None) -> int:
         print(f"recorder_node: error: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2
-    executor = SingleThreadedExecutor()
+    executor = EventsExecutor() if opts.executor == "events" else SingleThreadedExecutor()
     executor.add_node(node)
     try:
         while not stop and not node.failed:
