@@ -29,7 +29,7 @@ def plot_sweep(result, path=None, title: str | None = None):
     critical and minimum levels of each model marked. Saved to ``path`` if given."""
     plt = pyplot()
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    for model in result.models:
+    for k, model in enumerate(result.models):
         rows = result.rows[model]
         torque = [r["table_torque_nm"] for r in rows]
         colors = [REGIME_COLORS[r["regime"]] for r in rows]
@@ -45,7 +45,8 @@ def plot_sweep(result, path=None, title: str | None = None):
             if b.found:
                 ax1.axvline(b.torque_nm, color="k", ls=ls, lw=0.8)
                 ax1.annotate(f"{label} {what}\n{b.speed_rpm:.1f} rpm", (b.torque_nm, b.speed_rpm),
-                             xytext=(4, 6), textcoords="offset points", fontsize=7)
+                             xytext=(4, 8 if k % 2 == 0 else -24), textcoords="offset points",
+                             fontsize=7)
     for regime, color in REGIME_COLORS.items():
         ax2.scatter([], [], c=color, s=14, label=regime.replace("_", "-"))
     ax1.set_ylabel("mean table speed [rpm]")
