@@ -1,0 +1,141 @@
+"""The rig in one process: simulator, controller, monitor (and recorder) on one executor.
+
+The simulator is built with ``autostart`` off; the rig starts it only after every
+publisher has matched the readers it must reach (writer-side counts, the ones that decide
+whether a reliable, volatile sample is delivered), so nothing is lost at the start.
+"""
+
+from __future__ import annotations
+
+import time
+
+from drill_twin.rig.config import RigConfig, RigError, RigResult
+
+DRAIN_S = 0.3      # after the last state: let the recorder take what is still queued
+
+
+def _overrides(params: dict):
+    from rclpy.parameter import Parameter
+
+    return [Parameter(k, value=v) for k, v in params.items()]
+
+
+def make_recorder(context, cfg: RigConfig):
+    """The recorder developer's node (imported lazily); a clear error if it is not there."""
+    try:
+        from drill_twin.ros.recorder_node import RecorderNode
+    except ImportError as exc:
+        raise RigError(f"--record needs drill_twin.ros.recorder_node.RecorderNode, which is "
+                       f"not available ({exc})") from None
+    try:
+        return RecorderNode(context=context, output_path=cfg.record, topics=None,
+                            overwrite=cfg.overwrite)
+    except (OSError, ValueError) as exc:     # the recorder's OutputPathError is a ValueError
+        raise RigError(f"cannot record to {cfg.record}: {exc}") from None
+
+
+def _recorder_topics(recorder) -> set:
+    from drill_twin.ros import topics
+
+    names = getattr(recorder, "topics", None)
+    return set(names) if names else {t for t, _ in topics.RIG_TOPICS}
+
+
+def _wait_matched(executor, checks, timeout_s: float) -> None:
+    """Spin until every (what, publisher, count) check holds; RigError naming the laggards."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        missing = [f"{what} ({pub.get_subscription_count()}/{n} subscribers)"
+                   for what, pub, n in checks if pub.get_subscription_count() < n]
+        if not missing:
+            return
+        if time.monotonic() > deadline:
+            raise RigError(f"endpoints did not match within {timeout_s:g} s: "
+                           + ", ".join(missing))
+        executor.spin_once(timeout_sec=0.05)
+
+
+def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
+    """Run ``cfg`` on one executor in this process; returns what the monitor saw.
+
+    ``node_hook(sim, ctl, monitor, executor)`` (tests, benchmarks) is called once the nodes
+    exist, before the start. Ctrl-C propagates as KeyboardInterrupt after a clean teardown.
+    """
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    from drill_twin.ros.controller_node import ControllerNode
+    from drill_twin.ros.monitor_node import MonitorNode
+    from drill_twin.ros.simulator_node import SimulatorNode
+    from drill_twin.ros.spin import DEFAULT_EXECUTOR, make_executor, spin_until
+
+    context = rclpy.Context()
+    rclpy.init(args=[], context=context)
+    nodes, executor = [], None
+    lockstep = cfg.clock == "lockstep"
+    try:
+        recorder = make_recorder(context, cfg) if cfg.record else None
+        if recorder is not None:
+            nodes.append(recorder)
+        rec_topics = _recorder_topics(recorder) if recorder is not None else set()
+        sim = SimulatorNode(context=context,
+                            parameter_overrides=_overrides(cfg.simulator_parameters(
+                                autostart=False)))
+        nodes.append(sim)
+        ctl = ControllerNode(context=context,
+                             parameter_overrides=_overrides(cfg.controller_parameters()))
+        nodes.append(ctl)
+        monitor = MonitorNode(cfg.expected_states, wait_for_commands=lockstep,
+                              progress=progress, context=context)
+        nodes.append(monitor)
+        executor = make_executor(cfg.executor or DEFAULT_EXECUTOR, context)
+        for node in nodes:
+            executor.add_node(node)
+        if node_hook is not None:
+            node_hook(sim, ctl, monitor, executor)
+        _wait_matched(executor, _checks(sim, ctl, rec_topics, lockstep), cfg.match_timeout_s)
+        sim.stop_future.add_done_callback(
+            lambda f: monitor.done.done() or monitor.done.set_result("stalled"))
+        start = time.monotonic()
+        sim.start()
+        spin_until(executor, monitor.done)
+        wall = time.monotonic() - start
+        if sim.failure:
+            raise RigError(sim.failure)
+        if recorder is not None:
+            spin_until(executor, rclpy.task.Future(), DRAIN_S)
+        counts = {**sim.gate.counts(), "timeouts": sim.timeouts, "bad_states": ctl.bad_states}
+        return RigResult.from_monitor(cfg, monitor, wall, counts)
+    except ExternalShutdownException:
+        raise KeyboardInterrupt from None
+    finally:
+        _teardown(context, executor, nodes)
+
+
+def _checks(sim, ctl, rec_topics: set, lockstep: bool) -> list:
+    from drill_twin.ros import topics
+
+    def rec(topic):
+        return 1 if topic in rec_topics else 0
+
+    checks = [("/drill/joint_states", sim.state_pub, 2 + rec(topics.JOINT_STATES)),
+              ("/drill/motor_torque_cmd", ctl.command_pub, 2 + rec(topics.MOTOR_TORQUE_CMD))]
+    if lockstep:
+        checks.append(("/clock", sim.clock_pub, 1 + rec(topics.CLOCK)))
+    if rec(topics.DIAGNOSTICS):
+        checks.append(("/diagnostics", sim.diagnostics_pub, 1 + rec(topics.DIAGNOSTICS)))
+    return checks
+
+
+def _teardown(context, executor, nodes) -> None:
+    import rclpy
+
+    if executor is not None:
+        executor.shutdown()
+    for node in reversed(nodes):
+        close = getattr(node, "close", None)
+        if callable(close):
+            close()
+        node.destroy_node()
+    if context.ok():
+        rclpy.shutdown(context=context)

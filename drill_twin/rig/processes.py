@@ -1,0 +1,165 @@
+"""The rig as OS processes, as on a real rig: one process per node, plus the monitor here.
+
+Each node is started through its console-script module (``python -m
+drill_twin.ros.simulator_node --ros-args --params-file <case YAML> -p key:=value ...``). The
+simulator autostarts once its state and clock publishers see every reader (controller,
+monitor, recorder), and the controller holds its answers until its command publisher sees
+the simulator, the monitor and the recorder, so nothing is lost at the start. At the end the
+rig sends SIGINT to the controller and the simulator, then to the recorder (which finishes
+its file), and waits for each.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from drill_twin.rig.config import RigConfig, RigError, RigResult
+from drill_twin.ros.spin import spin_until
+
+STOP_TIMEOUT_S = 15.0
+
+
+def _ros_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def node_command(module: str, params: dict, case_file: Path, executor: str | None) -> list:
+    """argv that starts one node module with the case YAML and its own parameters."""
+    argv = [sys.executable, "-m", module]
+    if executor:
+        argv += ["--executor", executor]
+    argv += ["--ros-args", "--params-file", str(case_file)]
+    for key, value in params.items():
+        argv += ["-p", f"{key}:={_ros_value(value)}"]
+    return argv
+
+
+class _Child:
+    def __init__(self, name: str, argv: list, log_dir: Path):
+        self.name, self.log = name, log_dir / f"{name}.log"
+        self._log_file = open(self.log, "w")
+        self.proc = subprocess.Popen(argv, stdout=self._log_file, stderr=subprocess.STDOUT)
+
+    def stop(self, timeout_s: float = STOP_TIMEOUT_S) -> int:
+        """SIGINT, wait; SIGTERM then SIGKILL if it does not stop. Returns the exit code."""
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+            if self.proc.poll() is not None:
+                break
+            self.proc.send_signal(sig)
+            try:
+                self.proc.wait(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                continue
+        self._log_file.close()
+        return self.proc.wait()
+
+    def tail(self, lines: int = 8) -> str:
+        self._log_file.flush()
+        text = self.log.read_text(errors="replace").strip().splitlines()
+        return "\n".join(f"  [{self.name}] {line}" for line in text[-lines:])
+
+
+def run_processes(cfg: RigConfig, progress=None) -> RigResult:
+    """Run ``cfg`` with each node as its own OS process; the monitor spins here."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.task import Future
+
+    from drill_twin.case import case_path
+    from drill_twin.ros.monitor_node import MonitorNode
+    from drill_twin.ros.spin import DEFAULT_EXECUTOR, make_executor
+
+    case_file = case_path(cfg.case).resolve()
+    log_dir = Path(tempfile.mkdtemp(prefix="drill_twin_rig_"))
+    lockstep, rec = cfg.clock == "lockstep", 1 if cfg.record else 0
+    children: list[_Child] = []
+    context = rclpy.Context()
+    rclpy.init(args=[], context=context)
+    monitor = executor = None
+    ok = False
+    try:
+        if cfg.record:
+            argv = [sys.executable, "-m", "drill_twin.ros.recorder_node", "--output",
+                    str(Path(cfg.record).resolve())] + (["--overwrite"] if cfg.overwrite else [])
+            children.append(_Child("recorder", argv, log_dir))
+        monitor = MonitorNode(cfg.expected_states, wait_for_commands=lockstep,
+                              progress=progress, context=context)
+        executor = make_executor(cfg.executor or DEFAULT_EXECUTOR, context)
+        executor.add_node(monitor)
+        sim_params = cfg.simulator_parameters(wait_for_subscribers=2 + rec,
+                                              wait_for_clock_subscribers=(1 + rec) if lockstep
+                                              else 0)
+        sim_params["case"] = str(case_file)
+        ctl_params = cfg.controller_parameters(min_command_subscribers=2 + rec)
+        ctl_params["case"] = str(case_file)
+        children.append(_Child("controller", node_command(
+            "drill_twin.ros.controller_node", ctl_params, case_file, cfg.executor), log_dir))
+        children.append(_Child("simulator", node_command(
+            "drill_twin.ros.simulator_node", sim_params, case_file, cfg.executor), log_dir))
+        _spin_until_done(executor, monitor, children, cfg, Future)
+        ok = True
+        return RigResult.from_monitor(cfg, monitor, monitor.span_s, _counts(monitor))
+    except ExternalShutdownException:
+        raise KeyboardInterrupt from None
+    finally:
+        codes = _stop_all(children, executor)
+        if executor is not None:
+            executor.shutdown()
+        if monitor is not None:
+            monitor.destroy_node()
+        if context.ok():
+            rclpy.shutdown(context=context)
+        bad = {c.name: code for c, code in zip(children, codes) if code not in (0, -2, 130)}
+        if ok and bad:
+            raise RigError(f"node process(es) exited badly: {bad}; logs in {log_dir}")
+        if ok and not bad:
+            for c in children:
+                c.log.unlink(missing_ok=True)
+            os.rmdir(log_dir)
+
+
+def _spin_until_done(executor, monitor, children, cfg, Future) -> None:
+    """Spin the monitor until it saw the whole run; RigError if a child dies or all stalls."""
+    stall_s = cfg.command_timeout_s + cfg.match_timeout_s
+    last_n, last_change = -1, time.monotonic()
+    while not monitor.done.done():
+        spin_until(executor, monitor.done, 0.25)
+        for child in children:
+            code = child.proc.poll()
+            if code is not None:
+                raise RigError(f"the {child.name} process exited with code {code} before the "
+                               f"run finished:\n{child.tail()}")
+        n = len(monitor.stamps_ns)
+        if n != last_n:
+            last_n, last_change = n, time.monotonic()
+        elif time.monotonic() - last_change > stall_s:
+            raise RigError(f"no new state for {stall_s:g} s after {n} states; logs:\n"
+                           + "\n".join(c.tail() for c in children))
+    if cfg.record:   # the recorder is a separate reader: give it the tail of the run
+        spin_until(executor, Future(), 0.3)
+
+
+def _stop_all(children, executor) -> list:
+    """Stop the controller and simulator, then the recorder (last, so it sees everything)."""
+    order = [c for c in children if c.name != "recorder"] + \
+        [c for c in children if c.name == "recorder"]
+    codes = {c.name: c.stop() for c in order}
+    return [codes[c.name] for c in children]
+
+
+def _counts(monitor) -> dict:
+    for name, values in monitor.diagnostics.items():
+        if name.endswith("commands"):
+            return {k: values[k] for k in ("received", "rejected", "clamped", "timeouts")
+                    if k in values}
+    return {}

@@ -1,0 +1,151 @@
+"""``drill_controller``: one control law from :mod:`drill_twin.control` as a ROS 2 node.
+
+Subscribes ``/drill/joint_states``, answers every state with one ``/drill/motor_torque_cmd``.
+The law's ``update()`` is the same compiled kernel ``simulate()`` runs; the update interval is
+the stamp difference of consecutive states (``control_period_s`` for the first one), so a
+lockstep run repeats the offline closed loop. Run it with ``use_sim_time:=true`` in lockstep.
+
+Parameters: ``controller`` (open_loop | pi | soft_torque | ztorque), ``speed_setpoint_rpm``
+(live), the law's gains (live; defaults derived from the case, see
+:mod:`drill_twin.control.tuning`), ``control_period_s``, ``min_command_subscribers``, and the
+case keys (read from the same case YAML as the simulator).
+"""
+
+from __future__ import annotations
+
+import sys
+
+from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import PublisherEventCallbacks
+from rclpy.node import Node
+from rcl_interfaces.msg import SetParametersResult
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+
+from drill_twin.control import LAWS, make_controller
+from drill_twin.control.laws import GAIN_UNITS
+from drill_twin.ros import messages as m
+from drill_twin.ros import qos, topics
+from drill_twin.ros.params import (changed_case, declare_case_parameters, float_descriptor,
+                                   int_descriptor, str_descriptor)
+
+SETPOINT = "speed_setpoint_rpm"
+
+
+class ControllerNode(Node):
+    """The controller node; ``law`` is the :class:`~drill_twin.control.ControlLaw` it runs."""
+
+    def __init__(self, **node_kwargs):
+        super().__init__(topics.CONTROLLER_NODE, **node_kwargs)
+        self.case = declare_case_parameters(self)
+        name = self.declare_parameter("controller", "pi", str_descriptor(
+            f"control law: {' | '.join(LAWS)}", read_only=True)).value
+        if name not in LAWS:
+            raise ValueError(f"parameter controller must be one of {', '.join(LAWS)}, "
+                             f"got {name!r}")
+        setpoint = self.declare_parameter(SETPOINT, 0.0, float_descriptor(
+            "table speed set-point [rpm]", -1000.0, 1000.0)).value
+        defaults = make_controller(name, self.case, setpoint_rpm=setpoint).gains()
+        gains = {}
+        for gain in LAWS[name].gain_names:
+            gains[gain] = self.declare_parameter(gain, defaults[gain], float_descriptor(
+                f"{name} gain [{GAIN_UNITS[gain]}] (default derived from the case)")).value
+        self.law = make_controller(name, self.case, setpoint_rpm=setpoint, **gains)
+        self.control_period_s = self.declare_parameter("control_period_s", 0.01, float_descriptor(
+            "update interval for the first state (later: stamp differences) [s]", 1e-6,
+            10.0)).value
+        self.min_command_subscribers = self.declare_parameter(
+            "min_command_subscribers", 1, int_descriptor(
+                "hold answers until /drill/motor_torque_cmd has this many subscribers", 0, 100,
+                read_only=True)).value
+        self.updates = self.bad_states = 0
+        self.last_command_nm: float | None = None
+        self._last_stamp_ns: int | None = None
+        self._pending: list[float] = []
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._cmd = Float64()
+        self.command_pub = self.create_publisher(
+            Float64, topics.MOTOR_TORQUE_CMD, qos.command_qos(),
+            event_callbacks=PublisherEventCallbacks(matched=self._on_matched))
+        self.create_subscription(JointState, topics.JOINT_STATES, self._on_state,
+                                 qos.state_qos())
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        self.get_logger().info(f"{name} at {setpoint:g} rpm: " + ", ".join(
+            f"{k} = {v:.6g}" for k, v in self.law.gains().items()))
+
+    # --- the loop ---
+    def _on_state(self, msg: JointState) -> None:
+        try:
+            stamp_ns, w_rt, _w_b, surface = m.read_joint_state(msg)
+        except m.BadJointState as exc:
+            self._bad_state(str(exc))
+            return
+        if self._last_stamp_ns is None:
+            dt_s = self.control_period_s
+        elif stamp_ns > self._last_stamp_ns:
+            dt_s = (stamp_ns - self._last_stamp_ns) / 1e9
+        else:
+            self._bad_state(f"stamp {stamp_ns} ns does not advance past {self._last_stamp_ns}")
+            return
+        self._last_stamp_ns = stamp_ns
+        self.updates += 1
+        self._send(self.law.update(w_rt, surface, dt_s))
+
+    def _send(self, motor_torque_nm: float) -> None:
+        self.last_command_nm = motor_torque_nm
+        if self._pending or self.command_pub.get_subscription_count() < self.min_command_subscribers:
+            self._pending.append(motor_torque_nm)     # sent in order once matched
+            return
+        self._cmd.data = motor_torque_nm
+        self.command_pub.publish(self._cmd)
+
+    def _on_matched(self, _info) -> None:
+        if self._pending and self.command_pub.get_subscription_count() >= self.min_command_subscribers:
+            pending, self._pending = self._pending, []
+            for value in pending:
+                self._cmd.data = value
+                self.command_pub.publish(self._cmd)
+
+    def _bad_state(self, reason: str) -> None:
+        self.bad_states += 1
+        self.get_logger().warning(f"ignored a joint state ({self.bad_states} so far): {reason}",
+                                  throttle_duration_sec=1.0,
+                                  throttle_time_source_type=self._steady)
+
+    # --- live parameters ---
+    def _validate_parameters(self, params) -> SetParametersResult:
+        new, reason = changed_case(self.case, params)
+        gains = {p.name: p.value for p in params if p.name in self.law.gain_names}
+        if not reason and gains:
+            try:
+                make_controller(self.law.name, self.case, **{**self.law.gains(), **gains})
+            except (ValueError, TypeError) as exc:
+                reason = str(exc)
+        if reason:
+            self.get_logger().warning(f"parameter change rejected: {reason}")
+        return SetParametersResult(successful=not reason, reason=reason)
+
+    def _apply_parameters(self, params) -> None:
+        new, _ = changed_case(self.case, params)
+        if new is not None:
+            self.case = self.law.case = new
+        gains = {p.name: p.value for p in params if p.name in self.law.gain_names}
+        if gains:
+            self.law.set_gains(**gains)
+        for p in params:
+            if p.name == SETPOINT:
+                self.law.setpoint_rad_s = p.value * 2.0 * 3.141592653589793 / 60.0
+        if gains or any(p.name == SETPOINT for p in params):
+            self.get_logger().info(f"now {self.law.describe()}")
+
+
+def main(args=None) -> int:
+    """Console script: init, spin until Ctrl-C."""
+    from drill_twin.ros.spin import run_node
+
+    return run_node(ControllerNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

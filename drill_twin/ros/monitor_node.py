@@ -1,0 +1,82 @@
+"""``drill_rig_monitor``: what the rig saw, for its summary (states, commands, diagnostics).
+
+Used by :mod:`drill_twin.rig` in both modes (one process, or nodes as OS processes). It keeps
+every ``/drill/joint_states`` and ``/drill/motor_torque_cmd`` sample in growable arrays and
+completes ``done`` once ``expected_states`` states (and, in lockstep, as many commands) came in.
+"""
+
+from __future__ import annotations
+
+import time
+from array import array
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.node import Node
+from rclpy.task import Future
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+
+from drill_twin.ros import messages as m
+from drill_twin.ros import qos, topics
+
+
+class MonitorNode(Node):
+    """Collects the rig's topics; ``progress(fraction)`` is called every 1 % of the run."""
+
+    def __init__(self, expected_states: int, wait_for_commands: bool = True, progress=None,
+                 **node_kwargs):
+        super().__init__("drill_rig_monitor", **node_kwargs)
+        self.expected_states, self.wait_for_commands = expected_states, wait_for_commands
+        self.progress = progress
+        self.stamps_ns = array("q")
+        self.values = array("d")          # 6 per state: positions, velocities, efforts
+        self.commands_nm = array("d")
+        self.diagnostics: dict = {}
+        self.bad_states = 0
+        self.first_state_s = self.last_state_s = None   # time.monotonic() of receipt
+        self.done = Future()
+        self._every = max(1, expected_states // 100)
+        self.state_sub = self.create_subscription(JointState, topics.JOINT_STATES,
+                                                  self._on_state, qos.state_qos())
+        self.command_sub = self.create_subscription(Float64, topics.MOTOR_TORQUE_CMD,
+                                                    self._on_command, qos.command_qos())
+        self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics,
+                                 qos.diagnostics_qos())
+
+    def _on_state(self, msg: JointState) -> None:
+        if len(msg.position) != 2 or len(msg.velocity) != 2 or len(msg.effort) != 2:
+            self.bad_states += 1
+            return
+        self.last_state_s = time.monotonic()
+        if self.first_state_s is None:
+            self.first_state_s = self.last_state_s
+        self.stamps_ns.append(m.stamp_ns(msg.header.stamp))
+        self.values.extend(msg.position)
+        self.values.extend(msg.velocity)
+        self.values.extend(msg.effort)
+        n = len(self.stamps_ns)
+        if self.progress is not None and n % self._every == 0:
+            self.progress(min(1.0, n / self.expected_states))
+        self._check_done()
+
+    def _on_command(self, msg: Float64) -> None:
+        self.commands_nm.append(msg.data)
+        self._check_done()
+
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            self.diagnostics[status.name] = {kv.key: kv.value for kv in status.values}
+
+    @property
+    def span_s(self) -> float:
+        """Wall time from the first to the last state received [s]."""
+        return 0.0 if self.first_state_s is None else self.last_state_s - self.first_state_s
+
+    def _check_done(self) -> None:
+        if self.done.done() or len(self.stamps_ns) < self.expected_states:
+            return
+        if self.wait_for_commands and len(self.commands_nm) < self.expected_states:
+            return
+        if self.progress is not None:
+            self.progress(1.0)
+        self.done.set_result("finished")

@@ -1,0 +1,89 @@
+"""Executors and the one ``main()`` body every node's console script shares.
+
+``make_executor(kind, context)``: ``"events"`` is :class:`rclpy.experimental.EventsExecutor`,
+``"single"`` the :class:`rclpy.executors.SingleThreadedExecutor`. The default is chosen on the
+numbers of ``benchmarks/bench_rig.py`` (see the README).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+EXECUTORS = ("events", "single")
+DEFAULT_EXECUTOR = "events"
+SLICE_S = 0.2
+
+
+def make_executor(kind: str = DEFAULT_EXECUTOR, context=None):
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+
+        return EventsExecutor(context=context)
+    if kind == "single":
+        from rclpy.executors import SingleThreadedExecutor
+
+        return SingleThreadedExecutor(context=context)
+    raise ValueError(f"executor must be one of {', '.join(EXECUTORS)}, got {kind!r}")
+
+
+def spin_until(executor, future, timeout_s: float | None = None) -> bool:
+    """Spin until ``future`` is done (True) or ``timeout_s`` passed (False).
+
+    Spins in short slices: the experimental EventsExecutor does not return from an unbounded
+    spin on SIGINT (it busy-waits on the shut-down context), so Ctrl-C needs these returns
+    to Python to raise KeyboardInterrupt.
+    """
+    import time
+
+    deadline = None if timeout_s is None else time.monotonic() + timeout_s
+    while not future.done():
+        left = SLICE_S if deadline is None else min(SLICE_S, deadline - time.monotonic())
+        if left <= 0:
+            return False
+        executor.spin_until_future_complete(future, timeout_sec=left)
+    return True
+
+
+def run_node(node_class, args=None, **node_kwargs) -> int:
+    """Init rclpy, build the node, spin until Ctrl-C/SIGTERM (0) or its ``stop_future`` (1).
+
+    A bad parameter or case file is reported on one line and exits 2.
+    """
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.task import Future
+    from rclpy.utilities import remove_ros_args
+
+    from drill_twin.case import CaseError
+    from drill_twin.physics import DtError
+
+    argv = sys.argv if args is None else args
+    parser = argparse.ArgumentParser(prog=node_class.__name__, description=node_class.__doc__)
+    parser.add_argument("--executor", choices=EXECUTORS, default=DEFAULT_EXECUTOR,
+                        help="rclpy executor")
+    opts = parser.parse_args(remove_ros_args(args=argv)[1:])
+    rclpy.init(args=argv)
+    node = executor = None
+    code = 0
+    try:
+        try:
+            node = node_class(**node_kwargs)
+        except (CaseError, DtError, ValueError) as exc:
+            print(f"{node_class.__name__}: error: {exc}", file=sys.stderr)
+            return 2
+        executor = make_executor(opts.executor)
+        executor.add_node(node)
+        stop = getattr(node, "stop_future", None) or Future()
+        spin_until(executor, stop)
+        code = 1 if stop.done() else 0
+    except (KeyboardInterrupt, ExternalShutdownException):
+        code = 0
+    finally:
+        if executor is not None:
+            executor.shutdown()
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return code
