@@ -14,8 +14,14 @@
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+
+  <exec_depend>python3-matplotlib</exec_depend>
+
+  <!-- mcap, mcap-ros2-support, numba and dask have no rosdep keys on Jazzy: they come from
+       pip (requirements.txt pins every dependency for the venv install). -->
 
   <test_depend>python3-pytest</test_depend>
 

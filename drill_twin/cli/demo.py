@@ -1,32 +1,52 @@
-"""``drill-twin demo``: the main job on the default case (what ``make demo`` runs)."""
+"""``drill-twin demo``: the main job on the default case (what ``make demo`` runs).
+
+The case-2 rig (simulator and stiff PI controller, lockstep clock) runs for 60 s of simulated
+time at a 50 rpm set-point, where the 2000 m string stick-slips; the recorder writes
+``run.mcap`` and the run report goes to ``report/`` beside it.
+"""
 
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
-from drill_twin.cli.common import output_dir
+from drill_twin.cli.common import Progress, output_dir
 
-DEMO_CASE, DEMO_MODEL, DEMO_TORQUE_NM, DEMO_DURATION_S = "case2", "distributed", 9250.0, 60.0
+DEMO = dict(case="case2", model="distributed", controller="pi", setpoint_rpm=50.0,
+            duration_s=60.0, clock="lockstep")
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
-        "demo", help="run case 2 (2000 m) with the distributed-lumped model and plot it",
-        description="Run case 2 offline with the distributed-lumped model at a table torque "
-                    "that gives stick-slip, print its summary in rpm, and write run.csv and "
-                    "run.png into the output folder.",
+        "demo", help="run the case-2 rig for 60 s, record run.mcap and write its report",
+        description="Run the ROS 2 rig on case 2 (2000 m, distributed-lumped model) with the "
+                    "driller's stiff PI speed controller at 50 rpm for 60 s of simulated time "
+                    "on the lockstep clock, record its topics to <out>/run.mcap, print the "
+                    "stick-slip summary in rpm, and write the run report (figures and "
+                    "report.md) into <out>/report/. Existing demo outputs are replaced.",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     p.add_argument("--out", default="out/demo", help="output folder")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    from drill_twin.cli import simulate as sim_cmd
+    from drill_twin.report.run_report import write_report
+    from drill_twin.rig import RigConfig, RigError, run_rig
 
     out = output_dir(args.out)
-    ns = argparse.Namespace(case=DEMO_CASE, model=DEMO_MODEL, duration=DEMO_DURATION_S,
-                            dt=1e-3, output_dt=None, transient=None, quiet=False,
-                            table_torque=DEMO_TORQUE_NM, out=str(Path(out, "run.csv")),
-                            plot=str(Path(out, "run.png")), mcap=None, overwrite=True)
-    return sim_cmd.run(ns)
+    mcap = out / "run.mcap"
+    cfg = RigConfig(**DEMO, record=str(mcap), overwrite=True)
+    cfg.check()
+    try:
+        res = run_rig(cfg, progress=Progress("rig", enabled=not args.quiet))
+    except RigError as exc:
+        print(f"drill-twin demo: the rig failed: {exc}", file=sys.stderr)
+        return 1
+    print("\n".join(res.lines()))
+    print(f"wrote {mcap}")
+    report_dir = output_dir(Path(out, "report"))
+    md = write_report(mcap, report_dir, progress=Progress("report", enabled=not args.quiet))
+    print(f"wrote {md} and its figures in {report_dir}")
+    return 0

@@ -23,13 +23,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name in SUBCOMMANDS:
-        try:
-            module = importlib.import_module(f"drill_twin.cli.{name}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"drill_twin.cli.{name}":
-                raise
-            continue
-        module.add_parser(sub)
+        importlib.import_module(f"drill_twin.cli.{name}").add_parser(sub)
     return parser
 
 

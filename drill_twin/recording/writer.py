@@ -144,7 +144,8 @@ class RecordingWriter:
         """Close the open chunk if its first message is ``chunk_interval_s`` old (a timer
         calls this so that a quiet topic still reaches the disk)."""
         now = self._clock() if now_s is None else now_s
-        if self._chunk_opened_at is not None and now - self._chunk_opened_at >= self.chunk_interval_s:
+        opened = self._chunk_opened_at
+        if opened is not None and now - opened >= self.chunk_interval_s:
             self.flush()
 
     def flush(self) -> None:

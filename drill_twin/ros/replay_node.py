@@ -1,4 +1,4 @@
-"""``drill_replay``: republish a recorded MCAP file with its original timing, like ``ros2 bag play``.
+"""``drill_replay``: republish an MCAP recording with its original timing, like ``ros2 bag play``.
 
 Messages go out as the raw CDR bytes of the file (``publish(bytes)``), in log-time order, each
 when ``(log_time - first log_time) / rate`` of steady wall time has passed since the start.

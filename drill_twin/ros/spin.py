@@ -19,12 +19,26 @@ def make_executor(kind: str = DEFAULT_EXECUTOR, context=None):
     if kind == "events":
         from rclpy.experimental import EventsExecutor
 
-        return EventsExecutor(context=context)
+        return _with_real_stderr(EventsExecutor, context)
     if kind == "single":
         from rclpy.executors import SingleThreadedExecutor
 
         return SingleThreadedExecutor(context=context)
     raise ValueError(f"executor must be one of {', '.join(EXECUTORS)}, got {kind!r}")
+
+
+def _with_real_stderr(factory, context):
+    """EventsExecutor enables ``faulthandler`` on ``sys.stderr``, which has no file
+    descriptor in a notebook or under pytest's capture; give it the process's real stderr."""
+    try:
+        sys.stderr.fileno()
+    except (AttributeError, OSError, ValueError):
+        saved, sys.stderr = sys.stderr, sys.__stderr__
+        try:
+            return factory(context=context)
+        finally:
+            sys.stderr = saved
+    return factory(context=context)
 
 
 def spin_until(executor, future, timeout_s: float | None = None) -> bool:
