@@ -17,7 +17,6 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-
   <exec_depend>python3-matplotlib</exec_depend>
 
   <!-- mcap, mcap-ros2-support, numba and dask have no rosdep keys on Jazzy: they come from
