@@ -67,10 +67,12 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
     from drill_twin.ros.controller_node import ControllerNode
     from drill_twin.ros.monitor_node import MonitorNode
     from drill_twin.ros.simulator_node import SimulatorNode
-    from drill_twin.ros.spin import DEFAULT_EXECUTOR, make_executor, spin_until
+    from rclpy.signals import SignalHandlerOptions
+
+    from drill_twin.ros.spin import DEFAULT_EXECUTOR, StopSignals, make_executor, spin_until
 
     context = rclpy.Context()
-    rclpy.init(args=[], context=context)
+    rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
     nodes, executor = [], None
     lockstep = cfg.clock == "lockstep"
     try:
@@ -97,8 +99,10 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
         sim.stop_future.add_done_callback(
             lambda f: monitor.done.done() or monitor.done.set_result("stalled"))
         start = time.monotonic()
-        sim.start()
-        spin_until(executor, monitor.done)
+        with StopSignals() as signals:
+            sim.start()
+            spin_until(executor, monitor.done, stop=signals)
+        signals.raise_if_stopped()
         wall = time.monotonic() - start
         if sim.failure:
             raise RigError(sim.failure)

@@ -8,7 +8,9 @@ numbers of ``benchmarks/bench_rig.py`` (see the README).
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 
 EXECUTORS = ("events", "single")
 DEFAULT_EXECUTOR = "events"
@@ -41,17 +43,52 @@ def _with_real_stderr(factory, context):
     return factory(context=context)
 
 
-def spin_until(executor, future, timeout_s: float | None = None) -> bool:
-    """Spin until ``future`` is done (True) or ``timeout_s`` passed (False).
+class StopSignals:
+    """``with StopSignals() as stop:`` turns SIGINT and SIGTERM into ``stop.signum``, which
+    :func:`spin_until` polls, instead of a KeyboardInterrupt raised inside whatever callback
+    happens to run (the executor would log it as FATAL and the callback would stop half-way).
+    Outside the main thread it installs nothing and never fires."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self):
+        self.signum: int | None = None
+        self._saved: dict = {}
+
+    def __enter__(self) -> "StopSignals":
+        if threading.current_thread() is threading.main_thread():
+            for sig in self.SIGNALS:
+                self._saved[sig] = signal.signal(sig, self._on_signal)
+        return self
+
+    def _on_signal(self, signum, _frame) -> None:
+        self.signum = signum
+
+    def __exit__(self, *_exc) -> None:
+        for sig, handler in self._saved.items():
+            signal.signal(sig, handler)
+        self._saved.clear()
+
+    def raise_if_stopped(self) -> None:
+        if self.signum is not None:
+            raise KeyboardInterrupt(signal.Signals(self.signum).name)
+
+
+def spin_until(executor, future, timeout_s: float | None = None,
+               stop: StopSignals | None = None) -> bool:
+    """Spin until ``future`` is done (True), ``timeout_s`` passed or ``stop`` caught a signal
+    (False).
 
     Spins in short slices: the experimental EventsExecutor does not return from an unbounded
-    spin on SIGINT (it busy-waits on the shut-down context), so Ctrl-C needs these returns
-    to Python to raise KeyboardInterrupt.
+    spin on SIGINT (it busy-waits on the shut-down context), and a caught signal is noticed
+    between slices.
     """
     import time
 
     deadline = None if timeout_s is None else time.monotonic() + timeout_s
     while not future.done():
+        if stop is not None and stop.signum is not None:
+            return False
         left = SLICE_S if deadline is None else min(SLICE_S, deadline - time.monotonic())
         if left <= 0:
             return False
@@ -66,6 +103,7 @@ def run_node(node_class, args=None, **node_kwargs) -> int:
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
     from rclpy.task import Future
     from rclpy.utilities import remove_ros_args
 
@@ -77,7 +115,7 @@ def run_node(node_class, args=None, **node_kwargs) -> int:
     parser.add_argument("--executor", choices=EXECUTORS, default=DEFAULT_EXECUTOR,
                         help="rclpy executor")
     opts = parser.parse_args(remove_ros_args(args=argv)[1:])
-    rclpy.init(args=argv)
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node = executor = None
     code = 0
     try:
@@ -89,7 +127,8 @@ def run_node(node_class, args=None, **node_kwargs) -> int:
         executor = make_executor(opts.executor)
         executor.add_node(node)
         stop = getattr(node, "stop_future", None) or Future()
-        spin_until(executor, stop)
+        with StopSignals() as signals:
+            spin_until(executor, stop, stop=signals)
         code = 1 if stop.done() else 0
     except (KeyboardInterrupt, ExternalShutdownException):
         code = 0
