@@ -41,10 +41,13 @@ def _recorder_topics(recorder) -> set:
     return set(names) if names else {t for t, _ in topics.RIG_TOPICS}
 
 
-def _wait_matched(executor, checks, timeout_s: float) -> None:
-    """Spin until every (what, publisher, count) check holds; RigError naming the laggards."""
+def _wait_matched(executor, checks, timeout_s: float, signals=None) -> None:
+    """Spin until every (what, publisher, count) check holds; RigError naming the laggards,
+    KeyboardInterrupt if ``signals`` caught one."""
     deadline = time.monotonic() + timeout_s
     while True:
+        if signals is not None:
+            signals.raise_if_stopped()
         missing = [f"{what} ({pub.get_subscription_count()}/{n} subscribers)"
                    for what, pub, n in checks if pub.get_subscription_count() < n]
         if not missing:
@@ -75,6 +78,7 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
     rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
     nodes, executor = [], None
     lockstep = cfg.clock == "lockstep"
+    signals = StopSignals().__enter__()       # Ctrl-C / SIGTERM: finish cleanly, then raise
     try:
         recorder = make_recorder(context, cfg) if cfg.record else None
         if recorder is not None:
@@ -95,13 +99,13 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
             executor.add_node(node)
         if node_hook is not None:
             node_hook(sim, ctl, monitor, executor)
-        _wait_matched(executor, _checks(sim, ctl, rec_topics, lockstep), cfg.match_timeout_s)
+        _wait_matched(executor, _checks(sim, ctl, rec_topics, lockstep), cfg.match_timeout_s,
+                      signals)
         sim.stop_future.add_done_callback(
             lambda f: monitor.done.done() or monitor.done.set_result("stalled"))
         start = time.monotonic()
-        with StopSignals() as signals:
-            sim.start()
-            spin_until(executor, monitor.done, stop=signals)
+        sim.start()
+        spin_until(executor, monitor.done, stop=signals)
         signals.raise_if_stopped()
         wall = time.monotonic() - start
         if sim.failure:
@@ -113,7 +117,10 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
     except ExternalShutdownException:
         raise KeyboardInterrupt from None
     finally:
-        _teardown(context, executor, nodes)
+        try:
+            _teardown(context, executor, nodes)
+        finally:
+            signals.__exit__()       # after the teardown: a second Ctrl-C cannot cut it short
 
 
 def _checks(sim, ctl, rec_topics: set, lockstep: bool) -> list:

@@ -73,20 +73,22 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
     """Run ``cfg`` with each node as its own OS process; the monitor spins here."""
     import rclpy
     from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
     from rclpy.task import Future
 
     from drill_twin.case import case_path
     from drill_twin.ros.monitor_node import MonitorNode
-    from drill_twin.ros.spin import DEFAULT_EXECUTOR, make_executor
+    from drill_twin.ros.spin import DEFAULT_EXECUTOR, StopSignals, make_executor
 
     case_file = case_path(cfg.case).resolve()
     log_dir = Path(tempfile.mkdtemp(prefix="drill_twin_rig_"))
     lockstep, rec = cfg.clock == "lockstep", 1 if cfg.record else 0
     children: list[_Child] = []
     context = rclpy.Context()
-    rclpy.init(args=[], context=context)
+    rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
     monitor = executor = None
     ok = False
+    signals = StopSignals().__enter__()       # Ctrl-C / SIGTERM: stop the children, exit 130
     try:
         if cfg.record:
             argv = [sys.executable, "-m", "drill_twin.ros.recorder_node", "--output",
@@ -106,13 +108,14 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
             "drill_twin.ros.controller_node", ctl_params, case_file, cfg.executor), log_dir))
         children.append(_Child("simulator", node_command(
             "drill_twin.ros.simulator_node", sim_params, case_file, cfg.executor), log_dir))
-        _spin_until_done(executor, monitor, children, cfg, Future)
+        _spin_until_done(executor, monitor, children, cfg, Future, signals)
         ok = True
         return RigResult.from_monitor(cfg, monitor, monitor.span_s, _counts(monitor))
     except ExternalShutdownException:
         raise KeyboardInterrupt from None
     finally:
         codes = _stop_all(children, executor)
+        signals.__exit__()           # after the children stopped: a second Ctrl-C cannot cut it
         if executor is not None:
             executor.shutdown()
         if monitor is not None:
@@ -128,12 +131,15 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
             os.rmdir(log_dir)
 
 
-def _spin_until_done(executor, monitor, children, cfg, Future) -> None:
-    """Spin the monitor until it saw the whole run; RigError if a child dies or all stalls."""
+def _spin_until_done(executor, monitor, children, cfg, Future, signals) -> None:
+    """Spin the monitor until it saw the whole run; RigError if a child dies or all stalls,
+    KeyboardInterrupt on a caught signal (checked first: a terminal's Ctrl-C also reaches
+    the children, which then exit)."""
     stall_s = cfg.command_timeout_s + cfg.match_timeout_s
     last_n, last_change = -1, time.monotonic()
     while not monitor.done.done():
-        spin_until(executor, monitor.done, 0.25)
+        spin_until(executor, monitor.done, 0.25, stop=signals)
+        signals.raise_if_stopped()
         for child in children:
             code = child.proc.poll()
             if code is not None:
