@@ -29,18 +29,12 @@ def output_path(path: str | os.PathLike | None, overwrite: bool = True) -> Path 
     """Check, before any work, that ``path`` can be written; create its folder."""
     if path is None:
         return None
-    p = Path(path)
-    if p.exists() and p.is_dir():
-        raise BadInput(f"output path {p} is a directory")
-    if p.exists() and not overwrite:
-        raise BadInput(f"output file {p} exists; pass --overwrite to replace it")
+    from drill_twin.recording.output import OutputPathError, check_output_path
+
     try:
-        p.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise BadInput(f"cannot create the folder for {p}: {exc.strerror}") from None
-    if not os.access(p.parent, os.W_OK) or (p.exists() and not os.access(p, os.W_OK)):
-        raise BadInput(f"output path {p} is not writable")
-    return p
+        return check_output_path(path, overwrite)
+    except OutputPathError as exc:
+        raise BadInput(str(exc)) from None
 
 
 def output_dir(path: str | os.PathLike) -> Path:
