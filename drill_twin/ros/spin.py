@@ -96,7 +96,8 @@ def spin_until(executor, future, timeout_s: float | None = None,
     return True
 
 
-def run_node(node_class, args=None, **node_kwargs) -> int:
+def run_node(node_class, args=None, prog: str | None = None, description: str | None = None,
+             **node_kwargs) -> int:
     """Init rclpy, build the node, spin until Ctrl-C/SIGTERM (0) or its ``stop_future`` (1).
 
     A bad parameter or case file is reported on one line and exits 2.
@@ -109,9 +110,14 @@ def run_node(node_class, args=None, **node_kwargs) -> int:
 
     from drill_twin.case import CaseError
     from drill_twin.physics import DtError
+    from drill_twin.ros.node_help import parameter_help
 
     argv = sys.argv if args is None else args
-    parser = argparse.ArgumentParser(prog=node_class.__name__, description=node_class.__doc__)
+    wants_help = any(a in ("-h", "--help") for a in remove_ros_args(args=argv)[1:])
+    parser = argparse.ArgumentParser(
+        prog=prog or node_class.__name__, description=description or node_class.__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=parameter_help(node_class) if wants_help else None)
     parser.add_argument("--executor", choices=EXECUTORS, default=DEFAULT_EXECUTOR,
                         help="rclpy executor")
     opts = parser.parse_args(remove_ros_args(args=argv)[1:])
