@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import math
 import os
 import sys
@@ -70,3 +71,15 @@ class Progress:
         elif int(fraction * 10) > self.last_decile:
             self.last_decile = int(fraction * 10)
             print(text, file=self.stream, flush=True)
+
+
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows ``(default: X)`` after an option's help unless the help already says what the
+    default is, or there is none to show (``None``, ``False`` of a flag)."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if "default" in text or action.default in (None, False, argparse.SUPPRESS) \
+                or action.default == []:
+            return text
+        return super()._get_help_string(action)

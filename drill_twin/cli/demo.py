@@ -11,7 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from drill_twin.cli.common import Progress, output_dir
+from drill_twin.cli.common import HelpFormatter, Progress, output_dir
 
 DEMO = dict(case="case2", model="distributed", controller="pi", setpoint_rpm=50.0,
             duration_s=60.0, clock="lockstep")
@@ -25,7 +25,7 @@ def add_parser(sub) -> None:
                     "on the lockstep clock, record its topics to <out>/run.mcap, print the "
                     "stick-slip summary in rpm, and write the run report (figures and "
                     "report.md) into <out>/report/. Existing demo outputs are replaced.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=HelpFormatter)
     p.add_argument("--out", default="out/demo", help="output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=run)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from drill_twin.cli.common import BadInput, Progress, bad_input_from
+from drill_twin.cli.common import BadInput, HelpFormatter, Progress, bad_input_from
 from drill_twin.cli.sweep import (SweepFailed, add_grid_options, check_outputs,
                                   reported_failures, run_settings, scheduler_from)
 
@@ -21,7 +21,7 @@ def add_parser(sub) -> None:
                     "stick-slip severity with the smooth/stick-slip boundary (the safe "
                     "operating window). Cells run in parallel over all cores, or on a Dask "
                     "cluster.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=HelpFormatter)
     p.add_argument("--case", default="case2", help="shipped case (case1, case2, case3) or a "
                    "path to a case YAML file")
     p.add_argument("--model", default="distributed", choices=("distributed", "lumped"),

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from drill_twin.cli.common import Progress, bad_input_from, output_dir
+from drill_twin.cli.common import HelpFormatter, Progress, bad_input_from, output_dir
 
 
 def add_parser(sub) -> None:
@@ -19,7 +19,7 @@ def add_parser(sub) -> None:
                     "write OUT/comparison.md (our numbers beside the paper's, its claims "
                     "judged, the torque-balance check of its quoted torques) and the figures "
                     "(speed histories, torque on bit).",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=HelpFormatter)
     p.add_argument("--out", default="docs/paper", help="output folder")
     p.add_argument("--cases", default=",".join(d.cases), help="comma-separated case names")
     p.add_argument("--torque-range", default=d.torque_range, metavar="START:STOP:STEP",

@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from drill_twin.cli.common import BadInput, Progress
+from drill_twin.cli.common import BadInput, HelpFormatter, Progress
 
 
 def add_parser(sub) -> None:
@@ -18,7 +18,7 @@ def add_parser(sub) -> None:
                     "messages, else the header stamps) so that nodes with use_sim_time:=true "
                     "follow the recorded simulation time. A cut-off recording (killed "
                     "recorder) replays up to its last whole chunk. Ctrl-C stops (exit 130).",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=HelpFormatter)
     p.add_argument("mcap", help="the recording (.mcap)")
     p.add_argument("--rate", type=float, default=1.0, help="playback speed factor [-] "
                    "(2.0 = twice as fast)")

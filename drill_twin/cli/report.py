@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from drill_twin.cli.common import BadInput, Progress, output_dir
+from drill_twin.cli.common import BadInput, HelpFormatter, Progress, output_dir
 
 
 def add_parser(sub) -> None:
@@ -19,7 +19,7 @@ def add_parser(sub) -> None:
                     "and report.md with the stick-slip severity, stick time fraction, number "
                     "and period of stick-slip cycles and peak bit speed over mean table "
                     "speed. The torque on bit is the bit joint's effort.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=HelpFormatter)
     p.add_argument("mcap", help="the recording (.mcap); a cut-off one is read up to its last "
                    "whole chunk")
     p.add_argument("--out", default="report", help="output folder")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from drill_twin.cli.common import BadInput, Progress, bad_input_from, output_path
+from drill_twin.cli.common import BadInput, HelpFormatter, Progress, bad_input_from, output_path
 
 LAW_NAMES = ("open_loop", "pi", "soft_torque", "ztorque")
 GAIN_OPTIONS = (("kp", "kp_nm_s_rad", "N m s/rad", "proportional gain, table side"),
@@ -23,7 +23,7 @@ def add_parser(sub) -> None:
                     "and print the stick-slip summary of the states the rig saw. Topics: "
                     "/drill/joint_states, /drill/motor_torque_cmd, /clock (lockstep). "
                     "Gains default to values derived from the case (see the README).",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=HelpFormatter)
     p.add_argument("--case", default="case2", help="shipped case (case1, case2, case3) or a "
                    "case YAML path (the nodes read it as their parameter file)")
     p.add_argument("--model", default="distributed", choices=("lumped", "distributed"),

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from drill_twin.cli.common import BadInput, Progress, bad_input_from, output_path
+from drill_twin.cli.common import BadInput, HelpFormatter, Progress, bad_input_from, output_path
 
 LONG_RUN_STEPS = 2_000_000   # show a progress bar beyond this many steps
 
@@ -16,7 +16,7 @@ def add_parser(sub) -> None:
         description="Run one case from rest with a constant rotary-table torque (the paper's "
                     "open-loop experiment), write the time series as CSV, print the steady-state "
                     "stick-slip summary in rpm, and optionally plot it.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=HelpFormatter)
     add_run_options(p)
     p.add_argument("--table-torque", type=float, required=True, metavar="N_M",
                    help="rotary-table torque T_rt = n * T_m [N m]")

@@ -6,7 +6,7 @@ import argparse
 import sys
 from contextlib import contextmanager
 
-from drill_twin.cli.common import BadInput, Progress, bad_input_from, output_path
+from drill_twin.cli.common import BadInput, HelpFormatter, Progress, bad_input_from, output_path
 
 MODEL_CHOICES = ("distributed", "lumped", "both")
 
@@ -23,7 +23,7 @@ def add_parser(sub) -> None:
                     "(the level just above the highest torque that stick-slips) and 'minimum "
                     "speed: ...' (the level just above the highest torque at which the string "
                     "stops). Levels run in parallel over all cores, or on a Dask cluster.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=HelpFormatter)
     p.add_argument("--case", default="case2", help="shipped case (case1, case2, case3) or a "
                    "path to a case YAML file")
     p.add_argument("--model", default="distributed", choices=MODEL_CHOICES,
