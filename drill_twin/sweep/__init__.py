@@ -14,8 +14,10 @@ from drill_twin.sweep.executor import TaskFailed, WorkerLost, default_workers, r
 from drill_twin.sweep.grid import RangeError, level_key, parse_range
 from drill_twin.sweep.table import TableError
 from drill_twin.sweep.torque_sweep import SWEEP_COLUMNS, SweepResult, run_sweep
+from drill_twin.sweep.stick_map import MAP_COLUMNS, MapResult, run_map
 
-__all__ = ["Boundary", "Cell", "CellResult", "Controller", "Level", "RangeError", "RunSettings",
+__all__ = ["Boundary", "Cell", "CellResult", "Controller", "Level", "MAP_COLUMNS", "MapResult",
+           "RangeError", "RunSettings", "run_map",
            "SWEEP_COLUMNS", "SweepResult", "TableError", "TaskFailed", "WorkerLost",
            "critical_speed", "default_workers", "level_key", "minimum_speed", "parse_range",
            "run_cell", "run_sweep", "run_tasks"]
