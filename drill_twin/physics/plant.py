@@ -36,6 +36,13 @@ def plant_step(model, x, hist, p, table_torque_nm, dt_s):
 
 
 @njit
+def plant_steps(model, x, hist, p, table_torque_nm, dt_s, n_steps):
+    """``n_steps`` of :func:`plant_step` with the table torque held, in one compiled call."""
+    for _ in range(n_steps):
+        plant_step(model, x, hist, p, table_torque_nm, dt_s)
+
+
+@njit
 def plant_outputs(model, x, hist, p):
     """(surface pipe torque, torque on bit T_ab) [N m]."""
     if model == LUMPED:
@@ -115,10 +122,16 @@ class Plant:
     # --- stepping ---
     def step(self, table_torque_nm: float, n_steps: int = 1) -> None:
         """Advance ``n_steps`` steps with the rotary-table torque held [N m]."""
-        for _ in range(n_steps):
-            plant_step(self.model_id, self.state, self.history, self.params,
-                       float(table_torque_nm), self.dt_s)
+        plant_steps(self.model_id, self.state, self.history, self.params,
+                    float(table_torque_nm), self.dt_s, int(n_steps))
         self.steps += n_steps
+
+    def load_kernels(self) -> None:
+        """Load (or compile) the compiled step and outputs now, on scratch copies of the
+        state: their first call costs ~0.3 s, which a live node should not pay mid-run."""
+        plant_steps(self.model_id, self.state.copy(), self.history.copy(), self.params, 0.0,
+                    self.dt_s, 1)
+        plant_outputs(self.model_id, self.state, self.history, self.params)
 
     # --- reads (SI) ---
     @property

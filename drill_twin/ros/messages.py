@@ -26,21 +26,66 @@ def clock_msg(t_ns: int) -> Clock:
     return Clock(clock=time_msg(t_ns))
 
 
+def set_stamp(stamp: Time, t_ns: int) -> None:
+    """Write ``t_ns`` into an existing Time in place (no new message objects per publish)."""
+    stamp.sec, stamp.nanosec = divmod(t_ns, NS_PER_S)
+
+
 def new_joint_state() -> JointState:
+    """The simulator's one JointState: names set, two entries per array, reused by
+    :func:`fill_joint_state` (publish serialises synchronously, so reuse is safe)."""
     msg = JointState()
     msg.name = list(JOINT_NAMES)
+    msg.position = msg.velocity = msg.effort = [0.0, 0.0]    # each becomes its own array
     return msg
 
 
 def fill_joint_state(msg: JointState, t_ns: int, table_angle_rad: float, bit_angle_rad: float,
                      table_speed_rad_s: float, bit_speed_rad_s: float, surface_torque_nm: float,
                      bit_torque_nm: float) -> JointState:
-    """Write one plant state into ``msg`` (reused between publishes)."""
-    msg.header.stamp = time_msg(t_ns)
-    msg.position = [table_angle_rad, bit_angle_rad]
-    msg.velocity = [table_speed_rad_s, bit_speed_rad_s]
-    msg.effort = [surface_torque_nm, bit_torque_nm]
+    """Write one plant state into ``msg`` from :func:`new_joint_state`, in place."""
+    set_stamp(msg.header.stamp, t_ns)
+    position, velocity, effort = msg.position, msg.velocity, msg.effort
+    position[0], position[1] = table_angle_rad, bit_angle_rad
+    velocity[0], velocity[1] = table_speed_rad_s, bit_speed_rad_s
+    effort[0], effort[1] = surface_torque_nm, bit_torque_nm
     return msg
+
+
+class JointStateBytes:
+    """Reads a serialised JointState in the simulator's own layout without building message
+    objects: little-endian CDR, empty ``frame_id``, the contract's joint names, two values per
+    array. ``read(data)`` gives ``(sec, nanosec, 6 values)``, or None for any other payload
+    (the caller then deserialises it the general way). Padding bytes are not compared:
+    they carry no meaning (see :mod:`drill_twin.recording.cdr`)."""
+
+    def __init__(self):
+        import struct
+
+        from drill_twin.recording.cdr import ARRAYS, joint_state_layout
+
+        lay = joint_state_layout(b"", [n.encode() for n in JOINT_NAMES], dict.fromkeys(ARRAYS, 2))
+        self.size = lay.size
+        runs, start = [], None
+        for i, at in enumerate(lay.structure.tolist()):    # contiguous meaningful bytes
+            start = at if start is None else start
+            if i + 1 == len(lay.structure) or lay.structure[i + 1] != at + 1:
+                runs.append((start, at + 1, lay.template[start:at + 1]))
+                start = None
+        self._runs = tuple(runs)
+        fmt, pos = "<4xiI", 12
+        for a in ARRAYS:
+            fmt += f"{lay.data[a] - pos}x2d"
+            pos = lay.data[a] + 16
+        self._values = struct.Struct(fmt)
+
+    def read(self, data: bytes):
+        if len(data) != self.size:
+            return None
+        for a, b, blob in self._runs:
+            if data[a:b] != blob:
+                return None
+        return self._values.unpack_from(data)
 
 
 class BadJointState(ValueError):

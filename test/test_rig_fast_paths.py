@@ -1,0 +1,115 @@
+"""The simulator's fast paths give what the plain paths gave: batched physics steps,
+kernels loaded ahead, and the JointState and Clock messages reused between publishes."""
+
+import numpy as np
+import pytest
+from rclpy.serialization import serialize_message
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from drill_twin.case import load_case
+from drill_twin.physics import Plant
+from drill_twin.ros import messages as m
+
+
+def _snapshot(plant):
+    return plant.state.copy(), plant.history.copy(), plant.steps
+
+
+@pytest.mark.parametrize("model", ("lumped", "distributed"))
+def test_batched_steps_equal_single_steps_bit_for_bit(model):
+    case = load_case("case2")
+    batched, single = Plant(case, model, 1e-3), Plant(case, model, 1e-3)
+    stuck = 0
+    for k in range(600):                       # 6 s of 100 Hz control: stick and breakaway
+        torque = 9250.0 + 900.0 * np.sin(0.05 * k)
+        batched.step(torque, 10)
+        for _ in range(10):
+            single.step(torque)
+        stuck += batched.bit_stuck
+        assert np.array_equal(batched.state, single.state), k
+        assert np.array_equal(batched.history, single.history), k
+        assert batched.torques_nm() == single.torques_nm()
+    assert batched.steps == single.steps == 6000
+    assert stuck > 0                           # the run did stick
+
+
+@pytest.mark.parametrize("model", ("lumped", "distributed"))
+def test_load_kernels_leaves_the_plant_as_it_was(model):
+    plant = Plant(load_case("case2"), model, 1e-3)
+    plant.step(9000.0, 25)
+    before = _snapshot(plant)
+    plant.load_kernels()
+    after = _snapshot(plant)
+    assert np.array_equal(before[0], after[0]) and np.array_equal(before[1], after[1])
+    assert before[2] == after[2]
+
+
+def _fresh_joint_state(t_ns, values) -> JointState:
+    msg = JointState(name=["rotary_table", "bit"], position=list(values[0:2]),
+                     velocity=list(values[2:4]), effort=list(values[4:6]))
+    msg.header.stamp = m.time_msg(t_ns)
+    return msg
+
+
+def test_reused_joint_state_serialises_like_a_fresh_one():
+    msg = m.new_joint_state()
+    rows = [(0, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)),
+            (1_999_999_999, (1.5, -2.25, 5.0, 0.0, 1.0e4, -3.5e3)),
+            (12_000_000_001, (float("nan"), 7.0, -1.0, 2.0, 3.0, 4.0))]
+    for t_ns, values in rows:
+        filled = m.fill_joint_state(msg, t_ns, *values)
+        assert filled is msg
+        assert serialize_message(msg) == serialize_message(_fresh_joint_state(t_ns, values))
+        assert m.stamp_ns(msg.header.stamp) == t_ns
+
+
+def test_reused_clock_serialises_like_a_fresh_one():
+    msg = Clock()
+    for t_ns in (0, 10_000_000, 3_600_000_000_123):
+        m.set_stamp(msg.clock, t_ns)
+        assert serialize_message(msg) == serialize_message(m.clock_msg(t_ns))
+
+
+def _serialised(t_ns, values, frame_id="", names=("rotary_table", "bit")) -> bytes:
+    msg = _fresh_joint_state(t_ns, values)
+    msg.header.frame_id, msg.name = frame_id, list(names)
+    return serialize_message(msg)
+
+
+def test_joint_state_bytes_reads_the_simulator_layout_and_nothing_else():
+    reader = m.JointStateBytes()
+    values = (0.25, -1.5, 5.2, 0.0, 1.2e4, -7.0e3)
+    row = reader.read(_serialised(3_000_000_007, values))
+    assert row == (3, 7, *values)
+    assert reader.read(_serialised(0, values, frame_id="base")) is None
+    assert reader.read(_serialised(0, values, names=("rotary_table", "bot"))) is None
+    assert reader.read(_serialised(0, values, names=("table", "bit"))) is None
+    three = JointState(name=["rotary_table", "bit", "x"], position=[1.0, 2.0, 3.0],
+                       velocity=[1.0, 2.0, 3.0], effort=[1.0, 2.0, 3.0])
+    assert reader.read(serialize_message(three)) is None
+    big_endian = bytearray(_serialised(0, values))
+    big_endian[1] = 0
+    assert reader.read(bytes(big_endian)) is None
+
+
+def test_monitor_stores_any_layout_and_counts_bad_states():
+    import rclpy
+
+    from drill_twin.ros.monitor_node import MonitorNode
+
+    ctx = rclpy.Context()
+    rclpy.init(args=[], context=ctx)
+    monitor = MonitorNode(expected_states=10, context=ctx)
+    try:
+        a, b = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0), (-1.0, -2.0, -3.0, -4.0, -5.0, -6.0)
+        monitor._on_state_bytes(_serialised(10_000_000, a))                      # fast path
+        monitor._on_state_bytes(_serialised(20_000_000, b, frame_id="world"))    # general path
+        short = JointState(name=["rotary_table"], position=[1.0], velocity=[1.0], effort=[1.0])
+        monitor._on_state_bytes(serialize_message(short))
+        assert list(monitor.stamps_ns) == [10_000_000, 20_000_000]
+        assert list(monitor.values) == [*a, *b]
+        assert monitor.bad_states == 1
+    finally:
+        monitor.destroy_node()
+        rclpy.shutdown(context=ctx)
