@@ -50,15 +50,17 @@ class SimulatorNode(Node):
         self.case = declare_case_parameters(self)
         self._declare()
         self.plant = Plant(self.case, self.model, self.dt_s)
+        self.plant.load_kernels()         # here, not in the first step (~0.3 s)
         self.gate = CommandGate(self.case.max_motor_torque_nm)
         self.tick = 0                     # index k of the last published state
         self.started = self.finished = self.stalled = False
         self.failure: str | None = None
         self.timeouts = 0
         self._timed_out, self._awaiting = False, False
-        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)   # = time.monotonic_ns()
         self._last_event_ns = 0           # steady time of the last state sent / command seen
-        self._msg = m.new_joint_state()
+        self._msg, self._clock_msg = m.new_joint_state(), ClockMsg()   # reused per publish
+        self._diagnostics_every = max(1, round(self.rate_hz))
         self.tick_wall_ns = None          # set by enable_timing() (benchmarks)
         self.state_pub = self.create_publisher(
             JointState, topics.JOINT_STATES, qos.state_qos(),
@@ -193,7 +195,7 @@ class SimulatorNode(Node):
                 f"({self.gate.rejected} rejected, {self.gate.clamped} clamped so far); "
                 f"{'kept the last valid one' if verdict == 'rejected' else 'limited to +-max'}",
                 throttle_duration_sec=1.0, throttle_time_source_type=self._steady)
-        self._last_event_ns = self._steady.now().nanoseconds
+        self._last_event_ns = time.monotonic_ns()      # = self._steady, without an rclpy Time
         if self._timed_out:
             self._timed_out = False
             self.get_logger().info("commands resumed")
@@ -226,13 +228,14 @@ class SimulatorNode(Node):
     def _publish_state(self) -> None:
         t_ns = self.plant.steps * self.dt_ns
         if self.clock_pub is not None:
-            self.clock_pub.publish(m.clock_msg(t_ns))
+            m.set_stamp(self._clock_msg.clock, t_ns)
+            self.clock_pub.publish(self._clock_msg)
         surface, bit = self.plant.torques_nm()
         p = self.plant
         self.state_pub.publish(m.fill_joint_state(
             self._msg, t_ns, p.table_angle_rad, p.bit_angle_rad, p.table_speed_rad_s,
             p.bit_speed_rad_s, surface, bit))
-        if self.tick % max(1, round(self.rate_hz)) == 0:
+        if self.tick % self._diagnostics_every == 0:
             self._publish_diagnostics(t_ns)
 
     def _publish_diagnostics(self, t_ns: int) -> None:
@@ -246,7 +249,7 @@ class SimulatorNode(Node):
 
     # --- timeouts ---
     def _check_command_timeout(self) -> None:
-        idle_s = (self._steady.now().nanoseconds - self._last_event_ns) * 1e-9
+        idle_s = (time.monotonic_ns() - self._last_event_ns) * 1e-9   # per tick: cheap read
         if self._timed_out or idle_s <= self.command_timeout_s:
             return
         self._timed_out = True
