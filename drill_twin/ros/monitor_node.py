@@ -12,6 +12,7 @@ from array import array
 
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
@@ -36,24 +37,35 @@ class MonitorNode(Node):
         self.first_state_s = self.last_state_s = None   # time.monotonic() of receipt
         self.done = Future()
         self._every = max(1, expected_states // 100)
+        self._fast = m.JointStateBytes()    # the simulator's layout, read without messages
         self.state_sub = self.create_subscription(JointState, topics.JOINT_STATES,
-                                                  self._on_state, qos.state_qos())
+                                                  self._on_state_bytes, qos.state_qos(),
+                                                  raw=True)
         self.command_sub = self.create_subscription(Float64, topics.MOTOR_TORQUE_CMD,
                                                     self._on_command, qos.command_qos())
         self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics,
                                  qos.diagnostics_qos())
 
+    def _on_state_bytes(self, data: bytes) -> None:
+        row = self._fast.read(data)
+        if row is None:                     # another layout: the general path
+            self._on_state(deserialize_message(data, JointState))
+            return
+        self._store(row[0] * m.NS_PER_S + row[1], row[2:])
+
     def _on_state(self, msg: JointState) -> None:
         if len(msg.position) != 2 or len(msg.velocity) != 2 or len(msg.effort) != 2:
             self.bad_states += 1
             return
+        self._store(m.stamp_ns(msg.header.stamp), (*msg.position, *msg.velocity, *msg.effort))
+
+    def _store(self, stamp_ns: int, values) -> None:
+        """One state: stamp [ns] and positions, velocities, efforts (6 values)."""
         self.last_state_s = time.monotonic()
         if self.first_state_s is None:
             self.first_state_s = self.last_state_s
-        self.stamps_ns.append(m.stamp_ns(msg.header.stamp))
-        self.values.extend(msg.position)
-        self.values.extend(msg.velocity)
-        self.values.extend(msg.effort)
+        self.stamps_ns.append(stamp_ns)
+        self.values.extend(values)
         n = len(self.stamps_ns)
         if self.progress is not None and n % self._every == 0:
             self.progress(min(1.0, n / self.expected_states))
