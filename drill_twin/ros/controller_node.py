@@ -23,7 +23,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from drill_twin.control import LAWS, make_controller
-from drill_twin.control.laws import GAIN_UNITS
+from drill_twin.control.laws import GAIN_UNITS, RAD_S_PER_RPM
 from drill_twin.ros import messages as m
 from drill_twin.ros import qos, topics
 from drill_twin.ros.params import (changed_case, declare_case_parameters, float_descriptor,
@@ -67,8 +67,9 @@ class ControllerNode(Node):
         self.command_pub = self.create_publisher(
             Float64, topics.MOTOR_TORQUE_CMD, qos.command_qos(),
             event_callbacks=PublisherEventCallbacks(matched=self._on_matched))
-        self.create_subscription(JointState, topics.JOINT_STATES, self._on_state,
-                                 qos.state_qos())
+        self.state_sub = None             # joined once the answers can reach their readers
+        self._join_poll = self.create_timer(0.05, self._join_states, clock=self._steady)
+        self._join_states()
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self.get_logger().info(f"{name} at {setpoint:g} rpm: " + ", ".join(
@@ -100,7 +101,20 @@ class ControllerNode(Node):
         self._cmd.data = motor_torque_nm
         self.command_pub.publish(self._cmd)
 
+    def _join_states(self) -> None:
+        """Subscribe to the states only once the command publisher sees
+        ``min_command_subscribers`` readers. A simulator that waits for this subscription
+        (its ``wait_for_subscribers``) then never starts its answer window while the answers
+        are still held for a late reader (a 2 s lockstep stall at step 0 with --processes).
+        Polled as well: matched events alone can be missed across processes."""
+        if self.state_sub is None and \
+                self.command_pub.get_subscription_count() >= self.min_command_subscribers:
+            self.state_sub = self.create_subscription(JointState, topics.JOINT_STATES,
+                                                      self._on_state, qos.state_qos())
+            self._join_poll.cancel()
+
     def _on_matched(self, _info) -> None:
+        self._join_states()
         if self._pending and self.command_pub.get_subscription_count() >= self.min_command_subscribers:
             pending, self._pending = self._pending, []
             for value in pending:
@@ -135,7 +149,7 @@ class ControllerNode(Node):
             self.law.set_gains(**gains)
         for p in params:
             if p.name == SETPOINT:
-                self.law.setpoint_rad_s = p.value * 2.0 * 3.141592653589793 / 60.0
+                self.law.setpoint_rad_s = float(p.value) * RAD_S_PER_RPM   # as the law does
         if gains or any(p.name == SETPOINT for p in params):
             self.get_logger().info(f"now {self.law.describe()}")
 

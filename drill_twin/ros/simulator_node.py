@@ -178,8 +178,8 @@ class SimulatorNode(Node):
         if self.started:
             return
         self.started = True
+        self._publish_state()     # first: the answer window opens once the state is out
         self._last_event_ns = self._steady.now().nanoseconds
-        self._publish_state()
         if self.lockstep:
             self._awaiting = self.max_ticks != 0
         else:
