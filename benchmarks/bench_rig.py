@@ -1,0 +1,247 @@
+"""The ROS 2 rig's speed: real-time mode at 1 kHz and lockstep throughput.
+
+``python -m benchmarks bench_rig`` (``make bench``); for development ``python -m
+benchmarks.bench_rig --realtime-s 10 --runs 3`` (or ``DRILL_TWIN_BENCH_RIG_S=10``). The real
+node classes run in this process on one executor (:func:`drill_twin.rig.inprocess.run_inprocess`,
+the ``node_hook`` wraps the simulator's state publish and command callback to time them),
+each figure beside a bare rclpy baseline (:mod:`benchmarks._rig_bare`) measured in the same
+run on the same executor, since the machine is shared.
+
+* real time (case 2, PI at 50 rpm, ``publish_rate_hz`` 1000, dt 1 ms, one physics step per
+  tick): achieved tick rate; each tick's lateness against its own slot on the timer's grid
+  (rcl timers keep slot j at ``created + (j + 1) T`` and skip the slots already past after a
+  tick more than T late; those are the **missed slots**); a tick is **late** if it starts
+  more than T/2 after its slot (also given: more than T); jitter = ``|interval - T|`` between
+  consecutive tick starts, p50/p99; how far sim time is behind wall time at the end; round
+  trip = the simulator's ``state_pub.publish`` call for state j -> its command callback
+  entered for the j-th command (the controller answers each state once, in order; checked),
+  p50/p99; CPU of this process (all nodes) from the start to the last state. Baseline: a bare
+  1 kHz timer pinging an echo node, same executor, same QoS.
+* lockstep (control at 100 Hz, dt 1 ms, so 10 physics steps per closed-loop step): closed-loop
+  steps per second from the simulator's start to the last answered state, median of several
+  runs (and whether the runs are bit-identical), and the start-up (nodes built and matched)
+  apart. Baseline: event-driven bare ping-pong round trips per second. Then ``drill-twin rig
+  --duration 10`` in fresh processes, as a user sees it (compiled physics loaded at start).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import time
+
+import numpy as np
+
+os.environ.setdefault("ROS_DOMAIN_ID", str(120 + os.getpid() % 100))   # not the tests' 1..100
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+
+RATE_HZ = 1000.0
+EXECUTORS = ("events", "single")
+
+
+def tick_stats(ticks_ns: np.ndarray, created_ns: int, rate_hz: float) -> dict:
+    """Rate, lateness against each tick's own slot, missed slots and interval jitter.
+
+    rcl timers keep a fixed grid from their creation (slot j at ``created + (j + 1) T``); a
+    tick more than a period late makes the timer skip the slots already past. This replays
+    that rule to find each tick's slot.
+    """
+    period = int(round(1e9 / rate_hz))
+    lateness = np.empty(len(ticks_ns), dtype=np.int64)
+    slot, missed = created_ns + period, 0
+    for k, t in enumerate(ticks_ns.tolist()):
+        lateness[k] = t - slot
+        slot += period
+        if slot < t:
+            skip = (t - slot - 1) // period + 1
+            slot, missed = slot + skip * period, missed + skip
+    interval = np.diff(ticks_ns)
+    jitter = np.abs(interval - period)
+    span = ticks_ns[-1] - ticks_ns[0]
+    return {"ticks": len(ticks_ns), "rate_hz": (len(ticks_ns) - 1) / span * 1e9,
+            "missed_slots": missed,
+            "late_half": float(np.mean(lateness > period // 2)),
+            "late_full": float(np.mean(lateness > period)),
+            "lateness_p50_us": np.percentile(lateness, 50) / 1e3,
+            "lateness_p99_us": np.percentile(lateness, 99) / 1e3,
+            "jitter_p50_us": np.percentile(jitter, 50) / 1e3,
+            "jitter_p99_us": np.percentile(jitter, 99) / 1e3,
+            "interval_max_ms": interval.max() / 1e6,
+            "lag_ms": (ticks_ns[-1] - created_ns - len(ticks_ns) * period) / 1e6}
+
+
+def latency_stats(sent_ns: np.ndarray, received_ns: np.ndarray) -> dict:
+    n = min(len(sent_ns), len(received_ns))
+    rt = (received_ns[:n] - sent_ns[:n]) / 1e3
+    return {"round_trips": n, "rt_p50_us": np.percentile(rt, 50),
+            "rt_p99_us": np.percentile(rt, 99), "rt_max_us": rt.max()}
+
+
+def _rig_config(**kw):
+    from drill_twin.rig import RigConfig
+
+    return RigConfig(case="case2", model="distributed", controller="pi", setpoint_rpm=50.0,
+                     dt_s=1e-3, **kw)
+
+
+def rig_realtime(duration_s: float, executor: str) -> dict:
+    """The rig in real-time mode at 1 kHz; tick and round-trip figures."""
+    from drill_twin.rig.inprocess import run_inprocess
+
+    cfg = _rig_config(clock="realtime", publish_rate_hz=RATE_HZ, duration_s=duration_s,
+                      executor=executor)
+    n = cfg.expected_states + 10
+    sent, received = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    seen = {"sent": 0, "received": 0}
+    nodes, created, cpu = {}, [], []
+
+    def hook(sim, ctl, monitor, _executor):
+        sim.enable_timing(n)
+        start, publish, on_command = sim.start, sim.state_pub.publish, sim.command_sub.callback
+
+        def timed_start():                  # the tick timer is created at its end
+            start()
+            created.append(time.monotonic_ns())
+            cpu.append(time.process_time())
+
+        def timed_publish(msg):
+            sent[seen["sent"]] = time.monotonic_ns()
+            seen["sent"] += 1
+            publish(msg)
+
+        def timed_command(msg):
+            received[seen["received"]] = time.monotonic_ns()
+            seen["received"] += 1
+            on_command(msg)
+
+        sim.start = timed_start
+        monitor.done.add_done_callback(lambda _f: cpu.append(time.process_time()))
+        sim.state_pub.publish, sim.command_sub.callback = timed_publish, timed_command
+        nodes.update(sim=sim, ctl=ctl)
+
+    res = run_inprocess(cfg, node_hook=hook)
+    sim, ctl = nodes["sim"], nodes["ctl"]
+    if ctl.bad_states or ctl.updates < seen["received"]:
+        raise RuntimeError(f"commands do not pair with states: {ctl.updates} updates, "
+                           f"{ctl.bad_states} bad states, {seen['received']} commands")
+    out = tick_stats(sim.tick_wall_ns[:sim.tick], created[0], RATE_HZ)
+    out.update(latency_stats(sent[:seen["sent"]], received[:seen["received"]]))
+    out["states"], out["counts"] = len(res.time_s), res.counts
+    out["cpu"] = (cpu[1] - cpu[0]) / res.wall_time_s     # this process, start to last state
+    return out
+
+
+def bare_realtime(duration_s: float, executor: str) -> dict:
+    from benchmarks._rig_bare import bare_realtime as run
+
+    r = run(duration_s, RATE_HZ, executor)
+    return {**tick_stats(r["ticks_ns"], r["created_ns"], RATE_HZ),
+            **latency_stats(r["sent_ns"], r["received_ns"]), "cpu": r["cpu"]}
+
+
+def rig_lockstep(duration_s: float, executor: str) -> dict:
+    """One lockstep run at 100 Hz control; steps/s and the arrays (for the identity check)."""
+    from drill_twin.rig.inprocess import run_inprocess
+
+    cfg = _rig_config(clock="lockstep", publish_rate_hz=100.0, duration_s=duration_s,
+                      executor=executor)
+    t0 = time.perf_counter()
+    res = run_inprocess(cfg)
+    total = time.perf_counter() - t0
+    arrays = np.concatenate([res.time_s, res.table_speed_rad_s, res.bit_speed_rad_s,
+                             res.surface_torque_nm, res.bit_torque_nm, res.motor_torque_cmd_nm])
+    return {"steps_s": res.steps / res.wall_time_s, "steps": res.steps,
+            "startup_s": total - res.wall_time_s, "arrays": arrays}
+
+
+def cli_cold(duration_s: float) -> float:
+    """``drill-twin rig --duration S`` in a fresh process: the steps/s it reports."""
+    import re
+    import subprocess
+
+    out = subprocess.run([sys.executable, "-c", "import sys; from drill_twin.cli.main import "
+                          "main; sys.exit(main())", "rig", "--duration", f"{duration_s:g}",
+                          "--quiet"], capture_output=True, text=True, check=True).stdout
+    return float(re.search(r"\((\d+) steps/s\)", out).group(1))
+
+
+def _print_realtime(title: str, r: dict) -> None:
+    print(f"  {title}: {r['ticks']} ticks at {r['rate_hz']:.1f} Hz ({r['missed_slots']} grid "
+          f"slots missed), late > T/2 {100 * r['late_half']:.3f} %, > T "
+          f"{100 * r['late_full']:.3f} %, lateness p50/p99 {r['lateness_p50_us']:.0f}/"
+          f"{r['lateness_p99_us']:.0f} us, jitter p50/p99 {r['jitter_p50_us']:.1f}/"
+          f"{r['jitter_p99_us']:.0f} us, longest interval {r['interval_max_ms']:.1f} ms, "
+          f"behind wall time at the end {r['lag_ms']:.0f} ms")
+    print(f"  {'':{len(title)}}  round trip p50/p99 {r['rt_p50_us']:.0f}/{r['rt_p99_us']:.0f} "
+          f"us, max {r['rt_max_us'] / 1e3:.1f} ms ({r['round_trips']} pairs); CPU "
+          f"{100 * r['cpu']:.0f} % of one core")
+
+
+def _ratio_line(rig: dict, bare: dict) -> str:
+    return (f"  rig / bare: round trip p50 {rig['rt_p50_us'] / bare['rt_p50_us']:.1f}x, p99 "
+            f"{rig['rt_p99_us'] / bare['rt_p99_us']:.1f}x; jitter p99 "
+            f"{rig['jitter_p99_us'] / max(bare['jitter_p99_us'], 1e-9):.1f}x")
+
+
+def _machine() -> str:
+    import platform
+
+    load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    return (f"{time.strftime('%Y-%m-%d %H:%M %Z')}, {platform.platform()}, "
+            f"{len(os.sched_getaffinity(0))} cores, load average {load}, "
+            f"ROS_DOMAIN_ID {os.environ['ROS_DOMAIN_ID']}")
+
+
+def main(argv=()) -> int:
+    default_s = float(os.environ.get("DRILL_TWIN_BENCH_RIG_S", 60.0))
+    parser = argparse.ArgumentParser(prog="bench_rig", description=__doc__.split("\n")[0])
+    parser.add_argument("--realtime-s", type=float, default=default_s, metavar="S",
+                        help="real-time run length with the default executor (issue: 60)")
+    parser.add_argument("--side-s", type=float, default=min(20.0, default_s), metavar="S",
+                        help="real-time run length of the other executor")
+    parser.add_argument("--lockstep-s", type=float, default=60.0, metavar="S",
+                        help="simulated length of each lockstep run")
+    parser.add_argument("--runs", type=int, default=5, help="lockstep runs per executor")
+    args = parser.parse_args(list(argv))
+    from drill_twin.ros.spin import DEFAULT_EXECUTOR
+
+    print(f"machine: {_machine()}")
+    print("real time, 1 kHz, case 2 D-L, PI at 50 rpm (late: a tick starting > T/2 after its "
+          "slot on the timer's grid, T = 1 ms):")
+    for executor in sorted(EXECUTORS, key=lambda e: e != DEFAULT_EXECUTOR):
+        run_s = args.realtime_s if executor == DEFAULT_EXECUTOR else args.side_s
+        print(f" {executor} executor, {run_s:g} s:")
+        bare = bare_realtime(run_s, executor)
+        _print_realtime("bare timer + echo", bare)
+        rig = rig_realtime(run_s, executor)
+        _print_realtime("rig", rig)
+        print(_ratio_line(rig, bare))
+    print(f"lockstep, 100 Hz control, dt 1 ms ({args.lockstep_s:g} s simulated per run, "
+          f"{args.runs} runs, medians):")
+    for executor in sorted(EXECUTORS, key=lambda e: e != DEFAULT_EXECUTOR):
+        bare = statistics.median(bare_pingpong(executor) for _ in range(3))
+        runs = [rig_lockstep(args.lockstep_s, executor) for _ in range(args.runs)]
+        steps = statistics.median(r["steps_s"] for r in runs)
+        same = all(np.array_equal(r["arrays"], runs[0]["arrays"]) for r in runs)
+        each = ", ".join(f"{r['steps_s']:.0f}" for r in runs)
+        startup = statistics.median(r["startup_s"] for r in runs)
+        print(f"  {executor:6s}: rig {steps:6.0f} closed-loop steps/s (runs {each}; "
+              f"{runs[0]['steps']} steps, bit-identical: {same}), start-up {startup:.2f} s; "
+              f"bare ping-pong {bare:6.0f} round trips/s; rig / bare {steps / bare:.2f}")
+    cold = [cli_cold(10.0) for _ in range(3)]
+    print(f"  fresh process, drill-twin rig --duration 10 (lockstep, default executor): median "
+          f"{statistics.median(cold):.0f} steps/s reported (runs "
+          f"{', '.join(f'{c:.0f}' for c in cold)})")
+    return 0
+
+
+def bare_pingpong(executor: str, round_trips: int = 20_000) -> float:
+    from benchmarks._rig_bare import bare_pingpong as run
+
+    return run(round_trips, executor)
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
