@@ -198,7 +198,8 @@ def main(argv=()) -> int:
     default_s = float(os.environ.get("DRILL_TWIN_BENCH_RIG_S", 60.0))
     parser = argparse.ArgumentParser(prog="bench_rig", description=__doc__.split("\n")[0])
     parser.add_argument("--realtime-s", type=float, default=default_s, metavar="S",
-                        help="real-time run length with the default executor (issue: 60)")
+                        help="real-time run length with the default executor (issue: 60; "
+                        "0 skips the real-time part)")
     parser.add_argument("--side-s", type=float, default=min(20.0, default_s), metavar="S",
                         help="real-time run length of the other executor")
     parser.add_argument("--lockstep-s", type=float, default=60.0, metavar="S",
@@ -208,9 +209,11 @@ def main(argv=()) -> int:
     from drill_twin.ros.spin import DEFAULT_EXECUTOR
 
     print(f"machine: {_machine()}")
-    print("real time, 1 kHz, case 2 D-L, PI at 50 rpm (late: a tick starting > T/2 after its "
-          "slot on the timer's grid, T = 1 ms):")
-    for executor in sorted(EXECUTORS, key=lambda e: e != DEFAULT_EXECUTOR):
+    order = sorted(EXECUTORS, key=lambda e: e != DEFAULT_EXECUTOR)
+    if args.realtime_s > 0:
+        print("real time, 1 kHz, case 2 D-L, PI at 50 rpm (late: a tick starting > T/2 after "
+              "its slot on the timer's grid, T = 1 ms):")
+    for executor in order if args.realtime_s > 0 else ():
         run_s = args.realtime_s if executor == DEFAULT_EXECUTOR else args.side_s
         print(f" {executor} executor, {run_s:g} s:")
         bare = bare_realtime(run_s, executor)
@@ -219,17 +222,20 @@ def main(argv=()) -> int:
         _print_realtime("rig", rig)
         print(_ratio_line(rig, bare))
     print(f"lockstep, 100 Hz control, dt 1 ms ({args.lockstep_s:g} s simulated per run, "
-          f"{args.runs} runs, medians):")
-    for executor in sorted(EXECUTORS, key=lambda e: e != DEFAULT_EXECUTOR):
-        bare = statistics.median(bare_pingpong(executor) for _ in range(3))
-        runs = [rig_lockstep(args.lockstep_s, executor) for _ in range(args.runs)]
-        steps = statistics.median(r["steps_s"] for r in runs)
+          f"{args.runs} runs, each after its bare ping-pong; medians):")
+    for executor in order:
+        bares, runs = [], []
+        for _ in range(args.runs):
+            bares.append(bare_pingpong(executor))
+            runs.append(rig_lockstep(args.lockstep_s, executor))
+        steps, bare = (statistics.median(x) for x in ([r["steps_s"] for r in runs], bares))
+        ratio = statistics.median(r["steps_s"] / b for r, b in zip(runs, bares))
         same = all(np.array_equal(r["arrays"], runs[0]["arrays"]) for r in runs)
         each = ", ".join(f"{r['steps_s']:.0f}" for r in runs)
         startup = statistics.median(r["startup_s"] for r in runs)
         print(f"  {executor:6s}: rig {steps:6.0f} closed-loop steps/s (runs {each}; "
               f"{runs[0]['steps']} steps, bit-identical: {same}), start-up {startup:.2f} s; "
-              f"bare ping-pong {bare:6.0f} round trips/s; rig / bare {steps / bare:.2f}")
+              f"bare ping-pong {bare:6.0f} round trips/s; rig / bare {ratio:.2f}")
     cold = [cli_cold(10.0) for _ in range(3)]
     print(f"  fresh process, drill-twin rig --duration 10 (lockstep, default executor): median "
           f"{statistics.median(cold):.0f} steps/s reported (runs "
@@ -237,10 +243,11 @@ def main(argv=()) -> int:
     return 0
 
 
-def bare_pingpong(executor: str, round_trips: int = 20_000) -> float:
+def bare_pingpong(executor: str) -> float:
+    """Round trips/s over about 1 s of ping-pong (the SingleThreadedExecutor is ~15x slower)."""
     from benchmarks._rig_bare import bare_pingpong as run
 
-    return run(round_trips, executor)
+    return run(50_000 if executor == "events" else 3_000, executor)
 
 
 if __name__ == "__main__":
