@@ -170,11 +170,14 @@ def _run_dask(fn, tasks, on_result, scheduler) -> None:
         lost, failed = [], []
         for fut in as_completed(futures):
             i = index[fut.key]
-            if fut.status == "finished":
-                on_result(i, fut.result())
+            try:
+                # waits: a result held by a worker that died after the task finished goes
+                # back to pending and the scheduler computes it again
+                result = fut.result()
+            except Exception as exc:  # the task's own error, or KilledWorker
+                (lost if type(exc).__name__ == "KilledWorker" else failed).append((i, exc))
                 continue
-            exc = fut.exception()
-            (lost if type(exc).__name__ == "KilledWorker" else failed).append((i, exc))
+            on_result(i, result)
         if failed:
             i, exc = failed[0]
             raise TaskFailed(f"task {i} failed on the cluster: {type(exc).__name__}: {exc}"
