@@ -105,6 +105,27 @@ def test_realtime_command_timeout_policy(env, capfd, policy):
     assert "commands resumed" in capfd.readouterr().err
 
 
+def test_realtime_rejected_commands_do_not_hold_off_the_timeout(env, capfd):
+    """A controller that sends only NaN is as good as silent: the timeout policy applies."""
+    timeout_s = 0.3
+    sim = make_simulator(env, clock_mode="realtime", command_timeout_s=timeout_s,
+                         command_timeout_policy="zero")
+    stepper = Stepper(env, sim)
+    stepper.start()
+    stepper.send_and_wait(1500.0)
+    sent = [sim.gate.received]
+
+    def nan_until_timeout():
+        if sim.gate.received == sent[0]:     # the last NaN has arrived: send the next one
+            stepper.publish(math.nan)
+            sent[0] += 1
+        return sim.timeouts == 1
+
+    env.spin_until(nan_until_timeout, f"the {timeout_s} s timeout under a stream of NaN")
+    assert sim.gate.rejected >= 2 and sim.gate.motor_torque_nm == 0.0
+    assert "applying zero motor torque" in capfd.readouterr().err
+
+
 def test_timeout_policies_give_different_trajectories():
     """Sanity for the test above: ten ticks of zero vs held torque do not coincide."""
     a, b = Plant(CASE, "distributed", 1e-3), Plant(CASE, "distributed", 1e-3)

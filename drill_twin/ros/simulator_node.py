@@ -195,6 +195,8 @@ class SimulatorNode(Node):
                 f"({self.gate.rejected} rejected, {self.gate.clamped} clamped so far); "
                 f"{'kept the last valid one' if verdict == 'rejected' else 'limited to +-max'}",
                 throttle_duration_sec=1.0, throttle_time_source_type=self._steady)
+        if verdict == "rejected" and not self.lockstep:
+            return      # realtime: a controller that sends only NaN is not heard from
         self._last_event_ns = time.monotonic_ns()      # = self._steady, without an rclpy Time
         if self._timed_out:
             self._timed_out = False
@@ -292,7 +294,7 @@ def main(args=None) -> int:
     """Console script: init, spin until Ctrl-C (exit 0) or a lockstep stall (exit 1)."""
     from drill_twin.ros.spin import run_node
 
-    return run_node(SimulatorNode, args)
+    return run_node(SimulatorNode, args, prog="simulator_node", description=__doc__)
 
 
 if __name__ == "__main__":
