@@ -6,6 +6,26 @@ domain no other session on the machine uses.
 
 import os
 
+import pytest
+
 os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+@pytest.fixture
+def ros():
+    """(context, single-threaded executor, node list) of one test; the nodes listed are
+    destroyed before the context shuts down."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    nodes = []
+    yield ctx, ex, nodes
+    for n in nodes:
+        n.destroy_node()
+    ex.shutdown()
+    rclpy.shutdown(context=ctx)

@@ -27,6 +27,17 @@ from drill_twin.ros.spin import DEFAULT_EXECUTOR, make_executor
 DEADLINE_S = 20.0          # generous: only a broken rig (or a hang) ever gets near it
 
 
+def spin_until(executor, condition, timeout_s: float = DEADLINE_S,
+               what: str = "condition") -> None:
+    """Spin ``executor`` until ``condition()`` is true; AssertionError naming ``what`` at the
+    deadline (never a sleep)."""
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out after {timeout_s:g} s waiting for {what}")
+        executor.spin_once(timeout_sec=0.02)
+
+
 def overrides(params: dict) -> list:
     return [Parameter(k, value=v) for k, v in params.items()]
 
@@ -47,11 +58,7 @@ class RosEnv:
 
     def spin_until(self, condition, what: str, timeout_s: float = DEADLINE_S) -> None:
         """Spin until ``condition()`` is true; AssertionError naming ``what`` at the deadline."""
-        deadline = time.monotonic() + timeout_s
-        while not condition():
-            if time.monotonic() > deadline:
-                raise AssertionError(f"timed out after {timeout_s:g} s waiting for {what}")
-            self.executor.spin_once(timeout_sec=0.02)
+        spin_until(self.executor, condition, timeout_s, what)
 
     def wait_matched(self, *pubs_and_counts) -> None:
         """Spin until each (publisher, n) pair has at least n matched subscriptions."""

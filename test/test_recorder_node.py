@@ -4,8 +4,6 @@ import time
 
 import numpy as np
 import pytest
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -14,31 +12,14 @@ from std_msgs.msg import Float64, String
 
 from drill_twin.recording.output import OutputPathError
 from drill_twin.recording.reader import describe, iter_messages
+from rig_helpers import spin_until
+
 from drill_twin.ros import qos as rig_qos
 from drill_twin.ros.recorder_node import RecorderNode
 
 N = 300
 
 
-@pytest.fixture
-def ros():
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    ex = SingleThreadedExecutor(context=ctx)
-    nodes = []
-    yield ctx, ex, nodes
-    for n in nodes:
-        n.destroy_node()
-    ex.shutdown()
-    rclpy.shutdown(context=ctx)
-
-
-def spin_until(ex, cond, timeout=15.0, what="condition"):
-    end = time.monotonic() + timeout
-    while not cond():
-        if time.monotonic() > end:
-            raise AssertionError(f"timed out waiting for {what}")
-        ex.spin_once(timeout_sec=0.02)
 
 
 def _read_back(path):

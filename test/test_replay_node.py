@@ -5,14 +5,14 @@ import time
 
 import numpy as np
 import pytest
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
+
+from rig_helpers import spin_until
 
 from drill_twin.case import load_case
 from drill_twin.cli.main import main as cli
@@ -32,25 +32,6 @@ def run(tmp_path_factory):
     return res, write_result_mcap(res, tmp_path_factory.mktemp("replay") / "run.mcap")
 
 
-@pytest.fixture
-def ros():
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    ex = SingleThreadedExecutor(context=ctx)
-    nodes = []
-    yield ctx, ex, nodes
-    for n in nodes:
-        n.destroy_node()
-    ex.shutdown()
-    rclpy.shutdown(context=ctx)
-
-
-def spin_until(ex, cond, timeout=20.0, what="condition"):
-    end = time.monotonic() + timeout
-    while not cond():
-        if time.monotonic() > end:
-            raise AssertionError(f"timed out waiting for {what}")
-        ex.spin_once(timeout_sec=0.02)
 
 
 def _listener(ctx, ex, nodes):
