@@ -132,3 +132,4 @@ def bare_pingpong(round_trips: int, executor_kind: str) -> float:
     finally:
         pair.close()
     return round_trips / wall
+

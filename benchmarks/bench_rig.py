@@ -15,8 +15,10 @@ run on the same executor, since the machine is shared.
   consecutive tick starts, p50/p99; how far sim time is behind wall time at the end; round
   trip = the simulator's ``state_pub.publish`` call for state j -> its command callback
   entered for the j-th command (the controller answers each state once, in order; checked),
-  p50/p99; CPU of this process (all nodes) from the start to the last state. Baseline: a bare
-  1 kHz timer pinging an echo node, same executor, same QoS.
+  p50/p99; CPU of this process (all nodes) from the start to the last state; the VM's CPU
+  steal meanwhile. Baselines: a bare 1 kHz timer pinging an echo node (same executor, same
+  QoS), and the machine's floor, a plain Python sleep loop on the same grid rule
+  (:mod:`benchmarks._rig_timing`).
 * lockstep (control at 100 Hz, dt 1 ms, so 10 physics steps per closed-loop step): closed-loop
   steps per second from the simulator's start to the last answered state, median of several
   runs (and whether the runs are bit-identical), and the start-up (nodes built and matched)
@@ -34,49 +36,13 @@ import time
 
 import numpy as np
 
+from benchmarks._rig_timing import cpu_steal, latency_stats, tick_stats
+
 os.environ.setdefault("ROS_DOMAIN_ID", str(120 + os.getpid() % 100))   # not the tests' 1..100
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
 RATE_HZ = 1000.0
 EXECUTORS = ("events", "single")
-
-
-def tick_stats(ticks_ns: np.ndarray, created_ns: int, rate_hz: float) -> dict:
-    """Rate, lateness against each tick's own slot, missed slots and interval jitter.
-
-    rcl timers keep a fixed grid from their creation (slot j at ``created + (j + 1) T``); a
-    tick more than a period late makes the timer skip the slots already past. This replays
-    that rule to find each tick's slot.
-    """
-    period = int(round(1e9 / rate_hz))
-    lateness = np.empty(len(ticks_ns), dtype=np.int64)
-    slot, missed = created_ns + period, 0
-    for k, t in enumerate(ticks_ns.tolist()):
-        lateness[k] = t - slot
-        slot += period
-        if slot < t:
-            skip = (t - slot - 1) // period + 1
-            slot, missed = slot + skip * period, missed + skip
-    interval = np.diff(ticks_ns)
-    jitter = np.abs(interval - period)
-    span = ticks_ns[-1] - ticks_ns[0]
-    return {"ticks": len(ticks_ns), "rate_hz": (len(ticks_ns) - 1) / span * 1e9,
-            "missed_slots": missed,
-            "late_half": float(np.mean(lateness > period // 2)),
-            "late_full": float(np.mean(lateness > period)),
-            "lateness_p50_us": np.percentile(lateness, 50) / 1e3,
-            "lateness_p99_us": np.percentile(lateness, 99) / 1e3,
-            "jitter_p50_us": np.percentile(jitter, 50) / 1e3,
-            "jitter_p99_us": np.percentile(jitter, 99) / 1e3,
-            "interval_max_ms": interval.max() / 1e6,
-            "lag_ms": (ticks_ns[-1] - created_ns - len(ticks_ns) * period) / 1e6}
-
-
-def latency_stats(sent_ns: np.ndarray, received_ns: np.ndarray) -> dict:
-    n = min(len(sent_ns), len(received_ns))
-    rt = (received_ns[:n] - sent_ns[:n]) / 1e3
-    return {"round_trips": n, "rt_p50_us": np.percentile(rt, 50),
-            "rt_p99_us": np.percentile(rt, 99), "rt_max_us": rt.max()}
 
 
 def _rig_config(**kw):
@@ -131,6 +97,13 @@ def rig_realtime(duration_s: float, executor: str) -> dict:
     out["states"], out["counts"] = len(res.time_s), res.counts
     out["cpu"] = (cpu[1] - cpu[0]) / res.wall_time_s     # this process, start to last state
     return out
+
+
+def _sleep_loop(duration_s: float) -> dict:
+    from benchmarks._rig_timing import sleep_loop
+
+    r = sleep_loop(duration_s, RATE_HZ)
+    return tick_stats(r["ticks_ns"], r["created_ns"], RATE_HZ)
 
 
 def bare_realtime(duration_s: float, executor: str) -> dict:
@@ -213,14 +186,22 @@ def main(argv=()) -> int:
     if args.realtime_s > 0:
         print("real time, 1 kHz, case 2 D-L, PI at 50 rpm (late: a tick starting > T/2 after "
               "its slot on the timer's grid, T = 1 ms):")
+        floor = _sleep_loop(min(args.side_s, args.realtime_s))
+        print(f"  machine floor, plain Python sleep loop ({floor['ticks'] / RATE_HZ:g} s): "
+              f"{floor['rate_hz']:.1f} Hz ({floor['missed_slots']} slots missed), late > T/2 "
+              f"{100 * floor['late_half']:.3f} %, jitter p99 {floor['jitter_p99_us']:.0f} us, "
+              f"longest interval {floor['interval_max_ms']:.1f} ms")
     for executor in order if args.realtime_s > 0 else ():
         run_s = args.realtime_s if executor == DEFAULT_EXECUTOR else args.side_s
         print(f" {executor} executor, {run_s:g} s:")
         bare = bare_realtime(run_s, executor)
         _print_realtime("bare timer + echo", bare)
+        steal0 = cpu_steal()
         rig = rig_realtime(run_s, executor)
+        steal1 = cpu_steal()
         _print_realtime("rig", rig)
-        print(_ratio_line(rig, bare))
+        print(_ratio_line(rig, bare) + f"; CPU steal (VM host) during the rig run "
+              f"{100 * (steal1[0] - steal0[0]) / max(1, steal1[1] - steal0[1]):.1f} %")
     print(f"lockstep, 100 Hz control, dt 1 ms ({args.lockstep_s:g} s simulated per run, "
           f"{args.runs} runs, each after its bare ping-pong; medians):")
     for executor in order:
