@@ -20,21 +20,10 @@ import time
 from pathlib import Path
 
 from drill_twin.rig.config import RigConfig, RigError, RigResult
+from drill_twin.ros.parent import child_environment
 from drill_twin.ros.spin import spin_until
 
 STOP_TIMEOUT_S = 15.0
-PR_SET_PDEATHSIG = 1
-
-
-def _stop_with_parent() -> None:
-    """In the child before exec (Linux): SIGINT when the rig process dies, even by SIGKILL,
-    so no node outlives its rig (the recorder still finishes its file)."""
-    try:
-        import ctypes
-
-        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGINT))
-    except (OSError, AttributeError):
-        pass       # not Linux: the rig's own teardown still stops its children
 
 
 def _ros_value(value) -> str:
@@ -60,9 +49,9 @@ class _Child:
     def __init__(self, name: str, argv: list, log_dir: Path):
         self.name, self.log = name, log_dir / f"{name}.log"
         self._log_file = open(self.log, "w")
+        # the child stops when this process dies (drill_twin.ros.parent)
         self.proc = subprocess.Popen(argv, stdout=self._log_file, stderr=subprocess.STDOUT,
-                                     preexec_fn=_stop_with_parent if sys.platform == "linux"
-                                     else None)
+                                     env=child_environment())
 
     def stop(self, timeout_s: float = STOP_TIMEOUT_S) -> int:
         """SIGINT, wait; SIGTERM then SIGKILL if it does not stop. Returns the exit code."""

@@ -240,6 +240,9 @@ def main(args=None) -> int:
     from rclpy.signals import SignalHandlerOptions
     from rclpy.utilities import remove_ros_args
 
+    from drill_twin.ros.parent import stop_with_parent
+
+    stop_with_parent()
     argv = list(sys.argv if args is None else args)
     parser = argparse.ArgumentParser(prog="recorder_node", description=__doc__.split("\n")[0])
     parser.add_argument("--output", "-o", help="MCAP file to write (or the output_path "

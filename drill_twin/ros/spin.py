@@ -112,6 +112,9 @@ def run_node(node_class, args=None, prog: str | None = None, description: str | 
     from drill_twin.physics import DtError
     from drill_twin.ros.node_help import parameter_help
 
+    from drill_twin.ros.parent import stop_with_parent
+
+    stop_with_parent()
     argv = sys.argv if args is None else args
     wants_help = any(a in ("-h", "--help") for a in remove_ros_args(args=argv)[1:])
     parser = argparse.ArgumentParser(
