@@ -254,6 +254,8 @@ def main(argv=()) -> int:
     parser.add_argument("--skip-recording", action="store_true")
     parser.add_argument("--skip-report", action="store_true")
     args = parser.parse_args(list(argv))
+    from drill_twin.ros import qos
+
     side_s = min(60.0, args.duration)
     with tempfile.TemporaryDirectory(prefix="bench_recorder_") as tmp:
         if not args.skip_recording:
@@ -261,7 +263,8 @@ def main(argv=()) -> int:
             _print_recording(bench_recording(side_s, Path(tmp), executor="single"),
                              "executor baseline")
             _print_recording(bench_recording(side_s, Path(tmp), command_depth=10, counter=True),
-                             "rig command QoS")
+                             "shallow command history baseline (depth 10; the rig uses "
+                             f"{qos.COMMAND_DEPTH})")
         if not args.skip_report:
             _print_report(bench_report(args.report_hours, Path(tmp)), args.report_hours)
     return 0

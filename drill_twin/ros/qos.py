@@ -1,12 +1,14 @@
 """QoS profiles of the rig's topics: reliable, keep-last, volatile (README, topic contract).
 
-Depths: the state history holds 1 s at 1 kHz so that a slower reader (the recorder) is not
-overrun by keep-last; commands and /clock need only the newest few.
+Depths: the state, command and /clock histories hold 1 s at 1 kHz, so that a slower reliable
+reader (the recorder) is not overrun by keep-last: with a depth of 10, a recorder lagging
+behind a 1 kHz command stream lost about 0.5 % of the commands (benchmarks/bench_recorder.py
+keeps that run as its baseline). /diagnostics is 1 Hz.
 """
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-STATE_DEPTH, COMMAND_DEPTH, CLOCK_DEPTH, DIAGNOSTICS_DEPTH = 1000, 10, 10, 10
+STATE_DEPTH, COMMAND_DEPTH, CLOCK_DEPTH, DIAGNOSTICS_DEPTH = 1000, 1000, 1000, 10
 
 
 def _reliable(depth: int) -> QoSProfile:
