@@ -57,8 +57,8 @@ class SimulatorNode(Node):
         self.failure: str | None = None
         self.timeouts = 0
         self._timed_out, self._awaiting = False, False
-        self._steady = Clock(clock_type=ClockType.STEADY_TIME)   # = time.monotonic_ns()
-        self._last_event_ns = 0           # steady time of the last state sent / command seen
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)   # timers and log throttling
+        self._last_event_ns = 0           # time.monotonic_ns() of the last state sent / command
         self._msg, self._clock_msg = m.new_joint_state(), ClockMsg()   # reused per publish
         self._diagnostics_every = max(1, round(self.rate_hz))
         self.tick_wall_ns = None          # set by enable_timing() (benchmarks)
@@ -179,7 +179,7 @@ class SimulatorNode(Node):
             return
         self.started = True
         self._publish_state()     # first: the answer window opens once the state is out
-        self._last_event_ns = self._steady.now().nanoseconds
+        self._last_event_ns = time.monotonic_ns()
         if self.lockstep:
             self._awaiting = self.max_ticks != 0
         else:
@@ -197,7 +197,7 @@ class SimulatorNode(Node):
                 throttle_duration_sec=1.0, throttle_time_source_type=self._steady)
         if verdict == "rejected" and not self.lockstep:
             return      # realtime: a controller that sends only NaN is not heard from
-        self._last_event_ns = time.monotonic_ns()      # = self._steady, without an rclpy Time
+        self._last_event_ns = time.monotonic_ns()
         if self._timed_out:
             self._timed_out = False
             self.get_logger().info("commands resumed")
@@ -251,7 +251,7 @@ class SimulatorNode(Node):
 
     # --- timeouts ---
     def _check_command_timeout(self) -> None:
-        idle_s = (time.monotonic_ns() - self._last_event_ns) * 1e-9   # per tick: cheap read
+        idle_s = (time.monotonic_ns() - self._last_event_ns) * 1e-9
         if self._timed_out or idle_s <= self.command_timeout_s:
             return
         self._timed_out = True
@@ -269,7 +269,7 @@ class SimulatorNode(Node):
             self.start()       # matched events alone can be missed across processes
         if not (self.lockstep and self._awaiting) or self.stalled:
             return
-        idle_s = (self._steady.now().nanoseconds - self._last_event_ns) * 1e-9
+        idle_s = (time.monotonic_ns() - self._last_event_ns) * 1e-9
         if idle_s > self.command_timeout_s:
             self.stalled = True
             self.timeouts += 1
