@@ -41,10 +41,8 @@ class MonitorNode(Node):
         self.state_sub = self.create_subscription(JointState, topics.JOINT_STATES,
                                                   self._on_state_bytes, qos.state_qos(),
                                                   raw=True)
-        # as deep as the state queue: the monitor must see every command even when it lags the
-        # loop (with --processes a keep-last depth of 10 dropped commands under load)
         self.command_sub = self.create_subscription(Float64, topics.MOTOR_TORQUE_CMD,
-                                                    self._on_command, qos.state_qos())
+                                                    self._on_command, qos.command_qos())
         self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics,
                                  qos.diagnostics_qos())
 
