@@ -111,7 +111,6 @@ def run_node(node_class, args=None, prog: str | None = None, description: str | 
     from drill_twin.case import CaseError
     from drill_twin.physics import DtError
     from drill_twin.ros.node_help import parameter_help
-
     from drill_twin.ros.parent import stop_with_parent
 
     stop_with_parent()
