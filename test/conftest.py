@@ -29,3 +29,13 @@ def ros():
         n.destroy_node()
     ex.shutdown()
     rclpy.shutdown(context=ctx)
+
+
+@pytest.fixture
+def env():
+    """A :class:`rig_helpers.RosEnv` (own Context and rig executor) for one test."""
+    from rig_helpers import RosEnv
+
+    e = RosEnv()
+    yield e
+    e.close()

@@ -16,17 +16,10 @@ import pytest
 
 from drill_twin.case import load_case
 from drill_twin.physics import Plant
-from rig_helpers import RosEnv, Stepper, diagnostic_values, make_simulator, reference_rows
+from rig_helpers import Stepper, diagnostic_values, make_simulator, reference_rows
 
 CASE = load_case("case2")
 MAX_NM = CASE.max_motor_torque_nm
-
-
-@pytest.fixture
-def env():
-    e = RosEnv()
-    yield e
-    e.close()
 
 
 def test_bad_commands_are_rejected_or_clamped_counted_and_the_run_goes_on(env, capfd):

@@ -21,19 +21,12 @@ from drill_twin.control.laws import RAD_S_PER_RPM
 from drill_twin.ros import messages as m
 from drill_twin.ros import qos, topics
 from drill_twin.ros.controller_node import ControllerNode
-from rig_helpers import RosEnv, overrides
+from rig_helpers import overrides
 
 CASE = load_case("case2")
 SETPOINT_RPM, NEW_SETPOINT_RPM = 50.0, 37.0
 PERIOD_S = 0.01
 LAWS = ("open_loop", "pi", "soft_torque", "ztorque")
-
-
-@pytest.fixture
-def env():
-    e = RosEnv()
-    yield e
-    e.close()
 
 
 def _inputs():

@@ -16,7 +16,7 @@ from rclpy.parameter_client import AsyncParameterClient
 from drill_twin.case import CaseError, load_case
 from drill_twin.physics import DtError, Plant
 from drill_twin.ros.simulator_node import SimulatorNode
-from rig_helpers import RosEnv, Stepper, make_simulator, overrides, reference_rows
+from rig_helpers import Stepper, make_simulator, overrides, reference_rows
 from rig_helpers import simulator_params
 
 CASE = load_case("case2")
@@ -44,13 +44,6 @@ BAD_CHANGES = [   # (parameter, value, words the reason must contain)
     ("clock_mode", "realtime", "read-only parameter: clock_mode"),
     ("command_timeout_policy", "explode", "command_timeout_policy must be one of hold, zero"),
 ]
-
-
-@pytest.fixture
-def env():
-    e = RosEnv()
-    yield e
-    e.close()
 
 
 def _set(env, client, name, value):

@@ -10,16 +10,9 @@ import time
 import pytest
 from drill_twin.rig import RigConfig, RigError
 from drill_twin.rig.inprocess import run_inprocess
-from rig_helpers import DEADLINE_S, RosEnv, Stepper, diagnostic_values, make_simulator
+from rig_helpers import DEADLINE_S, Stepper, diagnostic_values, make_simulator
 
 TIMEOUT_S = 0.25
-
-
-@pytest.fixture
-def env():
-    e = RosEnv()
-    yield e
-    e.close()
 
 
 def test_a_silent_controller_is_reported_after_the_timeout_and_may_resume(env, capfd):
