@@ -38,7 +38,11 @@ import numpy as np
 
 from benchmarks._rig_timing import cpu_steal, latency_stats, tick_stats
 
-os.environ.setdefault("ROS_DOMAIN_ID", str(120 + os.getpid() % 100))   # not the tests' 1..100
+from drill_twin.ros.domains import reserve_domain_id  # noqa: E402  (before rclpy)
+
+if "ROS_DOMAIN_ID" not in os.environ:       # not the tests' 1..101; held until exit
+    _DOMAIN = reserve_domain_id(120, 219)
+    os.environ["ROS_DOMAIN_ID"] = str(_DOMAIN.domain_id)
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
 RATE_HZ = 1000.0

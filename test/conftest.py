@@ -1,14 +1,19 @@
 """Test-session setup: an own ROS domain per session and localhost-only discovery.
 
 This runs before any test imports rclpy, so every node spun in the suite lives in a DDS
-domain no other session on the machine uses.
+domain no other session on the machine uses: the id is reserved machine-wide for the whole
+session (:mod:`drill_twin.ros.domains`), so concurrent sessions never share one.
 """
 
 import os
 
 import pytest
 
-os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
+from drill_twin.ros.domains import reserve_domain_id
+
+if "ROS_DOMAIN_ID" not in os.environ:
+    _DOMAIN = reserve_domain_id(1, 101)      # held until the session's process exits
+    os.environ["ROS_DOMAIN_ID"] = str(_DOMAIN.domain_id)
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("MPLBACKEND", "Agg")
 
