@@ -1,0 +1,147 @@
+"""The drill string as the observer sees it: line sections joined by junctions, a bit at the end.
+
+Plain data, no physics kernel: a :class:`StringLine` is a list of lossless torsional line
+sections (characteristic impedance xi [N m s/rad], one-way travel time tau [s]) from the
+surface down, joined by massless :class:`Junction` s (a Kelly-Lochbaum scattering node that
+may carry a concentrated damper and wall friction), and ends in the bit-side lump whose
+damping turns the pipe torque at the bottom into the torque on bit T_ab (MODEL_NOTES §2):
+
+    T_ab = T_2 - C_eb w_b
+
+The ``distributed`` model is one section and no junction (:func:`line_for_case`). A
+``multi_section`` string maps onto the same data: one section per pipe section, one junction
+per joint between them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+# The observer's accuracy rule: at least this many samples per one-way travel time of the
+# whole string. Linear interpolation of a wave at a fractional delay attenuates a sinusoid of
+# angular frequency w by at most (w dt)^2 / 8; at dt = tau/10 the first torsional mode of the
+# string (w ~ pi / (2 tau)) loses at most (pi/20)^2/8 = 0.3 % of its amplitude.
+MIN_SAMPLES_PER_TRAVEL_TIME = 10
+
+
+@dataclass(frozen=True)
+class LineSection:
+    """A lossless torsional transmission line: impedance xi = J_p sqrt(G rho), travel time
+    tau = l sqrt(rho / G)."""
+
+    impedance_nm_s_rad: float
+    travel_time_s: float
+    name: str = "pipe"
+
+    def __post_init__(self):
+        for what, value in (("impedance_nm_s_rad", self.impedance_nm_s_rad),
+                            ("travel_time_s", self.travel_time_s)):
+            if not (isinstance(value, (int, float)) and value > 0 and value < float("inf")):
+                raise ValueError(f"section {self.name!r}: {what} must be a positive number, "
+                                 f"got {value!r}")
+
+
+@dataclass(frozen=True)
+class WallFriction:
+    """Coulomb wall friction at a massless junction: +-``sliding_nm`` while the node turns,
+    up to ``static_nm`` while it stands still.
+
+    The observer knows the node's speed, so it inverts the sliding torque exactly. A node that
+    stands still transmits an unknown torque (anything within +-``static_nm``): the observer
+    then assumes zero wall torque, so its torque estimate below the node is off by the true
+    wall torque, at most ``static_nm`` (docs/observer.md derives what that does at the bit).
+    ``standstill_rad_s``: speeds within this band count as standing still (reconstructed
+    speeds are never exactly zero).
+    """
+
+    sliding_nm: float
+    static_nm: float
+    standstill_rad_s: float = 1e-9
+
+    def torque_nm(self, speed_rad_s: float) -> float:
+        """The wall torque the observer assumes at a node turning at ``speed_rad_s``."""
+        if speed_rad_s > self.standstill_rad_s:
+            return self.sliding_nm
+        if speed_rad_s < -self.standstill_rad_s:
+            return -self.sliding_nm
+        return 0.0
+
+
+@dataclass(frozen=True)
+class Junction:
+    """A massless node between two sections: torque below = torque above - c w - wall(w)."""
+
+    damping_nm_s_rad: float = 0.0
+    wall: WallFriction | None = None
+
+    @property
+    def lossless(self) -> bool:
+        return self.damping_nm_s_rad == 0.0 and self.wall is None
+
+
+@dataclass(frozen=True)
+class StringLine:
+    """Sections from the surface down, the junctions between them, and the bit-side damping."""
+
+    sections: tuple[LineSection, ...]
+    junctions: tuple[Junction, ...] = ()
+    bit_damping_nm_s_rad: float = 0.0
+    name: str = ""
+
+    def __post_init__(self):
+        if not self.sections:
+            raise ValueError("a string line needs at least one section")
+        if len(self.junctions) != len(self.sections) - 1:
+            raise ValueError(f"{len(self.sections)} sections need {len(self.sections) - 1} "
+                             f"junctions, got {len(self.junctions)}")
+
+    @property
+    def travel_time_s(self) -> float:
+        """Total one-way travel time: the estimate of the bit at t is available at t + this."""
+        total = 0.0
+        for s in self.sections:
+            total += s.travel_time_s
+        return total
+
+    def max_sample_period_s(self) -> float:
+        """Coarsest sampling of the surface channels the observer accepts [s]."""
+        return self.travel_time_s / MIN_SAMPLES_PER_TRAVEL_TIME
+
+    def check_sample_period(self, sample_period_s: float) -> float:
+        """``sample_period_s`` as float, or ValueError naming the limit."""
+        dt = float(sample_period_s)
+        if not (dt > 0 and dt < float("inf")):
+            raise ValueError(f"the sample period must be a positive number of seconds, got "
+                             f"{sample_period_s!r}")
+        limit = self.max_sample_period_s()
+        if dt > limit * (1 + 1e-9):
+            raise ValueError(
+                f"sample rate {1 / dt:.4g} Hz (period {dt:.4g} s) is too low for "
+                f"{self.name or 'this string'}: its one-way wave travel time is "
+                f"{self.travel_time_s:.4g} s and the observer needs at least "
+                f"{MIN_SAMPLES_PER_TRAVEL_TIME} samples per travel time (period <= "
+                f"{limit:.4g} s, rate >= {1 / limit:.4g} Hz)")
+        return dt
+
+
+MODELS_WITH_OBSERVER = ("distributed",)
+
+
+def line_for_case(case, model: str = "distributed") -> StringLine:
+    """The observer's view of a case's string under ``model``.
+
+    ``distributed``: the drill pipe is one lossless section (xi, tau); the HWDP and collars
+    are the rigid bit-side lump J_eb with damping C_eb. The ``lumped`` model has no wave
+    travel to invert (its pipe is a spring), so it has no observer.
+    """
+    if model == "distributed":
+        return StringLine((LineSection(case.pipe_impedance_nm_s_rad, case.wave_travel_time_s,
+                                       "drill pipe"),),
+                          bit_damping_nm_s_rad=case.bha_damping_nm_s_rad,
+                          name=f"{case.case_name} ({model} model)")
+    if model == "lumped":
+        raise ValueError("the observer inverts travelling waves, so it needs the distributed "
+                         "model; the lumped model's pipe is a massless spring with no wave "
+                         "travel time (use --model distributed)")
+    raise ValueError(f"the observer supports the models {', '.join(MODELS_WITH_OBSERVER)}, "
+                     f"got {model!r}")
