@@ -5,7 +5,7 @@ import pytest
 
 from drill_twin.cli.main import main
 
-CSV_HEADER = "time_s,table_speed_rad_s,bit_speed_rad_s,bit_torque_nm"
+CSV_HEADER = "time_s,table_speed_rad_s,bit_speed_rad_s,bit_torque_nm,surface_torque_nm"
 
 
 def _simulate(tmp_path, *extra):

@@ -9,7 +9,7 @@ from drill_twin.case import load_case
 from drill_twin.physics import DtError, SimResult, check_dt, max_dt_s, simulate
 from drill_twin.physics.result import COLUMNS
 
-CSV_HEADER = "time_s,table_speed_rad_s,bit_speed_rad_s,bit_torque_nm"
+CSV_HEADER = "time_s,table_speed_rad_s,bit_speed_rad_s,bit_torque_nm,surface_torque_nm"
 MODELS = ("lumped", "distributed")
 
 

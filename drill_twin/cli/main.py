@@ -11,7 +11,8 @@ import argparse
 import importlib
 import sys
 
-SUBCOMMANDS = ("simulate", "demo", "rig", "replay", "report", "sweep", "map", "paper")
+SUBCOMMANDS = ("simulate", "observe", "identify", "demo", "rig", "replay", "report", "sweep", "map",
+               "paper")
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 

@@ -21,24 +21,26 @@ import math
 import numpy as np
 
 from drill_twin.physics._jit import njit
+from drill_twin.physics.drive import TABLE_TORQUE
 from drill_twin.physics.friction import bit_acceleration, slip_direction, sticks_at_crossing
 
 # state vector layout
 W_RT, W_B, TH_RT, TH_B, STUCK, HEAD = range(6)
 N_STATE = 6
 # parameter vector layout
-J_MS, J_EB, XI, C_MS, C_EB, T_SB, T_CB, GAMMA, DELAY_STEPS = range(9)
+J_MS, J_EB, XI, C_MS, C_EB, T_SB, T_CB, GAMMA, DELAY_STEPS, DRIVE = range(10)
 # history rows: waves emitted at the top (going down) and at the bottom (going up)
 DOWN, UP = 0, 1
 
 
-def distributed_parameters(case, dt_s: float) -> np.ndarray:
-    """Pack a case into the kernel's parameter vector (the delay is in steps of ``dt_s``)."""
+def distributed_parameters(case, dt_s: float, drive: float = TABLE_TORQUE) -> np.ndarray:
+    """Pack a case into the kernel's parameter vector (the delay is in steps of ``dt_s``;
+    ``drive``: a :mod:`~drill_twin.physics.drive` code)."""
     return np.array([
         case.drive_inertia_kg_m2, case.bha_inertia_kg_m2, case.pipe_impedance_nm_s_rad,
         case.drive_damping_nm_s_rad, case.bha_damping_nm_s_rad,
         case.static_friction_torque_nm, case.coulomb_friction_torque_nm,
-        case.friction_decay_s_rad, case.wave_travel_time_s / dt_s,
+        case.friction_decay_s_rad, case.wave_travel_time_s / dt_s, drive,
     ], dtype=np.float64)
 
 
@@ -93,8 +95,11 @@ def _rates(p, table_torque_nm, direction, w_rt, w_b, a, b):
 
 
 @njit
-def distributed_step(x, hist, p, table_torque_nm, dt_s):
+def distributed_step(x, hist, p, drive_input, dt_s):
     """Advance the D-L state ``x`` and wave history ``hist`` in place by one step.
+
+    ``drive_input``: the table torque T_rt [N m], or with a prescribed table speed
+    (``p[DRIVE]``) the table speed at the end of the step [rad/s].
 
     Heun's method: stage 1 at ``t`` reads the arriving waves of age ``tau`` (a0, b0), stage 2
     at ``t + dt`` those of age ``tau - dt`` (a1, b1), both already in the history since
@@ -116,9 +121,11 @@ def distributed_step(x, hist, p, table_torque_nm, dt_s):
     d = slip_direction(x[STUCK] != 0.0, w_b, b0 - (p[XI] + p[C_EB]) * w_b, p[T_SB])
     if d == 0.0:
         w_b = 0.0
-    a_rt1, a_b1 = _rates(p, table_torque_nm, d, w_rt, w_b, a0, b0)
-    a_rt2, a_b2 = _rates(p, table_torque_nm, d, w_rt + dt_s * a_rt1, w_b + dt_s * a_b1, a1, b1)
+    a_rt1, a_b1 = _rates(p, drive_input, d, w_rt, w_b, a0, b0)
+    a_rt2, a_b2 = _rates(p, drive_input, d, w_rt + dt_s * a_rt1, w_b + dt_s * a_b1, a1, b1)
     w_rt_n = w_rt + 0.5 * dt_s * (a_rt1 + a_rt2)
+    if p[DRIVE] != TABLE_TORQUE:     # the table's speed is given; the bit's ODE is unchanged
+        w_rt_n = drive_input
     w_b_n = w_b + 0.5 * dt_s * (a_b1 + a_b2)
     stuck = d == 0.0
     if sticks_at_crossing(d, w_b_n, b1, p[T_SB]):

@@ -11,22 +11,24 @@ over the step and explicit stick detection at its end (MODEL_NOTES §3).
 import numpy as np
 
 from drill_twin.physics._jit import njit
+from drill_twin.physics.drive import TABLE_TORQUE
 from drill_twin.physics.friction import bit_acceleration, slip_direction, sticks_at_crossing
 
 # state vector layout
 W_RT, W_B, TWIST, TH_RT, TH_B, STUCK = range(6)
 N_STATE = 6
 # parameter vector layout
-J_MS, J_DS, K_DP, C_MS, C_DP, C_EB, T_SB, T_CB, GAMMA = range(9)
+J_MS, J_DS, K_DP, C_MS, C_DP, C_EB, T_SB, T_CB, GAMMA, DRIVE = range(10)
 
 
-def lumped_parameters(case) -> np.ndarray:
-    """Pack a :class:`~drill_twin.case.Case` into the kernel's parameter vector."""
+def lumped_parameters(case, drive: float = TABLE_TORQUE) -> np.ndarray:
+    """Pack a :class:`~drill_twin.case.Case` into the kernel's parameter vector
+    (``drive``: a :mod:`~drill_twin.physics.drive` code)."""
     return np.array([
         case.drive_inertia_kg_m2, case.lumped_bit_inertia_kg_m2, case.pipe_stiffness_nm_rad,
         case.drive_damping_nm_s_rad, case.pipe_damping_nm_s_rad, case.bha_damping_nm_s_rad,
         case.static_friction_torque_nm, case.coulomb_friction_torque_nm,
-        case.friction_decay_s_rad,
+        case.friction_decay_s_rad, drive,
     ], dtype=np.float64)
 
 
@@ -52,19 +54,29 @@ def _rates(p, table_torque_nm, direction, w_rt, w_b, twist):
 
 
 @njit
-def lumped_step(x, p, table_torque_nm, dt_s):
-    """Advance the lumped state ``x`` in place by one step of ``dt_s`` under ``T_rt``."""
+def lumped_step(x, p, drive_input, dt_s):
+    """Advance the lumped state ``x`` in place by one step of ``dt_s``.
+
+    ``drive_input``: the table torque T_rt [N m], or with a prescribed table speed
+    (``p[DRIVE]``) the table speed at the end of the step [rad/s], which both Heun stages
+    then use in place of the table's own predictor and corrector.
+    """
     w_rt, w_b, twist = x[W_RT], x[W_B], x[TWIST]
     t_ab = _pipe_torque(p, w_rt, w_b, twist) - p[C_EB] * w_b
     d = slip_direction(x[STUCK] != 0.0, w_b, t_ab, p[T_SB])
     if d == 0.0:
         w_b = 0.0
-    a_rt1, a_b1 = _rates(p, table_torque_nm, d, w_rt, w_b, twist)
+    a_rt1, a_b1 = _rates(p, drive_input, d, w_rt, w_b, twist)
     w_rt_p = w_rt + dt_s * a_rt1
+    speed_given = p[DRIVE] != TABLE_TORQUE
+    if speed_given:
+        w_rt_p = drive_input
     w_b_p = w_b + dt_s * a_b1
     twist_p = twist + dt_s * (w_rt - w_b)
-    a_rt2, a_b2 = _rates(p, table_torque_nm, d, w_rt_p, w_b_p, twist_p)
+    a_rt2, a_b2 = _rates(p, drive_input, d, w_rt_p, w_b_p, twist_p)
     w_rt_n = w_rt + 0.5 * dt_s * (a_rt1 + a_rt2)
+    if speed_given:
+        w_rt_n = drive_input
     w_b_n = w_b + 0.5 * dt_s * (a_b1 + a_b2)
     twist_n = twist + 0.5 * dt_s * ((w_rt - w_b) + (w_rt_p - w_b_p))
     stuck = d == 0.0

@@ -16,6 +16,7 @@ import numpy as np
 from drill_twin.physics import distributed as dl
 from drill_twin.physics import lumped as lm
 from drill_twin.physics._jit import njit
+from drill_twin.physics.drive import TABLE_TORQUE, drive_code
 
 LUMPED, DISTRIBUTED = 0, 1
 MODEL_IDS = {"lumped": LUMPED, "distributed": DISTRIBUTED}
@@ -27,19 +28,24 @@ class DtError(ValueError):
 
 
 @njit
-def plant_step(model, x, hist, p, table_torque_nm, dt_s):
-    """Advance one fixed step of either model in place."""
+def plant_step(model, x, hist, p, drive_input, dt_s):
+    """Advance one fixed step of either model in place.
+
+    ``drive_input`` is what the top boundary takes (:mod:`~drill_twin.physics.drive`, its
+    mode is in ``p``): the table torque T_rt [N m], or the table speed at the end of the step
+    [rad/s] when the table speed is prescribed.
+    """
     if model == LUMPED:
-        lm.lumped_step(x, p, table_torque_nm, dt_s)
+        lm.lumped_step(x, p, drive_input, dt_s)
     else:
-        dl.distributed_step(x, hist, p, table_torque_nm, dt_s)
+        dl.distributed_step(x, hist, p, drive_input, dt_s)
 
 
 @njit
-def plant_steps(model, x, hist, p, table_torque_nm, dt_s, n_steps):
-    """``n_steps`` of :func:`plant_step` with the table torque held, in one compiled call."""
+def plant_steps(model, x, hist, p, drive_input, dt_s, n_steps):
+    """``n_steps`` of :func:`plant_step` with the drive input held, in one compiled call."""
     for _ in range(n_steps):
-        plant_step(model, x, hist, p, table_torque_nm, dt_s)
+        plant_step(model, x, hist, p, drive_input, dt_s)
 
 
 @njit
@@ -94,24 +100,29 @@ def check_dt(case, model: str, dt_s: float) -> float:
     return dt
 
 
-def parameters(case, model: str, dt_s: float) -> np.ndarray:
+def parameters(case, model: str, dt_s: float, drive: str = "table_torque") -> np.ndarray:
+    code = drive_code(drive)
     if model_id(model) == LUMPED:
-        return lm.lumped_parameters(case)
-    return dl.distributed_parameters(case, dt_s)
+        return lm.lumped_parameters(case, code)
+    return dl.distributed_parameters(case, dt_s, code)
 
 
 class Plant:
     """The drill string of one run: state, wave history and parameters, stepped in place.
 
     ``plant.step(table_torque_nm)`` advances one ``dt_s``; the reads are SI.
+    ``drive="table_speed"`` prescribes the table speed instead (a field replay):
+    ``plant.step_table_speed(w_rt)`` then advances one step to that table speed.
     """
 
-    def __init__(self, case, model: str = "distributed", dt_s: float = 1e-3):
+    def __init__(self, case, model: str = "distributed", dt_s: float = 1e-3,
+                 drive: str = "table_torque"):
         self.model = model
         self.model_id = model_id(model)
         self.dt_s = check_dt(case, model, dt_s)
         self.case = case
-        self.params = parameters(case, model, self.dt_s)
+        self.drive = drive
+        self.params = parameters(case, model, self.dt_s, drive)
         if self.model_id == LUMPED:
             self.state = lm.lumped_initial_state()
             self.history = np.zeros((2, 1))
@@ -122,8 +133,19 @@ class Plant:
     # --- stepping ---
     def step(self, table_torque_nm: float, n_steps: int = 1) -> None:
         """Advance ``n_steps`` steps with the rotary-table torque held [N m]."""
+        if self.params[-1] != TABLE_TORQUE:      # the drive mode: last slot (drive.py)
+            raise ValueError("this plant's table speed is prescribed: use step_table_speed()")
         plant_steps(self.model_id, self.state, self.history, self.params,
                     float(table_torque_nm), self.dt_s, int(n_steps))
+        self.steps += n_steps
+
+    def step_table_speed(self, table_speed_rad_s: float, n_steps: int = 1) -> None:
+        """Advance ``n_steps`` steps, each ending at the table speed ``table_speed_rad_s``
+        [rad/s] (a plant made with ``drive="table_speed"``)."""
+        if self.params[-1] == TABLE_TORQUE:
+            raise ValueError("this plant is driven by the table torque: use step()")
+        plant_steps(self.model_id, self.state, self.history, self.params,
+                    float(table_speed_rad_s), self.dt_s, int(n_steps))
         self.steps += n_steps
 
     def load_kernels(self) -> None:
@@ -177,7 +199,7 @@ class Plant:
         travel time and re-split into waves with the new impedance.
         """
         check_dt(case, self.model, self.dt_s)
-        new = parameters(case, self.model, self.dt_s)
+        new = parameters(case, self.model, self.dt_s, self.drive)
         if self.model_id == LUMPED:
             self.state[lm.TWIST] *= self.params[lm.K_DP] / new[lm.K_DP]
         else:

@@ -9,7 +9,7 @@ import numpy as np
 
 COLUMNS = ("time_s", "table_speed_rad_s", "bit_speed_rad_s", "bit_torque_nm",
            "surface_torque_nm", "table_torque_nm", "table_angle_rad", "bit_angle_rad")
-CSV_COLUMNS = COLUMNS[:4]
+CSV_COLUMNS = COLUMNS[:5]     # ends with surface_torque_nm: a simulate CSV is a valid RUN
 
 
 @dataclass

@@ -40,7 +40,8 @@ def run_chunk(model, x, hist, p, idx, dt_s, k0, n_steps, torque, ctrl_kind, csta
     """Advance ``n_steps`` steps from global step ``k0``; return the next output row.
 
     Open loop (``ctrl_kind < 0``): step j uses ``torque[j]`` (or ``torque[0]`` if it has one
-    element). Closed loop: every ``ctrl_every`` steps the law reads the state and the held
+    element) as the drive input: the table torque, or the table speed at the end of the step
+    when the plant's table speed is prescribed (:mod:`drill_twin.physics.replay`). Closed loop: every ``ctrl_every`` steps the law reads the state and the held
     table torque ``held[0]`` is updated (zero-order hold), as the lockstep rig does.
     """
     # countdowns instead of k % every: integer division is a large part of a step's cost
