@@ -15,6 +15,7 @@ put on it (times rounded in a text file, a clock's jitter).
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -82,7 +83,9 @@ def _read_csv(path: Path) -> dict:
         raise RunError(f"{path.name}: missing column(s) {', '.join(missing)} (the header has "
                        f"{', '.join(names)}); a RUN needs {','.join(REQUIRED)}")
     try:
-        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, dtype=float)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)      # "input contained no data"
+            data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, dtype=float)
     except ValueError:
         _raise_bad_line(path, names)
         raise RunError(f"{path.name}: cannot parse the data rows") from None

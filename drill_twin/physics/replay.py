@@ -22,7 +22,8 @@ import numpy as np
 
 from drill_twin.physics import distributed as dl
 from drill_twin.physics import lumped as lm
-from drill_twin.physics.plant import LUMPED, Plant
+from drill_twin.physics._jit import njit
+from drill_twin.physics.plant import LUMPED, Plant, plant_outputs, plant_step
 from drill_twin.physics.result import COLUMNS, SimResult
 from drill_twin.physics.simulate import CHUNK_STEPS, _write_row, run_chunk
 
@@ -80,16 +81,40 @@ def _start_steady(plant: Plant, speed: float, torque: float) -> None:
         plant.history[dl.UP, :] = torque - xi * speed
 
 
+def distributed_start(case, dt_s: float, table_speed_rad_s: float, bit_speed_rad_s: float,
+                      down_wave, up_wave):
+    """A D-L state (state, history) from the waves along the pipe (a reconstructed start).
+
+    ``down_wave(age_s)`` / ``up_wave(age_s)``: the wave emitted at the top / at the bit
+    ``age_s`` ago [N m] (vectorised over ages). The bit is stuck if its speed is zero.
+    """
+    delay = case.wave_travel_time_s / dt_s
+    x, hist = dl.distributed_initial_state(delay)
+    ages = np.arange(hist.shape[1]) * dt_s
+    hist[dl.DOWN, (-np.arange(ages.size)) % ages.size] = down_wave(ages)   # head 0 = age 0
+    hist[dl.UP, (-np.arange(ages.size)) % ages.size] = up_wave(ages)
+    x[dl.W_RT], x[dl.W_B] = table_speed_rad_s, bit_speed_rad_s
+    x[dl.STUCK] = 1.0 if bit_speed_rad_s == 0.0 else 0.0
+    x[dl.HEAD] = 0
+    return x, hist
+
+
 def replay_table_speed(case, model: str, drive: SpeedDrive, output_every: int = 1,
-                       progress=None) -> SimResult:
+                       progress=None, start=None) -> SimResult:
     """Run ``case`` under ``model`` with the table speed prescribed by ``drive``.
 
-    Returns a :class:`SimResult` whose time axis starts at ``drive.start_s``; its
-    ``surface_torque_nm`` is the predicted pipe torque at the surface. The table torque is
-    not an input here, so its column holds NaN.
+    ``start``: (state, history) to begin from (say :func:`distributed_start`), else the
+    steady state of ``drive``'s first sample. Returns a :class:`SimResult` whose time axis
+    starts at ``drive.start_s``; its ``surface_torque_nm`` is the predicted pipe torque at
+    the surface. The table torque is not an input here, so its column holds NaN.
     """
     plant = Plant(case, model, drive.dt_s, drive="table_speed")
-    _start_steady(plant, drive.start_speed_rad_s, drive.start_torque_nm)
+    if start is None:
+        _start_steady(plant, drive.start_speed_rad_s, drive.start_torque_nm)
+    else:
+        if start[0].shape != plant.state.shape or start[1].shape != plant.history.shape:
+            raise ValueError("the start state does not fit this case and model")
+        plant.state[:], plant.history = start[0], start[1].copy()
     n = drive.n_steps
     out = np.empty((n // output_every + 1, len(COLUMNS)))
     idx = np.array([plant._index(k) for k in ("W_RT", "W_B", "TH_RT", "TH_B")], dtype=np.int64)
@@ -113,3 +138,50 @@ def replay_table_speed(case, model: str, drive: SpeedDrive, output_every: int = 
     data[:, COL_DRIVE] = math.nan
     return SimResult(data=data, case=case, model=model, dt_s=plant.dt_s,
                      meta={"drive": "table_speed"})
+
+
+def _njit_nogil(fn):
+    """Compiled like every kernel, and releasing the GIL, so that a calibration can replay
+    its segments on several cores with threads (the plant step it calls is the same)."""
+    from drill_twin.physics._jit import HAVE_NUMBA
+
+    if not HAVE_NUMBA:
+        return fn
+    import numba
+
+    return numba.njit(cache=True, fastmath=False, nogil=True)(fn)
+
+
+@_njit_nogil
+def _surface_loop(model, x, hist, p, speeds, dt_s, every, out):
+    """Step through ``speeds``; ``out[i]`` = (surface torque, bit speed) after ``i * every``
+    steps (row 0: the start). Returns the rows written."""
+    surface, _ = plant_outputs(model, x, hist, p)
+    out[0, 0] = surface
+    out[0, 1] = x[1]
+    row, to_out = 1, every
+    for j in range(speeds.shape[0]):
+        plant_step(model, x, hist, p, speeds[j], dt_s)
+        to_out -= 1
+        if to_out == 0:
+            surface, _ = plant_outputs(model, x, hist, p)
+            out[row, 0] = surface
+            out[row, 1] = x[1]
+            row += 1
+            to_out = every
+    return row
+
+
+def replay_surface_torque(case, model: str, drive: SpeedDrive, every: int = 1, start=None):
+    """The lean replay a calibration calls many times: (surface torque, bit speed) every
+    ``every`` steps from the start, as (rows, 2) array; nothing else is kept."""
+    plant = Plant(case, model, drive.dt_s, drive="table_speed")
+    if start is None:
+        _start_steady(plant, drive.start_speed_rad_s, drive.start_torque_nm)
+    else:
+        plant.state[:], plant.history = start[0], start[1].copy()
+    assert plant._index("W_B") == 1     # the loop reads the bit speed at x[1]
+    out = np.empty((drive.n_steps // every + 1, 2))
+    rows = _surface_loop(plant.model_id, plant.state, plant.history, plant.params,
+                         drive.speeds, plant.dt_s, int(every), out)
+    return out[:rows]

@@ -1,0 +1,69 @@
+"""Calibration: fit case keys to the surface data of a run (``drill-twin identify``).
+
+    from drill_twin.calibration import identify
+    fit = identify(case, "distributed", run, ["static_friction_coefficient", ...])
+    fit.case          # the case with the determined keys fitted
+    fit.keys          # KeyFit per key: value and 95 % half-width, or why it is not determined
+
+The residuals are drill-string specific (:mod:`drill_twin.calibration.surface`: replay the
+recorded table speed, compare the predicted surface torque; the drive's momentum balance when
+the table torque is recorded); the fit, intervals and identifiability are generic scipy
+(:mod:`drill_twin.calibration.fit`). Pure: no ROS.
+"""
+
+from drill_twin.calibration.fit import FitResult, KeyFit, check_keys, fit_case_keys, merge_fits
+from drill_twin.calibration.initial import friction_start, scan_static_friction, start_case
+from drill_twin.calibration.surface import DRIVE_KEYS, SurfaceResiduals
+
+
+def _cost(residuals, case) -> float:
+    import numpy as np
+
+    return float(sum(np.sum(v ** 2) for v in residuals(case).values()))
+
+
+def _start_for(case, model, run, keys, residuals):
+    """The starting case of the string fit: the observer's estimates where it has them,
+    unless the case's own values fit better."""
+    if model != "distributed":
+        return case
+    guess = {k: v for k, v in friction_start(case, run).items() if k in keys}
+    first = start_case(case, guess)
+    if "static_friction_coefficient" in guess:
+        first = scan_static_friction(first, residuals)
+    return case if _cost(residuals, case) <= _cost(residuals, first) else first
+
+
+def identify(case, model: str, run, keys, dt_s: float = 1e-3, start_s: float = 0.0,
+             window_s: float = 1.0, segment_s: float = 4.0, progress=None) -> FitResult:
+    """Fit ``keys`` of ``case`` under ``model`` to ``run`` (a SurfaceRun).
+
+    The drive keys (damping, inertias, gear) are fitted to the drive balance alone (when
+    the RUN has the table torque; no replay needed), the others to the replayed surface
+    torque alone: the two depend on disjoint keys. Starting values: ``case``'s, or for the
+    distributed model those the observer's bit estimate gives
+    (:mod:`~drill_twin.calibration.initial`); residuals: :class:`SurfaceResiduals`
+    (segments of ``segment_s``, drive windows of ``window_s``, from ``start_s`` on); fit,
+    intervals, verdicts: :func:`fit_case_keys`.
+    """
+    from drill_twin.physics.plant import check_dt
+
+    keys = check_keys(keys)
+    if not (segment_s > 0 and window_s > 0 and start_s >= 0):
+        raise ValueError("segment_s and window_s must be > 0 s and start_s >= 0 s")
+    residuals = SurfaceResiduals(model, run, check_dt(case, model, dt_s), start_s, window_s,
+                                 segment_s, impedance_nm_s_rad=case.pipe_impedance_nm_s_rad)
+    drive = [k for k in keys if k in DRIVE_KEYS]
+    string = [k for k in keys if k not in DRIVE_KEYS]
+    fits = []
+    if string:
+        view = residuals.only("surface torque")
+        fits.append(fit_case_keys(case, string, view, view.explain, progress=progress,
+                                  first=_start_for(case, model, run, string, view)))
+    if drive:
+        view = residuals.only("drive balance" if residuals.has_drive else "surface torque")
+        fits.append(fit_case_keys(case, drive, view, view.explain, progress=progress))
+    return merge_fits(case, keys, fits)
+
+
+__all__ = ["FitResult", "KeyFit", "SurfaceResiduals", "check_keys", "fit_case_keys", "identify"]

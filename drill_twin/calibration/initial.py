@@ -1,0 +1,135 @@
+"""Starting values for a calibration, read off the observer's bit estimate (D-L strings).
+
+The replay fit (:mod:`drill_twin.calibration.surface`) is an output-error fit of a
+stick-slip system: its cost has local minima a few per cent from the truth, where a stick
+comes one cycle early or late. So it starts from values the surface data give directly:
+the observer's bit speed w_b and the pipe torque at the bottom T_2 = T_ab + C_eb w_b,
+smoothed (Savitzky-Golay, ``smooth_s`` wide) and read through the bit's own equation
+(MODEL_NOTES §2-3):
+
+* at each breakaway (the bit leaves a stuck spell) the torque on bit equals the static
+  limit: ``mu_sb = median(T_ab at breakaway) / (R_b W_ob)``;
+* while it slides forwards ``T_2 - J_eb dw_b/dt = C_eb w_b + R_b W_ob mu_b(w_b)``, linear in
+  (C_eb, mu_cb) for a given gamma_b (and mu_sb): least squares over a grid of gamma_b.
+
+These are equation-error estimates (noise in the regressors biases them a little); the
+replay fit then refines them and gives the intervals.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+GAMMA_GRID = np.geomspace(0.02, 20.0, 80)
+
+
+def _smooth(y, width, deriv=0, dt=1.0):
+    from scipy.signal import savgol_filter
+
+    return savgol_filter(y, width, 2, deriv=deriv, delta=dt, mode="interp")
+
+
+def _breakaways(w, still, width):
+    """Last samples of stuck spells (at least 4 ``width`` long) that the bit leaves for a
+    slide (above 3 ``still`` within ``width`` samples); noise blips are not breakaways."""
+    stuck = np.abs(w) < still
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], stuck.astype(np.int8), [0]])))
+    starts, ends = edges[::2], edges[1::2] - 1          # inclusive stuck spells
+    out = []
+    for a, b in zip(starts, ends):
+        after = w[b + 1:b + 1 + width]
+        if b - a + 1 >= 4 * width and after.size == width and after.max() > 3 * still:
+            out.append(b)
+    return np.array(out, dtype=np.int64)
+
+
+def friction_start(case, run, smooth_s: float = 0.05) -> dict:
+    """Case keys -> starting values the data support (possibly none of them)."""
+    from drill_twin.observer import estimate_bit, line_for_case
+
+    line = line_for_case(case, "distributed")
+    dt = run.sample_period_s
+    est = estimate_bit(line, run.time_s, run.table_speed_rad_s, run.surface_torque_nm, dt)
+    width = max(5, int(round(smooth_s / dt)) | 1)
+    if len(est) <= 4 * width:
+        return {}
+    w = _smooth(est.bit_speed_rad_s, width)
+    noise = np.std(est.bit_speed_rad_s - w)
+    still = max(4.0 * noise / np.sqrt(width), 1e-3)
+    t_ab = _smooth(est.bit_torque_nm, width)
+    normal = case.bit_radius_m * case.weight_on_bit_n
+    out = {}
+    leaves = _breakaways(w, still, width)
+    mu_s = None
+    if leaves.size:
+        mu_s = float(np.median(t_ab[leaves])) / normal
+        out["static_friction_coefficient"] = mu_s
+    slide = w > 3 * still
+    near = np.convolve(~slide, np.ones(2 * width + 1), mode="same") > 0   # away from stops
+    sel = slide & ~near
+    if sel.sum() < 10 * width or mu_s is None:
+        return out
+    dwdt = _smooth(est.bit_speed_rad_s, width, deriv=1, dt=dt)
+    y = t_ab + case.bha_damping_nm_s_rad * w - case.bha_inertia_kg_m2 * dwdt
+    ws, ys = w[sel], y[sel]
+    best = None
+    for gamma in GAMMA_GRID:
+        e = np.exp(-gamma * ws)
+        a = np.column_stack([ws, normal * (1.0 - e)])
+        coef, *_ = np.linalg.lstsq(a, ys - normal * mu_s * e, rcond=None)
+        ss = float(np.sum((a @ coef - (ys - normal * mu_s * e)) ** 2))
+        if best is None or ss < best[0]:
+            best = (ss, gamma, coef)
+    _, gamma, (damping, mu_c) = best
+    if 0.0 < mu_c <= mu_s:
+        out["coulomb_friction_coefficient"] = float(mu_c)
+        out["friction_decay_s_rad"] = float(gamma)
+    if damping > 0.0:
+        out["bha_damping_nm_s_rad"] = float(damping)
+    return out
+
+
+def start_case(case, guess: dict):
+    """``case`` with the guessed keys set, each clipped into its schema range (and mu_cb
+    kept at most mu_sb)."""
+    from dataclasses import replace
+
+    from drill_twin.case.schema import KEYS_BY_NAME
+
+    values = {}
+    for name, value in guess.items():
+        key = KEYS_BY_NAME[name]
+        lo = -np.inf if key.minimum is None else key.minimum
+        hi = np.inf if key.maximum is None else key.maximum
+        values[name] = float(np.clip(value, lo, hi))
+    trial = replace(case, **values)
+    if trial.coulomb_friction_coefficient > trial.static_friction_coefficient:
+        trial = replace(trial, coulomb_friction_coefficient=trial.static_friction_coefficient)
+    return trial
+
+
+# The breakaway estimate runs high: a bit leaving a stuck spell speeds up slowly at first,
+# so the smoothed speed clears its noise band 0.05-0.1 s after the true breakaway, while the
+# torque on bit still rises (by 1-5 % of the static limit in the shipped cases).
+SCAN_STATIC = np.linspace(0.88, 1.02, 15)
+
+
+SCAN_S = 60.0     # the scan replays the first minute only: enough stick-slip cycles
+
+
+def scan_static_friction(case, residuals):
+    """``case`` with mu_sb replaced by the best of a scan below the breakaway estimate
+    (the surface-torque residual of a replay of the first SCAN_S seconds per value)."""
+    from dataclasses import replace
+
+    residuals = residuals.head(SCAN_S) if hasattr(residuals, "head") else residuals
+    best = None
+    for f in SCAN_STATIC:
+        mu = case.static_friction_coefficient * f
+        if mu < case.coulomb_friction_coefficient or mu > 2.0:
+            continue
+        trial = replace(case, static_friction_coefficient=float(mu))
+        cost = float(np.mean(residuals(trial)["surface torque"] ** 2))
+        if best is None or cost < best[0]:
+            best = (cost, trial)
+    return case if best is None else best[1]

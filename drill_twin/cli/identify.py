@@ -1,0 +1,127 @@
+"""``drill-twin identify``: fit case keys to the surface data of a run, write the fitted case."""
+
+from __future__ import annotations
+
+import sys
+import time
+from datetime import date
+
+from drill_twin.cli.common import BadInput, HelpFormatter, bad_input_from, output_path
+from drill_twin.cli.surface_input import RUN_HELP, add_mcap_options, load_run
+
+TESTED_KEYS = ("static_friction_coefficient", "coulomb_friction_coefficient",
+               "friction_decay_s_rad", "bha_damping_nm_s_rad", "drive_damping_nm_s_rad")
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "identify", help="fit case keys (bit-rock friction, damping) to a run's surface data",
+        description="Calibrate the twin: fit the named case keys to the surface data of RUN "
+                    "and write a complete case file with the fitted values. The RUN's table "
+                    "speed drives the string (as simulate --table-speed-from does) in segments "
+                    "of --segment seconds, each started in the state the surface data imply "
+                    "(distributed model); the predicted surface torque is fitted to the "
+                    "recorded one by scipy least squares. With a table_torque_nm column the "
+                    "drive's momentum balance is fitted too (drive damping and inertia). "
+                    "Prints each estimate with its 95 % confidence interval (from the "
+                    "Jacobian at the optimum, cluster-robust over the segments) and the RMS "
+                    "residual; a key the data cannot determine (its interval is unbounded or "
+                    "wider than its value, as static friction in a run where the bit never "
+                    "sticks) is named with the reason and keeps its value from --case. "
+                    f"Keys tested: {', '.join(TESTED_KEYS)}; any numeric case key can be named.",
+        formatter_class=HelpFormatter)
+    p.add_argument("--case", default="case2", help="shipped case or case YAML: the start "
+                   "values, and every key not fitted")
+    p.add_argument("--model", default="distributed", choices=("distributed", "lumped"),
+                   help="string model to fit")
+    p.add_argument("--from", dest="run_path", required=True, metavar="RUN", help=RUN_HELP)
+    add_mcap_options(p)
+    p.add_argument("--fit", required=True, metavar="KEY[,KEY...]",
+                   help="case keys to fit, comma-separated")
+    p.add_argument("--out", required=True, metavar="YAML", help="write the fitted case here "
+                   "(ROS 2 parameter file, loads like any other case)")
+    p.add_argument("--dt", type=float, default=1e-3, metavar="S",
+                   help="physics time step [s]; the RUN's sample period must be a multiple")
+    p.add_argument("--start", type=float, default=0.0, metavar="S",
+                   help="fit from S seconds after the RUN's first sample [s]")
+    p.add_argument("--segment", type=float, default=4.0, metavar="S",
+                   help="length of each replay segment [s] (distributed model)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.set_defaults(func=run)
+
+
+class _Ticker:
+    """A progress line on stderr at most every 2 s: replays done, current RMS."""
+
+    def __init__(self, enabled: bool):
+        self.enabled, self.last = enabled, time.monotonic()
+
+    def __call__(self, evaluations, rms):
+        now = time.monotonic()
+        if self.enabled and now - self.last > 2.0:
+            self.last = now
+            text = ", ".join(f"{k} {v:.4g} N m" for k, v in rms.items())
+            print(f"identify: {evaluations} replays, RMS residual {text}", file=sys.stderr,
+                  flush=True)
+
+
+def _report(fit, case, keys) -> list[str]:
+    lines = []
+    width = max(len(k) for k in keys)
+    for k in fit.keys:
+        if k.determined:
+            lines.append(f"  {k.name:<{width}} = {k.value:.6g} +- {k.half_width_95:.2g} "
+                         f"(95 %) [{k.unit}]   (was {k.start:.6g})")
+        else:
+            lines.append(f"  {k.name:<{width}} : not determined by this run: {k.reason}")
+    rms = ", ".join(f"{g} {v:.4g} N m" for g, v in fit.rms.items())
+    start = ", ".join(f"{g} {v:.4g} N m" for g, v in fit.rms_start.items())
+    lines.append(f"RMS residual: {rms} (at the start: {start}); {fit.evaluations} replays "
+                 f"in {fit.elapsed_s:.1f} s")
+    for (a, b), c in fit.correlations.items():
+        lines.append(f"note: {a} and {b} are correlated ({c:+.2f}): the run determines "
+                     f"mainly a combination of the two")
+    return lines
+
+
+def run(args) -> int:
+    from drill_twin.calibration import check_keys, identify
+    from drill_twin.case import CaseError, case_path, load_case
+    from drill_twin.case.writer import write_case
+    from drill_twin.physics import DtError
+
+    out = output_path(args.out)
+    with bad_input_from(CaseError, ValueError):
+        case = load_case(args.case)
+        keys = check_keys([k.strip() for k in args.fit.split(",") if k.strip()])
+    run_data = load_run(args.run_path, args)
+    print(f"identify: case {case.case_name}, {args.model} model, {run_data.source} "
+          f"({len(run_data)} samples every {run_data.sample_period_s:g} s, "
+          f"{run_data.duration_s:g} s), fitting {', '.join(keys)}")
+    with bad_input_from(ValueError, DtError):
+        fit = identify(case, args.model, run_data, keys, dt_s=args.dt, start_s=args.start,
+                       segment_s=args.segment, progress=_Ticker(not args.quiet))
+    print("\n".join(_report(fit, case, keys)))
+    fitted = [k for k in fit.keys if k.determined]
+    notes = {k.name: f"fitted by drill-twin identify: {k.value:.6g} +- {k.half_width_95:.2g} "
+                     f"(95 %), was {k.start:.6g}" for k in fitted}
+    header = [f"Fitted by drill-twin identify on {date.today().isoformat()} from "
+              f"{run_data.source} ({args.model} model), starting from {case.case_name}:",
+              *(f"  {k.name} = {k.value:.6g} +- {k.half_width_95:.2g} (95 %)" for k in fitted),
+              *(f"  {k.name}: not determined, kept" for k in fit.keys if not k.determined),
+              ""]
+    source = case_path(args.case)
+    try:
+        write_case(fit.case, out, source_path=source, header=header, notes=notes)
+    except (OSError, CaseError) as exc:
+        print(f"drill-twin identify: could not write {out}: {exc}", file=sys.stderr)
+        return 1
+    kept = [k.name for k in fit.keys if not k.determined]
+    print(f"wrote {out}" + (f" ({', '.join(kept)} kept from {case.case_name})" if kept else ""))
+    return 0
+
+
+if __name__ == "__main__":
+    from drill_twin.cli.main import main
+
+    sys.exit(main(["identify", *sys.argv[1:]]))
