@@ -11,6 +11,8 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
@@ -19,8 +21,9 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
 
-  <!-- mcap, mcap-ros2-support, numba and dask have no rosdep keys on Jazzy: they come from
-       pip (requirements.txt pins every dependency for the venv install). -->
+  <!-- mcap, mcap-ros2-support, numba, dask and foxglove-sdk have no rosdep keys on Jazzy:
+       they come from pip (requirements.txt pins every dependency for the venv install).
+       test/test_package_xml.py checks that every ROS package the code imports is listed. -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -13,6 +13,7 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+        (f"share/{PACKAGE}/foxglove", glob("docs/foxglove/*.json")),
     ],
     install_requires=["setuptools", "numpy", "PyYAML"],
     extras_require={
@@ -20,13 +21,14 @@ setup(
         "cluster": ["dask", "distributed"],
         "record": ["mcap", "mcap-ros2-support"],
         "plots": ["matplotlib"],
+        "live": ["foxglove-sdk"],
+        "test": ["pytest"],     # colcon test picks pytest from this extra
     },
     zip_safe=True,
     maintainer="drill_twin developers",
     maintainer_email="drill_twin@example.com",
     description="ROS 2 digital twin of drill-string torsional (stick-slip) dynamics",
     license="Apache-2.0",
-    tests_require=["pytest"],
     entry_points={
         "console_scripts": [
             "drill-twin = drill_twin.cli.main:main",
