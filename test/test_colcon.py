@@ -155,8 +155,8 @@ def test_colcon_test_runs_the_suite_with_pytest(ws):
     suite = ET.parse(junit).getroot()
     suite = suite if suite.tag == "testsuite" else suite.find("testsuite")
     cases = suite.findall("testcase")
-    bad = [f"{c.get('name')}: {(c.find('failure') or c.find('error')).get('message')}"
-           for c in cases if c.find("failure") is not None or c.find("error") is not None]
+    bad = [f"{c.get('name')}: {e.get('message')}" for c in cases
+           for e in (c.find("failure"), c.find("error")) if e is not None]
     assert len(cases) >= 2 and not bad, bad
     assert any(c.get("name") == "test_package_xml_is_valid_format_3" for c in cases)
     result = _run([str(_colcon()), "test-result", "--test-result-base", "build"], ws,
