@@ -24,7 +24,7 @@ DEADLINE_S = 20.0
 
 
 class FoxgloveClient:
-    def __init__(self, url: str, stalled: bool = False):
+    def __init__(self, url: str, stalled: bool = False, quit_after: tuple | None = None):
         from websockets.sync.client import connect
 
         u = urlparse(url)
@@ -37,18 +37,23 @@ class FoxgloveClient:
                           max_queue=1 if stalled else 4096,
                           open_timeout=DEADLINE_S).__enter__()
         self.subprotocol = self.ws.subprotocol
+        self.local_port = sock.getsockname()[1]
         self.server_info = json.loads(self.ws.recv(timeout=DEADLINE_S))
         self.channels: dict[str, dict] = {}            # topic -> advertised channel
         self.messages: dict[str, list] = {}            # topic -> [(timestamp ns, payload)]
         self.times: list[int] = []
         self.closed = threading.Event()
+        self.aborted = False
         self._sub_topic: dict[int, str] = {}
         self._cond = threading.Condition()
         self._thread = None
         self.stalled = stalled
+        self.quit_after = quit_after      # (topic, n): drop the connection after n messages
 
     # ---- protocol -------------------------------------------------------------------
     def _handle(self, frame) -> None:
+        if self.aborted:              # a dropped viewer reads nothing more
+            return
         if isinstance(frame, str):
             doc = json.loads(frame)
             if doc.get("op") == "advertise":
@@ -58,7 +63,10 @@ class FoxgloveClient:
         op = frame[0]
         if op == OP_MESSAGE:
             sub_id, stamp = struct.unpack_from("<IQ", frame, 1)
-            self.messages.setdefault(self._sub_topic[sub_id], []).append((stamp, frame[13:]))
+            topic = self._sub_topic[sub_id]
+            self.messages.setdefault(topic, []).append((stamp, frame[13:]))
+            if self.quit_after and self.quit_after == (topic, len(self.messages[topic])):
+                self.abort()
         elif op == OP_TIME:
             self.times.append(struct.unpack_from("<Q", frame, 1)[0])
 
@@ -91,7 +99,7 @@ class FoxgloveClient:
                 with self._cond:
                     self._handle(frame)
                     self._cond.notify_all()
-        except ConnectionClosed:
+        except (ConnectionClosed, OSError):
             pass
         finally:
             self.closed.set()
@@ -110,27 +118,45 @@ class FoxgloveClient:
                 self._cond.wait(min(left, 0.5))
 
     def drain(self) -> int:
-        """Stalled client: read whatever is still buffered until the server closes or 1 s of
-        silence; returns the frames read."""
+        """Stalled client, after the server stopped: read what is still buffered, up to the
+        connection's end; returns the frames read."""
         from websockets.exceptions import ConnectionClosed
 
         n = 0
         try:
             while True:
-                self._handle(self.ws.recv(timeout=1.0))
+                self._handle(self.ws.recv(timeout=DEADLINE_S))
                 n += 1
-        except (TimeoutError, ConnectionClosed):
+        except ConnectionClosed:
             return n
 
     def close(self) -> None:
-        self.ws.close()
+        try:
+            self.ws.close()
+        except OSError:           # already dropped (abort) or closed by the server
+            pass
         if self._thread is not None:
             self._thread.join(DEADLINE_S)
 
     def abort(self) -> None:
         """Drop the TCP connection without a closing handshake (a crashed viewer)."""
+        self.aborted = True
         self.ws.socket.shutdown(socket.SHUT_RDWR)
-        self.ws.socket.close()
+
+
+def tcp_queues(local_port: int, remote_port: int) -> tuple[int, int] | None:
+    """(tx_queue, rx_queue) [bytes] of this machine's IPv4 TCP socket local_port ->
+    remote_port (/proc/net/tcp), None if there is none: tx_queue > 0 on the server's side
+    means it has data its client did not take."""
+    with open("/proc/net/tcp") as f:
+        next(f)
+        for line in f:
+            fields = line.split()
+            local, remote = (int(a.split(":")[1], 16) for a in fields[1:3])
+            if (local, remote) == (local_port, remote_port):
+                tx, rx = (int(x, 16) for x in fields[4].split(":"))
+                return tx, rx
+    return None
 
 
 def decoder(channel: dict):

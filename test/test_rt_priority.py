@@ -60,7 +60,7 @@ def test_fifo_for_the_calling_thread_only_and_restored():
     (policy, priority, fifo, line), after = _in_thread(body)
     assert (policy, priority, fifo) == (os.SCHED_FIFO, 7, True)
     assert line == "real-time: SCHED_FIFO priority 7, memory not locked"
-    assert after == os.SCHED_OTHER and notes == []
+    assert after == os.SCHED_OTHER and notes == [line]
     assert os.sched_getscheduler(0) == main_before == os.SCHED_OTHER
 
 

@@ -29,6 +29,10 @@ def add_parser(sub) -> None:
     p.add_argument("--wait-subscribers", type=float, default=0.0, metavar="S",
                    help="wait up to S seconds for a subscriber on every topic before starting "
                         "[s] (messages sent before discovery are lost, as with ros2 bag play)")
+    p.add_argument("--foxglove", metavar="[HOST:]PORT", default=None,
+                   help="also serve the replayed topics over the Foxglove WebSocket protocol "
+                   "on this port, with the recorded sim time as the server's time; bound to "
+                   "127.0.0.1 unless a HOST is given")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -43,6 +47,13 @@ def _check(args):
         raise BadInput(f"--rate must be > 0, got {args.rate:g}")
     if args.wait_subscribers < 0:
         raise BadInput("--wait-subscribers must be >= 0 [s]")
+    if args.foxglove is not None:
+        from drill_twin.ros.foxglove_address import FoxgloveError, parse_address
+
+        try:
+            parse_address(args.foxglove)
+        except FoxgloveError as exc:
+            raise BadInput(str(exc)) from None
     try:
         info = describe(path)
     except (McapReadError, OSError, ValueError) as exc:
@@ -71,14 +82,18 @@ def run(args) -> int:
           f"{args.rate:g}){note}", flush=True)
     # Python's own SIGINT handling: Ctrl-C raises KeyboardInterrupt -> exit 130
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-    node = executor = None
+    node = executor = bridge = None
     try:
         node = ReplayNode(info.path, rate=args.rate, topics=args.topics, loop=args.loop,
                           clock=not args.no_clock, start_paused=True)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        deadline = time.monotonic() + args.wait_subscribers
-        while args.wait_subscribers and not node.matched() and time.monotonic() < deadline:
+        if args.foxglove is not None:
+            bridge = _bridge(node, args.foxglove)
+            executor.add_node(bridge)
+        wait_s = max(args.wait_subscribers, MATCH_S if bridge is not None else 0.0)
+        deadline = time.monotonic() + wait_s
+        while wait_s and not node.matched() and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
         node.start()
         progress = Progress("replay", enabled=not args.quiet and not args.loop and span_s > 5)
@@ -88,14 +103,44 @@ def run(args) -> int:
             if span_s > 0:
                 progress((time.monotonic() - t0) / span_s)
         progress(1.0)
+        _drain(executor, bridge, node)
         print("published " + ", ".join(f"{t}: {n}" for t, n in sorted(node.published.items())))
     finally:
         if executor is not None:
             executor.shutdown()
+        if bridge is not None:
+            bridge.destroy_node()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+MATCH_S = 10.0      # --foxglove: the bridge's subscriptions match the replay's publishers
+
+
+def _bridge(node, address: str):
+    """A Foxglove bridge subscribed to everything ``node`` publishes (its QoS)."""
+    from drill_twin.ros.foxglove_address import FoxgloveError, parse_address
+    from drill_twin.ros.foxglove_bridge import BridgeTopic, FoxgloveBridge
+
+    host, port = parse_address(address)
+    topics = [BridgeTopic(t, type_name, reliable) for t, type_name, reliable in
+              node.publications()]
+    try:
+        return FoxgloveBridge(host, port, topics=topics, context=node.context)
+    except FoxgloveError as exc:
+        raise BadInput(str(exc)) from None
+
+
+def _drain(executor, bridge, node, timeout_s: float = 1.0) -> None:
+    """Spin until the bridge forwarded what the replay published (or ``timeout_s``)."""
+    import time
+
+    deadline = time.monotonic() + timeout_s
+    while bridge is not None and time.monotonic() < deadline and any(
+            bridge.forwarded.get(t, n) < n for t, n in node.published.items()):
+        executor.spin_once(timeout_sec=0.02)
 
 
 if __name__ == "__main__":

@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from drill_twin.cli.common import BadInput, HelpFormatter, Progress, bad_input_from, output_path
+from drill_twin.ros.spin import rt_priority_arg
 
 LAW_NAMES = ("open_loop", "pi", "soft_torque", "ztorque")
 GAIN_OPTIONS = (("kp", "kp_nm_s_rad", "N m s/rad", "proportional gain, table side"),
@@ -57,6 +58,15 @@ def add_parser(sub) -> None:
     p.add_argument("--record", metavar="MCAP", default=None,
                    help="record the rig's topics to this MCAP file")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --record file")
+    p.add_argument("--foxglove", metavar="[HOST:]PORT", default=None,
+                   help="serve the rig's topics live over the Foxglove WebSocket protocol on "
+                   "this port (ros2msg schemas, CDR, sim time); bound to 127.0.0.1 unless a "
+                   "HOST is given (0.0.0.0: every interface). In Foxglove: Open connection -> "
+                   "Foxglove WebSocket -> ws://localhost:PORT")
+    p.add_argument("--rt-priority", type=rt_priority_arg, default=None, metavar="N",
+                   help="run the executor threads (and with --processes each node process) "
+                   "under SCHED_FIFO at priority N (1..99), memory locked; if the system "
+                   "refuses, it says so and runs at normal priority")
     p.add_argument("--transient", type=float, default=None, metavar="S",
                    help="summary ignores the first S seconds (default: half the run)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -73,13 +83,15 @@ def config_from_args(args):
                      dt_s=args.dt, publish_rate_hz=args.rate, table_torque_nm=args.table_torque,
                      gains=gains, command_timeout_s=args.command_timeout,
                      command_timeout_policy=args.timeout_policy, executor=args.executor,
-                     processes=args.processes, record=args.record, overwrite=args.overwrite)
+                     processes=args.processes, record=args.record, overwrite=args.overwrite,
+                     foxglove=args.foxglove, rt_priority=args.rt_priority)
 
 
 def run(args) -> int:
     from drill_twin.case import CaseError
     from drill_twin.physics import DtError
     from drill_twin.rig import RigError, run_rig
+    from drill_twin.ros.foxglove_address import FoxgloveError
 
     cfg = config_from_args(args)
     if cfg.record is not None:
@@ -91,6 +103,8 @@ def run(args) -> int:
     progress = Progress("rig", enabled=not args.quiet)
     try:
         res = run_rig(cfg, progress=progress)
+    except FoxgloveError as exc:       # address in use, unknown host: the user's option
+        raise BadInput(str(exc)) from None
     except RigError as exc:
         print(f"drill-twin rig: failed: {exc}", file=sys.stderr)
         return 1

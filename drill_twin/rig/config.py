@@ -24,6 +24,8 @@ class RigConfig:
     ``gains``: overrides by name (``kp_nm_s_rad``, ``ki_nm_rad``, ...), ``table_torque_nm``:
     the open-loop table torque [N m] (default: the steady torque for the set-point).
     ``record``: MCAP output path (needs :mod:`drill_twin.ros.recorder_node`).
+    ``foxglove``: ``[HOST:]PORT`` to serve the topics to Foxglove (127.0.0.1 by default).
+    ``rt_priority``: SCHED_FIFO priority (1..99) of the threads that run the executors.
     """
 
     case: str = "case2"
@@ -43,6 +45,8 @@ class RigConfig:
     record: str | None = None
     overwrite: bool = False
     match_timeout_s: float = 30.0
+    foxglove: str | None = None
+    rt_priority: int | None = None
 
     @property
     def expected_states(self) -> int:
@@ -87,6 +91,14 @@ class RigConfig:
                         table_torque_nm=self.table_torque_nm, **self.gains)
         if self.record is not None and Path(self.record).exists() and not self.overwrite:
             raise ValueError(f"output file {self.record} exists; pass --overwrite to replace it")
+        if self.foxglove is not None:
+            from drill_twin.ros.foxglove_address import parse_address
+
+            parse_address(self.foxglove)
+        if self.rt_priority is not None:
+            from drill_twin.ros.rt_priority import check_priority
+
+            check_priority(self.rt_priority)
         return case
 
     def offline_controller(self, case):

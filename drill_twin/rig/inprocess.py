@@ -8,6 +8,7 @@ whether a reliable, volatile sample is delivered), so nothing is lost at the sta
 from __future__ import annotations
 
 import time
+from collections import Counter
 
 from drill_twin.rig.config import RigConfig, RigError, RigResult
 
@@ -72,10 +73,16 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
     from drill_twin.ros.simulator_node import SimulatorNode
     from rclpy.signals import SignalHandlerOptions
 
+    from drill_twin.rig.live_view import drain_bridge, enable_rt, make_bridge, restore_rt
     from drill_twin.ros.spin import DEFAULT_EXECUTOR, StopSignals, make_executor, spin_until
 
+    rt = enable_rt(cfg)          # before rclpy.init: the middleware's threads inherit it
     context = rclpy.Context()
-    rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
+    except BaseException:
+        restore_rt(rt)
+        raise
     nodes, executor = [], None
     lockstep = cfg.clock == "lockstep"
     signals = StopSignals().__enter__()       # Ctrl-C / SIGTERM: finish cleanly, then raise
@@ -94,12 +101,16 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
         monitor = MonitorNode(cfg.expected_states, wait_for_commands=lockstep,
                               progress=progress, context=context)
         nodes.append(monitor)
+        bridge = make_bridge(context, cfg)
+        if bridge is not None:
+            nodes.append(bridge)
         executor = make_executor(cfg.executor or DEFAULT_EXECUTOR, context)
         for node in nodes:
             executor.add_node(node)
         if node_hook is not None:
             node_hook(sim, ctl, monitor, executor)
-        _wait_matched(executor, _checks(sim, ctl, rec_topics, lockstep), cfg.match_timeout_s,
+        readers = Counter(rec_topics) + Counter(_bridge_topics(bridge))
+        _wait_matched(executor, _checks(sim, ctl, readers, lockstep), cfg.match_timeout_s,
                       signals)
         sim.stop_future.add_done_callback(
             lambda f: monitor.done.done() or monitor.done.set_result("stalled"))
@@ -112,6 +123,7 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
             raise RigError(sim.failure)
         if recorder is not None:
             spin_until(executor, rclpy.task.Future(), DRAIN_S)
+        drain_bridge(executor, bridge, monitor)
         counts = {**sim.gate.counts(), "timeouts": sim.timeouts, "bad_states": ctl.bad_states}
         return RigResult.from_monitor(cfg, monitor, wall, counts)
     except ExternalShutdownException:
@@ -121,13 +133,20 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
             _teardown(context, executor, nodes)
         finally:
             signals.__exit__()       # after the teardown: a second Ctrl-C cannot cut it short
+            restore_rt(rt)
 
 
-def _checks(sim, ctl, rec_topics: set, lockstep: bool) -> list:
+def _bridge_topics(bridge) -> set:
+    return set() if bridge is None else {t.topic for t in bridge.topics}
+
+
+def _checks(sim, ctl, readers: Counter, lockstep: bool) -> list:
+    """Subscriber counts each publisher must see; ``readers``: per topic, the recorder and
+    the Foxglove bridge that subscribe to it (each must see the run from its start)."""
     from drill_twin.ros import topics
 
     def rec(topic):
-        return 1 if topic in rec_topics else 0
+        return readers[topic]
 
     checks = [("/drill/joint_states", sim.state_pub, 2 + rec(topics.JOINT_STATES)),
               ("/drill/motor_torque_cmd", ctl.command_pub, 2 + rec(topics.MOTOR_TORQUE_CMD))]

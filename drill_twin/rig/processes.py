@@ -34,11 +34,14 @@ def _ros_value(value) -> str:
     return str(value)
 
 
-def node_command(module: str, params: dict, case_file: Path, executor: str | None) -> list:
+def node_command(module: str, params: dict, case_file: Path, executor: str | None,
+                 rt_priority: int | None = None) -> list:
     """argv that starts one node module with the case YAML and its own parameters."""
     argv = [sys.executable, "-m", module]
     if executor:
         argv += ["--executor", executor]
+    if rt_priority is not None:
+        argv += ["--rt-priority", str(rt_priority)]
     argv += ["--ros-args", "--params-file", str(case_file)]
     for key, value in params.items():
         argv += ["-p", f"{key}:={_ros_value(value)}"]
@@ -80,27 +83,40 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
     from rclpy.task import Future
 
     from drill_twin.case import case_path
+    from drill_twin.rig.live_view import drain_bridge, enable_rt, make_bridge, restore_rt
     from drill_twin.ros.monitor_node import MonitorNode
     from drill_twin.ros.spin import DEFAULT_EXECUTOR, StopSignals, make_executor
 
     case_file = case_path(cfg.case).resolve()
     log_dir = Path(tempfile.mkdtemp(prefix="drill_twin_rig_"))
-    lockstep, rec = cfg.clock == "lockstep", 1 if cfg.record else 0
+    # extra readers that must see the start: the recorder, the Foxglove bridge (here)
+    lockstep = cfg.clock == "lockstep"
+    rec = (1 if cfg.record else 0) + (1 if cfg.foxglove else 0)
     children: list[_Child] = []
+    rt = enable_rt(cfg)          # this process (monitor, bridge); each child gets the option
     context = rclpy.Context()
-    rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
-    monitor = executor = None
+    try:
+        rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
+    except BaseException:
+        restore_rt(rt)
+        raise
+    monitor = executor = bridge = None
     ok = False
     signals = StopSignals().__enter__()       # Ctrl-C / SIGTERM: stop the children, exit 130
     try:
         if cfg.record:
             argv = [sys.executable, "-m", "drill_twin.ros.recorder_node", "--output",
                     str(Path(cfg.record).resolve())] + (["--overwrite"] if cfg.overwrite else [])
+            if cfg.rt_priority is not None:
+                argv += ["--rt-priority", str(cfg.rt_priority)]
             children.append(_Child("recorder", argv, log_dir))
         monitor = MonitorNode(cfg.expected_states, wait_for_commands=lockstep,
                               progress=progress, context=context)
         executor = make_executor(cfg.executor or DEFAULT_EXECUTOR, context)
         executor.add_node(monitor)
+        bridge = make_bridge(context, cfg)
+        if bridge is not None:
+            executor.add_node(bridge)
         sim_params = cfg.simulator_parameters(wait_for_subscribers=2 + rec,
                                               wait_for_clock_subscribers=(1 + rec) if lockstep
                                               else 0)
@@ -108,10 +124,13 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
         ctl_params = cfg.controller_parameters(min_command_subscribers=2 + rec)
         ctl_params["case"] = str(case_file)
         children.append(_Child("controller", node_command(
-            "drill_twin.ros.controller_node", ctl_params, case_file, cfg.executor), log_dir))
+            "drill_twin.ros.controller_node", ctl_params, case_file, cfg.executor,
+            cfg.rt_priority), log_dir))
         children.append(_Child("simulator", node_command(
-            "drill_twin.ros.simulator_node", sim_params, case_file, cfg.executor), log_dir))
+            "drill_twin.ros.simulator_node", sim_params, case_file, cfg.executor,
+            cfg.rt_priority), log_dir))
         _spin_until_done(executor, monitor, children, cfg, Future, signals)
+        drain_bridge(executor, bridge, monitor)
         ok = True
         return RigResult.from_monitor(cfg, monitor, monitor.span_s, _counts(monitor))
     except ExternalShutdownException:
@@ -121,10 +140,13 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
         signals.__exit__()           # after the children stopped: a second Ctrl-C cannot cut it
         if executor is not None:
             executor.shutdown()
+        if bridge is not None:
+            bridge.destroy_node()
         if monitor is not None:
             monitor.destroy_node()
         if context.ok():
             rclpy.shutdown(context=context)
+        restore_rt(rt)
         bad = {c.name: code for c, code in zip(children, codes) if code not in (0, -2, 130)}
         if ok and bad:
             raise RigError(f"node process(es) exited badly: {bad}; logs in {log_dir}")

@@ -22,6 +22,7 @@ that disconnects just unsubscribes. Bound to 127.0.0.1 unless a host is named.
 
 from __future__ import annotations
 
+import threading
 import time
 from dataclasses import dataclass
 
@@ -37,6 +38,7 @@ from drill_twin.ros.topics import CLOCK, RIG_TOPICS
 NODE_NAME = "drill_foxglove"
 QUEUE_DEPTH = 1000          # as the rig's publishers: 1 s at 1 kHz
 TIME_PERIOD_S = 0.02
+STOP_WAIT_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -185,13 +187,22 @@ class FoxgloveBridge(Node):
             self._sent_ns, self._sent_wall_ns = self._time_ns, time.monotonic_ns()
 
     def close(self) -> None:
-        """Stop serving (idempotent); clients see the connection close."""
+        """Stop serving (idempotent); clients see the connection close.
+
+        The SDK's ``stop()`` waits until every client connection is closed, which a client
+        that stopped reading delays for as long as it stays connected (~50 s measured): it
+        runs on a daemon thread, and the rig waits for it at most ``STOP_WAIT_S``."""
         if self._closed:
             return
         self._closed = True
         for channel in self._channels.values():
             channel.close()
-        self.server.stop()
+        stopper = threading.Thread(target=self.server.stop, name="foxglove-stop", daemon=True)
+        stopper.start()
+        stopper.join(STOP_WAIT_S)
+        if stopper.is_alive():
+            self.get_logger().warning("Foxglove: a client that stopped reading is still "
+                                      "connected; not waiting for it")
 
     def destroy_node(self):
         self.close()

@@ -241,6 +241,7 @@ def main(args=None) -> int:
     from rclpy.utilities import remove_ros_args
 
     from drill_twin.ros.parent import stop_with_parent
+    from drill_twin.ros.spin import add_rt_priority_option
 
     stop_with_parent()
     argv = list(sys.argv if args is None else args)
@@ -252,7 +253,12 @@ def main(args=None) -> int:
                         f"/name or /name:pkg/msg/Type (default: {' '.join(DEFAULT_TOPICS)})")
     parser.add_argument("--executor", choices=("events", "single"), default="events",
                         help="rclpy executor (events: rclpy.experimental.EventsExecutor)")
+    add_rt_priority_option(parser)
     opts = parser.parse_args(remove_ros_args(args=argv)[1:])
+    if opts.rt_priority is not None:     # before rclpy.init: the middleware threads inherit it
+        from drill_twin.ros.rt_priority import enable
+
+        enable(opts.rt_priority)
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     stop = []
     for sig in (signal.SIGINT, signal.SIGTERM):

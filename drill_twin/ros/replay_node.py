@@ -72,6 +72,12 @@ class ReplayNode(Node):
                         else DurabilityPolicy.VOLATILE))
         return self.create_publisher(message_class(type_name), topic, profile)
 
+    def publications(self) -> list[tuple[str, str, bool]]:
+        """(topic, type, reliable) of every publisher, /clock included (for a bridge)."""
+        types = {**{t: i.type_name for t, i in self.info.topics.items()}, CLOCK_TOPIC: CLOCK_TYPE}
+        return [(t, types[t], p.qos_profile.reliability == ReliabilityPolicy.RELIABLE)
+                for t, p in self._pubs.items()]
+
     def matched(self) -> bool:
         """Every publisher has at least one subscriber."""
         return all(p.get_subscription_count() > 0 for p in self._pubs.values())

@@ -76,7 +76,8 @@ def _may_lock() -> str | None:
 
 def enable(priority: int, lock_memory: bool = True, warn=_stderr) -> RtState:
     """SCHED_FIFO at ``priority`` for the calling thread, memory locked where allowed.
-    Refusals are reported through ``warn`` (one line each) and leave normal priority."""
+    Refusals are reported through ``warn`` (one line each) and leave normal priority; full
+    success is reported as one line too (``RtState.line()``)."""
     state = RtState(check_priority(priority))
     previous = (os.sched_getscheduler(0), os.sched_getparam(0))
     try:
@@ -100,6 +101,8 @@ def enable(priority: int, lock_memory: bool = True, warn=_stderr) -> RtState:
         if not state.locked:
             state.notes.append(f"memory not locked: {reason}")
             warn(f"rt-priority: memory not locked: {reason}")
+    if state.fifo and not state.notes:
+        warn(state.line())
     return state
 
 

@@ -96,6 +96,24 @@ def spin_until(executor, future, timeout_s: float | None = None,
     return True
 
 
+def rt_priority_arg(text: str) -> int:
+    """argparse type of ``--rt-priority``: an int in 1..99 (a clear error otherwise)."""
+    from drill_twin.ros.rt_priority import check_priority
+
+    try:
+        return check_priority(int(text))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc) if text.strip().lstrip("-").isdigit()
+                                         else f"not an integer: {text!r}") from None
+
+
+def add_rt_priority_option(parser) -> None:
+    parser.add_argument("--rt-priority", type=rt_priority_arg, default=None, metavar="N",
+                        help="run the executor thread under SCHED_FIFO at priority N (1..99) "
+                        "and lock memory; if the system refuses, say so and run at normal "
+                        "priority (default: normal priority)")
+
+
 def run_node(node_class, args=None, prog: str | None = None, description: str | None = None,
              **node_kwargs) -> int:
     """Init rclpy, build the node, spin until Ctrl-C/SIGTERM (0) or its ``stop_future`` (1).
@@ -122,7 +140,12 @@ def run_node(node_class, args=None, prog: str | None = None, description: str | 
         epilog=parameter_help(node_class) if wants_help else None)
     parser.add_argument("--executor", choices=EXECUTORS, default=DEFAULT_EXECUTOR,
                         help="rclpy executor")
+    add_rt_priority_option(parser)
     opts = parser.parse_args(remove_ros_args(args=argv)[1:])
+    if opts.rt_priority is not None:     # before rclpy.init: the middleware threads inherit it
+        from drill_twin.ros.rt_priority import enable
+
+        enable(opts.rt_priority)
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node = executor = None
     code = 0
