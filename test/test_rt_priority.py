@@ -146,6 +146,6 @@ def test_memory_is_locked_in_a_child_process_and_unlocked_after():
     last = proc.stdout.split("\n")[-2].split()
     if last[0] == "False":
         pytest.skip(f"memory locking not allowed here: {proc.stdout.strip()}")
-    locked, before, during, after, policy = last[0], *map(int, last[1:])
+    before, during, after, policy = map(int, last[1:])
     assert (before, after, policy) == (0, 0, os.SCHED_OTHER)
     assert during > 1024            # the interpreter's pages, in KiB
