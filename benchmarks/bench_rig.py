@@ -18,7 +18,12 @@ run on the same executor, since the machine is shared.
   p50/p99; CPU of this process (all nodes) from the start to the last state; the VM's CPU
   steal meanwhile. Baselines: a bare 1 kHz timer pinging an echo node (same executor, same
   QoS), and the machine's floor, a plain Python sleep loop on the same grid rule
-  (:mod:`benchmarks._rig_timing`).
+  (:mod:`benchmarks._rig_timing`). All three in four cells (:mod:`benchmarks._rig_rt`):
+  normal priority and ``--rt-priority N`` (SCHED_FIFO for the executor thread and the
+  middleware threads it starts, memory locked: ``RigConfig.rt_priority``), each quiet and
+  under a CPU load on every core (busy processes at normal priority, started and stopped
+  here), against the targets with ``--rt-priority`` under load: < 0.5 % late ticks and a
+  round trip p99 < 1 ms. The other executor: quiet, normal priority.
 * lockstep (control at 100 Hz, dt 1 ms, so 10 physics steps per closed-loop step): closed-loop
   steps per second from the simulator's start to the last answered state, median of several
   runs (and whether the runs are bit-identical), and the start-up (nodes built and matched)
@@ -56,12 +61,13 @@ def _rig_config(**kw):
                      dt_s=1e-3, **kw)
 
 
-def rig_realtime(duration_s: float, executor: str) -> dict:
-    """The rig in real-time mode at 1 kHz; tick and round-trip figures."""
+def rig_realtime(duration_s: float, executor: str, rt_priority: int | None = None) -> dict:
+    """The rig in real-time mode at 1 kHz; tick and round-trip figures. ``rt_priority``:
+    ``RigConfig.rt_priority`` (what ``drill-twin rig --rt-priority`` sets)."""
     from drill_twin.rig.inprocess import run_inprocess
 
     cfg = _rig_config(clock="realtime", publish_rate_hz=RATE_HZ, duration_s=duration_s,
-                      executor=executor)
+                      executor=executor, rt_priority=rt_priority)
     n = cfg.expected_states + 10
     sent, received = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
     seen = {"sent": 0, "received": 0}
@@ -103,19 +109,30 @@ def rig_realtime(duration_s: float, executor: str) -> dict:
     return out
 
 
-def _sleep_loop(duration_s: float) -> dict:
+def _sleep_loop(duration_s: float, rt_priority: int | None = None) -> dict:
     from benchmarks._rig_timing import sleep_loop
+    from drill_twin.ros.rt_priority import rt_priority as scheduled
 
-    r = sleep_loop(duration_s, RATE_HZ)
+    with scheduled(rt_priority, warn=_quiet):
+        r = sleep_loop(duration_s, RATE_HZ)
     return tick_stats(r["ticks_ns"], r["created_ns"], RATE_HZ)
 
 
-def bare_realtime(duration_s: float, executor: str) -> dict:
+def bare_realtime(duration_s: float, executor: str, rt_priority: int | None = None) -> dict:
+    """The bare timer + echo; with ``rt_priority`` set before its context exists (its
+    middleware threads inherit it, as in the rig)."""
     from benchmarks._rig_bare import bare_realtime as run
+    from drill_twin.ros.rt_priority import rt_priority as scheduled
 
-    r = run(duration_s, RATE_HZ, executor)
+    with scheduled(rt_priority, warn=_quiet):
+        r = run(duration_s, RATE_HZ, executor)
     return {**tick_stats(r["ticks_ns"], r["created_ns"], RATE_HZ),
             **latency_stats(r["sent_ns"], r["received_ns"]), "cpu": r["cpu"]}
+
+
+def _quiet(line: str) -> None:
+    if "refused" in line or "not locked" in line:
+        print(f"  {line}")
 
 
 def rig_lockstep(duration_s: float, executor: str) -> dict:
@@ -182,30 +199,16 @@ def main(argv=()) -> int:
     parser.add_argument("--lockstep-s", type=float, default=60.0, metavar="S",
                         help="simulated length of each lockstep run")
     parser.add_argument("--runs", type=int, default=5, help="lockstep runs per executor")
+    parser.add_argument("--rt-priority", type=int, default=80, metavar="N",
+                        help="SCHED_FIFO priority of the real-time matrix (normal / N x quiet "
+                        "/ CPU load on every core); 0 skips the matrix")
     args = parser.parse_args(list(argv))
     from drill_twin.ros.spin import DEFAULT_EXECUTOR
 
     print(f"machine: {_machine()}")
     order = sorted(EXECUTORS, key=lambda e: e != DEFAULT_EXECUTOR)
     if args.realtime_s > 0:
-        print("real time, 1 kHz, case 2 D-L, PI at 50 rpm (late: a tick starting > T/2 after "
-              "its slot on the timer's grid, T = 1 ms):")
-        floor = _sleep_loop(min(args.side_s, args.realtime_s))
-        print(f"  machine floor, plain Python sleep loop ({floor['ticks'] / RATE_HZ:g} s): "
-              f"{floor['rate_hz']:.1f} Hz ({floor['missed_slots']} slots missed), late > T/2 "
-              f"{100 * floor['late_half']:.3f} %, jitter p99 {floor['jitter_p99_us']:.0f} us, "
-              f"longest interval {floor['interval_max_ms']:.1f} ms")
-    for executor in order if args.realtime_s > 0 else ():
-        run_s = args.realtime_s if executor == DEFAULT_EXECUTOR else args.side_s
-        print(f" {executor} executor, {run_s:g} s:")
-        bare = bare_realtime(run_s, executor)
-        _print_realtime("bare timer + echo", bare)
-        steal0 = cpu_steal()
-        rig = rig_realtime(run_s, executor)
-        steal1 = cpu_steal()
-        _print_realtime("rig", rig)
-        print(_ratio_line(rig, bare) + f"; CPU steal (VM host) during the rig run "
-              f"{100 * (steal1[0] - steal0[0]) / max(1, steal1[1] - steal0[1]):.1f} %")
+        _realtime(args, order)
     print(f"lockstep, 100 Hz control, dt 1 ms ({args.lockstep_s:g} s simulated per run, "
           f"{args.runs} runs, each after its bare ping-pong; medians):")
     for executor in order:
@@ -226,6 +229,42 @@ def main(argv=()) -> int:
           f"{statistics.median(cold):.0f} steps/s reported (runs "
           f"{', '.join(f'{c:.0f}' for c in cold)})")
     return 0
+
+
+def _realtime(args, order) -> None:
+    """Real time at 1 kHz: the matrix (priority x load) for the default executor, then the
+    other executor at normal priority, quiet."""
+    from benchmarks._rig_rt import CpuLoad, matrix, print_matrix
+
+    default, side = order[0], order[1:]
+    base_s = min(args.side_s, args.realtime_s)
+    print(f"real time, 1 kHz, case 2 D-L, PI at 50 rpm (late: a tick starting > T/2 after "
+          f"its slot on the timer's grid, T = 1 ms); {default} executor; rig {args.realtime_s:g}"
+          f" s, baselines {base_s:g} s per cell:")
+    measures = {"sleep loop": lambda prio: _sleep_loop(base_s, prio),
+                "bare timer + echo": lambda prio: bare_realtime(base_s, default, prio),
+                "rig": lambda prio: rig_realtime(args.realtime_s, default, prio)}
+    if args.rt_priority > 0:
+        steal0 = cpu_steal()
+        cells = matrix(measures, args.rt_priority)
+        steal1 = cpu_steal()
+        print_matrix(cells, args.rt_priority, CpuLoad().n)
+        print(f"  CPU steal (VM host) over the matrix "
+              f"{100 * (steal1[0] - steal0[0]) / max(1, steal1[1] - steal0[1]):.1f} %")
+        bare, rig = (cells[("quiet", None)][k] for k in ("bare timer + echo", "rig"))
+    else:
+        bare, rig = (measures[k](None) for k in ("bare timer + echo", "rig"))
+    print(f" {default} executor, quiet, normal priority, in detail:")
+    _print_realtime("bare timer + echo", bare)
+    _print_realtime("rig", rig)
+    print(_ratio_line(rig, bare))
+    for executor in side:
+        print(f" {executor} executor, {args.side_s:g} s, quiet, normal priority:")
+        bare = bare_realtime(args.side_s, executor)
+        _print_realtime("bare timer + echo", bare)
+        rig = rig_realtime(args.side_s, executor)
+        _print_realtime("rig", rig)
+        print(_ratio_line(rig, bare))
 
 
 def bare_pingpong(executor: str) -> float:
