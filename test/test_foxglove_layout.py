@@ -18,6 +18,7 @@ from drill_twin.ros import topics
 LAYOUT = Path(__file__).resolve().parents[1] / "docs" / "foxglove" / "drill_twin.json"
 PANEL_TYPES = {"Plot", "DiagnosticSummary", "DiagnosticStatusPanel"}
 PATH = re.compile(r"^(/[\w/]+)\.(\w+)\[(\d+)\]$")
+TORQUE_ON_BIT = 1       # topic contract: effort = [pipe torque at the surface, torque on bit]
 
 
 @pytest.fixture(scope="module")
@@ -60,7 +61,7 @@ def test_plots_show_the_speeds_the_torque_on_bit_and_the_phase_plot(layout):
     plots = _plots(layout)
     series = {k: [_field(p["value"]) for p in cfg["paths"]] for k, cfg in plots.items()}
     table, bit = topics.JOINT_NAMES.index("rotary_table"), topics.JOINT_NAMES.index("bit")
-    tob = topics.EFFORT_NAMES.index("bit_torque_nm")
+    tob = TORQUE_ON_BIT
     js = topics.JOINT_STATES
     assert (js, "velocity", table) in series["Plot!speeds"]
     assert (js, "velocity", bit) in series["Plot!speeds"]
