@@ -8,8 +8,6 @@
 
 from __future__ import annotations
 
-# The physics package first: its simulate() imports our kernel, and the kernel uses its njit.
-import drill_twin.physics  # noqa: F401,E402  (import order, not an unused import)
 from drill_twin.control.laws import LAWS, ControlLaw, OpenLoop, SoftTorque, SpeedPI, ZTorque
 
 __all__ = ["LAWS", "ControlLaw", "OpenLoop", "SoftTorque", "SpeedPI", "ZTorque",

@@ -20,7 +20,7 @@ Laws (``kind``):
   ``G_FILTER_S`` (impedance matching, see :class:`drill_twin.control.laws.ZTorque`).
 """
 
-from drill_twin.physics._jit import njit
+from drill_twin.compiled import njit
 
 # law ids
 OPEN_LOOP, PI, SOFT_TORQUE, ZTORQUE = 0, 1, 2, 3

@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from drill_twin.physics._jit import njit
+from drill_twin.compiled import njit
 from drill_twin.physics.friction import bit_acceleration, slip_direction, sticks_at_crossing
 
 # state vector layout

@@ -10,7 +10,7 @@ needs explicit stick detection, so the switch is split in two decisions:
 
 import math
 
-from drill_twin.physics._jit import njit
+from drill_twin.compiled import njit
 
 
 @njit

@@ -10,7 +10,7 @@ over the step and explicit stick detection at its end (MODEL_NOTES §3).
 
 import numpy as np
 
-from drill_twin.physics._jit import njit
+from drill_twin.compiled import njit
 from drill_twin.physics.friction import bit_acceleration, slip_direction, sticks_at_crossing
 
 # state vector layout

@@ -15,7 +15,7 @@ import numpy as np
 
 from drill_twin.physics import distributed as dl
 from drill_twin.physics import lumped as lm
-from drill_twin.physics._jit import njit
+from drill_twin.compiled import njit
 
 LUMPED, DISTRIBUTED = 0, 1
 MODEL_IDS = {"lumped": LUMPED, "distributed": DISTRIBUTED}

@@ -13,7 +13,7 @@ from typing import Callable
 import numpy as np
 
 from drill_twin.control.kernel import control_step
-from drill_twin.physics._jit import njit
+from drill_twin.compiled import njit
 from drill_twin.physics.plant import Plant, plant_outputs, plant_step
 from drill_twin.physics.result import COLUMNS, SimResult
 

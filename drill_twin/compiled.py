@@ -1,6 +1,7 @@
 """Numba JIT when available, plain Python otherwise (same code, same results, slower).
 
-Set ``DRILL_TWIN_NO_JIT=1`` to force the pure-Python path (debugging, coverage).
+Shared by every compiled kernel (physics, control), so neither package imports the other
+for it. Set ``DRILL_TWIN_NO_JIT=1`` to force the pure-Python path (debugging, coverage).
 """
 
 import os
