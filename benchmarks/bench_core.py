@@ -118,8 +118,8 @@ def one_hour_case3() -> None:
     res = holder["res"]
     print(f"  3.6 M steps (tau = {case.wave_travel_time_s:.3f} s, ring of "
           f"{int(case.wave_travel_time_s / 1e-3) + 2} samples x 2): {t:.2f} s "
-          f"(target < 1 s: {'met' if t < 1.0 else 'MISSED'}); {res.data.shape[0]} rows kept, "
-          f"{res.data.nbytes / 1e6:.1f} MB; regime {res.summary().regime}")
+          f"(target < 1 s: {'met' if t < 1.0 else 'MISSED'}); {len(res)} rows kept, "
+          f"{res.nbytes / 1e6:.1f} MB; regime {res.summary().regime}")
 
 
 # --- the lumped model written for scipy ----------------------------------------------------

@@ -6,7 +6,7 @@ import subprocess
 import sys
 
 PURE = ("case", "physics", "control", "metrics", "sweep", "recording", "report", "paper")
-PURE_MODULES = ("compiled",)
+PURE_MODULES = ("compiled", "trajectory")
 
 PROBE = f"""
 import importlib, pkgutil, sys

@@ -91,12 +91,6 @@ def steady():
     return case, plant, speed
 
 
-def _copy(plant):
-    twin = Plant(plant.case, plant.model, plant.dt_s)
-    twin.state[:], twin.history, twin.steps = plant.state, plant.history.copy(), plant.steps
-    return twin
-
-
 @pytest.mark.parametrize("changes", [{"pipe_length_m": 2600.0},
                                      {"pipe_length_m": 1200.0},
                                      {"pipe_outer_diameter_m": 0.14},
@@ -104,7 +98,7 @@ def _copy(plant):
 def test_set_case_keeps_steady_rotation_steady(steady, changes):
     """A new pipe (new tau and/or xi) carrying the same torque and speed: nothing jumps."""
     case, plant, speed = steady
-    live = _copy(plant)
+    live = plant.copy()
     surface, bit = live.torques_nm()
     live.set_case(case.with_changes(**changes))
     assert live.history.shape[1] != plant.history.shape[1] or "pipe_outer_diameter_m" in changes

@@ -22,10 +22,13 @@ import numpy as np
 
 from drill_twin.compiled import njit
 from drill_twin.physics.friction import bit_acceleration, slip_direction, sticks_at_crossing
+from drill_twin.physics.layout import StateLayout
 
 # state vector layout
 W_RT, W_B, TH_RT, TH_B, STUCK, HEAD = range(6)
 N_STATE = 6
+LAYOUT = StateLayout(table_speed_rad_s=W_RT, bit_speed_rad_s=W_B, table_angle_rad=TH_RT,
+                     bit_angle_rad=TH_B, bit_stuck=STUCK)
 # parameter vector layout
 J_MS, J_EB, XI, C_MS, C_EB, T_SB, T_CB, GAMMA, DELAY_STEPS = range(9)
 # history rows: waves emitted at the top (going down) and at the bottom (going up)

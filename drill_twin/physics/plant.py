@@ -9,17 +9,21 @@ call the very same function.
 
 from __future__ import annotations
 
+import copy
 import math
+from typing import NamedTuple
 
 import numpy as np
 
+from drill_twin.compiled import njit
 from drill_twin.physics import distributed as dl
 from drill_twin.physics import lumped as lm
-from drill_twin.compiled import njit
+from drill_twin.physics.layout import StateLayout
 
 LUMPED, DISTRIBUTED = 0, 1
 MODEL_IDS = {"lumped": LUMPED, "distributed": DISTRIBUTED}
 MODELS = tuple(MODEL_IDS)
+LAYOUTS: dict[int, StateLayout] = {LUMPED: lm.LAYOUT, DISTRIBUTED: dl.LAYOUT}
 
 
 class DtError(ValueError):
@@ -100,10 +104,23 @@ def parameters(case, model: str, dt_s: float) -> np.ndarray:
     return dl.distributed_parameters(case, dt_s)
 
 
+class KernelArgs(NamedTuple):
+    """The leading arguments of every compiled plant function (:func:`plant_step`,
+    :func:`plant_steps`, :func:`plant_outputs`): the live arrays of a :class:`Plant`."""
+
+    model_id: int
+    state: np.ndarray
+    history: np.ndarray
+    params: np.ndarray
+
+
 class Plant:
     """The drill string of one run: state, wave history and parameters, stepped in place.
 
-    ``plant.step(table_torque_nm)`` advances one ``dt_s``; the reads are SI.
+    ``plant.step(table_torque_nm)`` advances one ``dt_s``; the reads are SI. A compiled loop
+    of its own (``simulate()``) steps ``plant.kernel_args()`` in place and reports the steps
+    it ran with ``plant.count_steps(n)``; ``plant.layout`` says where the state vector keeps
+    the speeds, angles and stuck flag.
     """
 
     def __init__(self, case, model: str = "distributed", dt_s: float = 1e-3):
@@ -111,20 +128,37 @@ class Plant:
         self.model_id = model_id(model)
         self.dt_s = check_dt(case, model, dt_s)
         self.case = case
+        self.layout: StateLayout = LAYOUTS[self.model_id]
         self.params = parameters(case, model, self.dt_s)
         if self.model_id == LUMPED:
             self.state = lm.lumped_initial_state()
             self.history = np.zeros((2, 1))
         else:
             self.state, self.history = dl.distributed_initial_state(self.params[dl.DELAY_STEPS])
-        self.steps = 0
+        self._steps = 0
 
     # --- stepping ---
     def step(self, table_torque_nm: float, n_steps: int = 1) -> None:
         """Advance ``n_steps`` steps with the rotary-table torque held [N m]."""
         plant_steps(self.model_id, self.state, self.history, self.params,
                     float(table_torque_nm), self.dt_s, int(n_steps))
-        self.steps += n_steps
+        self._steps += n_steps
+
+    def kernel_args(self) -> KernelArgs:
+        """(model id, state, history, params) for the compiled plant functions.
+
+        The arrays are the plant's own (not copies), so a compiled loop advances this plant;
+        it must then call :meth:`count_steps`. Valid until :meth:`set_case`, which may swap
+        the history and parameters: take them again after a case change.
+        """
+        return KernelArgs(self.model_id, self.state, self.history, self.params)
+
+    def count_steps(self, n_steps: int) -> None:
+        """Account for ``n_steps`` steps a compiled loop ran on :meth:`kernel_args`."""
+        n = int(n_steps)
+        if n < 0 or n != n_steps:
+            raise ValueError(f"n_steps must be a whole number >= 0, got {n_steps!r}")
+        self._steps += n
 
     def load_kernels(self) -> None:
         """Load (or compile) the compiled step and outputs now, on scratch copies of the
@@ -133,34 +167,42 @@ class Plant:
                     self.dt_s, 1)
         plant_outputs(self.model_id, self.state, self.history, self.params)
 
+    def copy(self) -> "Plant":
+        """An independent plant in the same state, at the same step (say to run ahead)."""
+        twin = copy.copy(self)
+        twin.state, twin.history = self.state.copy(), self.history.copy()
+        twin.params = self.params.copy()
+        return twin
+
     # --- reads (SI) ---
     @property
-    def time_s(self) -> float:
-        return self.steps * self.dt_s
+    def steps(self) -> int:
+        """Steps done since t = 0."""
+        return self._steps
 
-    def _index(self, name):
-        mod = lm if self.model_id == LUMPED else dl
-        return getattr(mod, name)
+    @property
+    def time_s(self) -> float:
+        return self._steps * self.dt_s
 
     @property
     def table_speed_rad_s(self) -> float:
-        return float(self.state[self._index("W_RT")])
+        return float(self.state[self.layout.table_speed_rad_s])
 
     @property
     def bit_speed_rad_s(self) -> float:
-        return float(self.state[self._index("W_B")])
+        return float(self.state[self.layout.bit_speed_rad_s])
 
     @property
     def table_angle_rad(self) -> float:
-        return float(self.state[self._index("TH_RT")])
+        return float(self.state[self.layout.table_angle_rad])
 
     @property
     def bit_angle_rad(self) -> float:
-        return float(self.state[self._index("TH_B")])
+        return float(self.state[self.layout.bit_angle_rad])
 
     @property
     def bit_stuck(self) -> bool:
-        return bool(self.state[self._index("STUCK")])
+        return bool(self.state[self.layout.bit_stuck])
 
     def torques_nm(self) -> tuple[float, float]:
         """(surface pipe torque, torque on bit T_ab) [N m]."""

@@ -1,58 +1,51 @@
-"""The result of one simulation: named SI arrays, metadata, CSV, summary and plot."""
+"""The result of one simulation: a :class:`~drill_twin.trajectory.Trajectory` with the case,
+model, dt and controller that made it.
+
+``simulate()``'s compiled loop writes one row per kept sample into a 2-D array whose columns
+are :data:`COLUMNS` (indices ``COL_*``); the result's signals are views of those columns.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from pathlib import Path
+from dataclasses import dataclass
 
 import numpy as np
 
+from drill_twin.trajectory import CSV_COLUMNS, Trajectory
+
 COLUMNS = ("time_s", "table_speed_rad_s", "bit_speed_rad_s", "bit_torque_nm",
            "surface_torque_nm", "table_torque_nm", "table_angle_rad", "bit_angle_rad")
-CSV_COLUMNS = COLUMNS[:4]
+(COL_T, COL_W_RT, COL_W_B, COL_T_AB, COL_T_SURF, COL_T_RT, COL_TH_RT,
+ COL_TH_B) = range(len(COLUMNS))
+
+__all__ = ["COLUMNS", "CSV_COLUMNS", "SimResult"]
 
 
-@dataclass
-class SimResult:
-    """Arrays (one row per kept sample) plus the case, model and dt that made them.
+@dataclass(frozen=True, kw_only=True, eq=False)
+class SimResult(Trajectory):
+    """Signals (one row per kept sample) plus the case, model and dt that made them.
 
-    ``bit_torque_nm`` is T_ab, the torque the string applies to the bit;
-    ``surface_torque_nm`` the torque the pipe takes from the table; ``table_torque_nm`` the
-    applied rotary-table torque T_rt.
+    ``controller``: the law's :meth:`~drill_twin.control.ControlLaw.describe` for a
+    closed-loop run, None for a given table torque.
     """
 
-    data: np.ndarray
     case: object
     model: str
     dt_s: float
     controller: dict | None = None
-    meta: dict = field(default_factory=dict)
 
-    def __getattr__(self, name):
-        if name in COLUMNS:
-            return self.data[:, COLUMNS.index(name)]
-        raise AttributeError(name)
+    @classmethod
+    def from_rows(cls, rows: np.ndarray, **metadata) -> "SimResult":
+        """A result over ``rows`` (columns :data:`COLUMNS`); the signals are views of it."""
+        return cls(**{name: rows[:, i] for i, name in enumerate(COLUMNS)}, **metadata)
 
     @property
-    def duration_s(self) -> float:
-        return float(self.data[-1, 0] - self.data[0, 0])
+    def data(self) -> np.ndarray:
+        """All signals as one array, columns :data:`COLUMNS` (a copy)."""
+        return self.table(COLUMNS)
 
-    def summary(self, start_s: float | None = None):
-        """Stick-slip metrics of the steady state (default: the second half of the run)."""
-        from drill_twin.metrics import summarize
-
-        return summarize(self.time_s, self.table_speed_rad_s, self.bit_speed_rad_s, start_s)
-
-    def to_csv(self, path, columns=CSV_COLUMNS) -> Path:
-        """Write the named columns with a header line; returns the path."""
-        path = Path(path)
-        cols = [COLUMNS.index(c) for c in columns]
-        np.savetxt(path, self.data[:, cols], delimiter=",", header=",".join(columns),
-                   comments="", fmt="%.9g")
-        return path
-
-    def plot(self, path=None):
-        """Speed (rpm) and torque history; saved to ``path`` if given. Returns the figure."""
-        from drill_twin.report.plots import plot_run
-
-        return plot_run(self, path)
+    def title(self) -> str:
+        name = getattr(self.case, "case_name", "")
+        what = (f"T_rt = {self.table_torque_nm[0]:.0f} N m" if self.controller is None
+                else f"controller {self.controller.get('law', '')}")
+        return f"{name}, {self.model} model, {what}, dt = {self.dt_s:g} s"

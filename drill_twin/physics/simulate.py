@@ -12,26 +12,28 @@ from typing import Callable
 
 import numpy as np
 
-from drill_twin.control.kernel import control_step
 from drill_twin.compiled import njit
+from drill_twin.control.kernel import G_GEAR, N_CSTATE, N_GAINS, control_step
+from drill_twin.physics.layout import IX_TH_B, IX_TH_RT, IX_W_B, IX_W_RT
 from drill_twin.physics.plant import Plant, plant_outputs, plant_step
-from drill_twin.physics.result import COLUMNS, SimResult
+from drill_twin.physics.result import (COL_T, COL_T_AB, COL_T_RT, COL_T_SURF, COL_TH_B,
+                                       COL_TH_RT, COL_W_B, COL_W_RT, COLUMNS, SimResult)
 
 CHUNK_STEPS = 250_000
-(COL_T, COL_W_RT, COL_W_B, COL_T_AB, COL_T_SURF, COL_T_RT, COL_TH_RT, COL_TH_B) = range(len(COLUMNS))
 
 
 @njit
 def _write_row(out, i, model, x, hist, p, t, table_torque, idx):
+    """Row ``i`` of ``out`` (columns ``COL_*``) at time ``t``; ``idx``: the state layout."""
     surface, bit = plant_outputs(model, x, hist, p)
-    out[i, 0] = t
-    out[i, 1] = x[idx[0]]
-    out[i, 2] = x[idx[1]]
-    out[i, 3] = bit
-    out[i, 4] = surface
-    out[i, 5] = table_torque
-    out[i, 6] = x[idx[2]]
-    out[i, 7] = x[idx[3]]
+    out[i, COL_T] = t
+    out[i, COL_W_RT] = x[idx[IX_W_RT]]
+    out[i, COL_W_B] = x[idx[IX_W_B]]
+    out[i, COL_T_AB] = bit
+    out[i, COL_T_SURF] = surface
+    out[i, COL_T_RT] = table_torque
+    out[i, COL_TH_RT] = x[idx[IX_TH_RT]]
+    out[i, COL_TH_B] = x[idx[IX_TH_B]]
 
 
 @njit
@@ -39,6 +41,7 @@ def run_chunk(model, x, hist, p, idx, dt_s, k0, n_steps, torque, ctrl_kind, csta
               setpoint_rad_s, ctrl_every, held, out_every, out, row):
     """Advance ``n_steps`` steps from global step ``k0``; return the next output row.
 
+    ``idx``: the plant's state layout (:meth:`~drill_twin.physics.layout.StateLayout.as_array`).
     Open loop (``ctrl_kind < 0``): step j uses ``torque[j]`` (or ``torque[0]`` if it has one
     element). Closed loop: every ``ctrl_every`` steps the law reads the state and the held
     table torque ``held[0]`` is updated (zero-order hold), as the lockstep rig does.
@@ -52,9 +55,9 @@ def run_chunk(model, x, hist, p, idx, dt_s, k0, n_steps, torque, ctrl_kind, csta
         if ctrl_kind >= 0:
             if to_ctrl == 0:
                 surface, _ = plant_outputs(model, x, hist, p)
-                motor = control_step(ctrl_kind, cstate, gains, setpoint_rad_s, x[idx[0]],
+                motor = control_step(ctrl_kind, cstate, gains, setpoint_rad_s, x[idx[IX_W_RT]],
                                      surface, ctrl_every * dt_s)
-                held[0] = gains[2] * motor
+                held[0] = gains[G_GEAR] * motor
                 to_ctrl = ctrl_every
             to_ctrl -= 1
             u = held[0]
@@ -135,8 +138,8 @@ def simulate(case, model: str = "distributed", table_torque_nm: float | Callable
     out_every = 1 if output_dt_s is None else _steps(output_dt_s, dt, "output_dt_s")
     ctrl_every = _steps(control_period_s, dt, "control_period_s") if controller else 1
     out = np.empty((n_steps // out_every + 1, len(COLUMNS)))
-    idx = np.array([plant._index(n) for n in ("W_RT", "W_B", "TH_RT", "TH_B")], dtype=np.int64)
-    kind, gains, cstate, setpoint = -1, np.zeros(8), np.zeros(4), 0.0
+    idx = plant.layout.as_array()
+    kind, gains, cstate, setpoint = -1, np.zeros(N_GAINS), np.zeros(N_CSTATE), 0.0
     if controller is not None:
         kind, gains, cstate = controller.kind, controller.gains_vector(case), controller.new_state()
         setpoint = controller.setpoint_rad_s
@@ -146,18 +149,16 @@ def simulate(case, model: str = "distributed", table_torque_nm: float | Callable
         n = min(CHUNK_STEPS, n_steps - k)
         torque = np.zeros(1) if controller is not None else \
             _torque_samples(table_torque_nm, (k + np.arange(n) + 0.5) * dt)
-        row = run_chunk(plant.model_id, plant.state, plant.history, plant.params, idx, dt, k, n,
-                        torque, kind, cstate, gains, setpoint, ctrl_every, held, out_every,
-                        out, row)
+        row = run_chunk(*plant.kernel_args(), idx, dt, k, n, torque, kind, cstate, gains,
+                        setpoint, ctrl_every, held, out_every, out, row)
+        plant.count_steps(n)
         k += n
         if progress is not None:
             progress(k / n_steps)
-    plant.steps = n_steps
     last_u = held[0] if controller is not None else float(
         _torque_samples(table_torque_nm, np.array([(n_steps + 0.5) * dt]))[-1])
     if n_steps % out_every == 0:
-        _write_row(out, row, plant.model_id, plant.state, plant.history, plant.params,
-                   n_steps * dt, last_u, idx)
+        _write_row(out, row, *plant.kernel_args(), n_steps * dt, last_u, idx)
         row += 1
-    return SimResult(data=out[:row], case=case, model=model, dt_s=dt,
-                     controller=None if controller is None else controller.describe())
+    return SimResult.from_rows(out[:row], case=case, model=model, dt_s=dt,
+                               controller=None if controller is None else controller.describe())

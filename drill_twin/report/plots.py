@@ -15,7 +15,10 @@ def _pyplot():
 
 
 def plot_run(res, path=None):
-    """Table and bit speed [rpm] and torque on bit [N m] against time; saved if ``path``."""
+    """Table and bit speed [rpm] and torque on bit [N m] against time; saved if ``path``.
+
+    ``res``: any :class:`~drill_twin.trajectory.Trajectory` (a simulation or a rig run).
+    """
     plt = _pyplot()
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
     t = res.time_s
@@ -30,10 +33,7 @@ def plot_run(res, path=None):
     ax2.set_xlabel("time [s]")
     ax2.legend(loc="upper right")
     ax2.grid(alpha=0.3)
-    name = getattr(res.case, "case_name", "")
-    what = (f"T_rt = {res.table_torque_nm[0]:.0f} N m" if res.controller is None
-            else f"controller {res.controller.get('law', '')}")
-    fig.suptitle(f"{name}, {res.model} model, {what}, dt = {res.dt_s:g} s")
+    fig.suptitle(res.title())
     fig.tight_layout()
     if path is not None:
         fig.savefig(path, dpi=110)

@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from drill_twin.trajectory import Trajectory
+
 CLOCKS = ("lockstep", "realtime")
 
 
@@ -119,19 +121,23 @@ class RigConfig:
         return params
 
 
-@dataclass
-class RigResult:
-    """The states the rig saw (one row per published state, SI) and their summary."""
+# the monitor's state columns, after the stamp (drill_twin.ros.monitor_node)
+MONITOR_COLUMNS = ("table_angle_rad", "bit_angle_rad", "table_speed_rad_s", "bit_speed_rad_s",
+                   "surface_torque_nm", "bit_torque_nm")
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class RigResult(Trajectory):
+    """The states the rig saw (one row per published state, SI), the commands and counts.
+
+    The signals are those of every :class:`~drill_twin.trajectory.Trajectory`
+    (``table_torque_nm`` is absent: the rig sees motor torque commands, not the held table
+    torque). ``motor_torque_cmd_nm`` is every command seen in arrival order, not a signal
+    on the time axis.
+    """
 
     config: RigConfig
-    time_s: np.ndarray
-    table_angle_rad: np.ndarray
-    bit_angle_rad: np.ndarray
-    table_speed_rad_s: np.ndarray
-    bit_speed_rad_s: np.ndarray
-    surface_torque_nm: np.ndarray
-    bit_torque_nm: np.ndarray
-    motor_torque_cmd_nm: np.ndarray     # every command seen, in arrival order
+    motor_torque_cmd_nm: np.ndarray
     wall_time_s: float
     counts: dict = field(default_factory=dict)
 
@@ -139,25 +145,24 @@ class RigResult:
     def from_monitor(cls, config, monitor, wall_time_s, counts=None) -> "RigResult":
         v = np.frombuffer(monitor.values, dtype=float).reshape(-1, 6).copy()
         t = np.frombuffer(monitor.stamps_ns, dtype=np.int64) / 1e9
-        return cls(config, t, *(v[:, i] for i in range(6)),
-                   motor_torque_cmd_nm=np.array(monitor.commands_nm), wall_time_s=wall_time_s,
-                   counts=counts or {})
+        return cls(config=config, time_s=t,
+                   **{name: v[:, i] for i, name in enumerate(MONITOR_COLUMNS)},
+                   motor_torque_cmd_nm=np.array(monitor.commands_nm, dtype=float),
+                   wall_time_s=wall_time_s, counts=counts or {})
+
+    def title(self) -> str:
+        c = self.config
+        return (f"rig: {c.case}, {c.model} model, {c.controller} at {c.setpoint_rpm:g} rpm, "
+                f"{c.clock} clock")
 
     @property
     def steps(self) -> int:
         """Closed-loop steps done (states after the first)."""
         return max(0, len(self.time_s) - 1)
 
-    def summary(self, start_s: float | None = None):
-        """:func:`drill_twin.metrics.summarize` of the states (default: the second half)."""
-        from drill_twin.metrics import summarize
-
-        return summarize(self.time_s, self.table_speed_rad_s, self.bit_speed_rad_s, start_s)
-
     def lines(self) -> list[str]:
         c = self.config
-        head = [f"rig: {c.case}, {c.model} model, {c.controller} at {c.setpoint_rpm:g} rpm, "
-                f"{c.clock} clock, {'processes' if c.processes else 'one process'}",
+        head = [f"{self.title()}, {'processes' if c.processes else 'one process'}",
                 f"{self.steps} closed-loop steps ({self.time_s[-1]:.2f} s simulated) in "
                 f"{self.wall_time_s:.2f} s wall ({self.steps / max(self.wall_time_s, 1e-9):.0f}"
                 f" steps/s)"]
