@@ -148,3 +148,69 @@ def test_bad_controller_arguments_are_named(bad, match):
     law = bad.pop("law")
     with pytest.raises(ValueError, match=match):
         make_controller(law, CASE, **bad)
+
+
+# --- the gain-vector cache and the kernel's layouts ----------------------------------------
+
+def _limited_command(law):
+    """The first command of a law far below its set-point: the case's motor limit."""
+    return law.update(0.0, 0.0, 0.01)
+
+
+def test_gains_follow_a_new_case_that_reuses_a_freed_cases_id(monkeypatch):
+    """A case built after another was freed may get its id; the vector must not go stale.
+
+    CPython hands a freed object's address to the next object of its size, so two live case
+    changes between updates (A -> B frees A, then C lands at A's address) used to give C the
+    vector cached for A. Real reuse depends on the allocator's state, so ``id`` is patched
+    to make it certain here."""
+    import drill_twin.control.laws as laws
+
+    monkeypatch.setattr(laws, "id", lambda obj: 4242, raising=False)
+    law = make_controller("pi", CASE, setpoint_rpm=50.0)
+    law.case = CASE.with_changes(max_motor_torque_nm=100.0)
+    assert _limited_command(law) == 100.0
+    law.case = CASE.with_changes(max_motor_torque_nm=200.0)
+    assert _limited_command(law) == 200.0
+
+
+def test_an_equal_case_keeps_the_cached_vector():
+    law = make_controller("pi", CASE, setpoint_rpm=50.0)
+    first = law._vector()
+    law.case = CASE.with_changes()                       # a new object, equal by value
+    assert law.case is not CASE and law._vector() is first
+
+
+def test_every_gain_slot_is_set():
+    """No spare slot in the kernel's gain vector: each one is written for some law."""
+    from drill_twin.control import kernel
+
+    written = set()
+    for name in LAWS:
+        law = make_controller(name, CASE, setpoint_rpm=40.0)
+        g = law.gains_vector()
+        written |= {i for i in range(kernel.N_GAINS) if g[i] != 0.0}
+    assert written == set(range(kernel.N_GAINS))
+
+
+def test_every_controller_state_slot_is_used():
+    """No spare slot in the controller state: each one changes for some law."""
+    from drill_twin.control import kernel
+
+    used = set()
+    for name in LAWS:
+        law = make_controller(name, CASE, setpoint_rpm=40.0)
+        for k in range(50):
+            law.update(0.1 * k, 1000.0 + 50.0 * k, 0.01)
+        used |= {i for i in range(kernel.N_CSTATE) if law.state[i] != 0.0}
+    assert used == set(range(kernel.N_CSTATE))
+
+
+def test_every_public_member_of_a_law_is_documented():
+    """The law API is what the module doc lists (a member nobody documents is dead code)."""
+    import drill_twin.control.laws as laws
+
+    law = make_controller("ztorque", CASE, setpoint_rpm=40.0)
+    public = {n for n in dir(law) if not n.startswith("_")}
+    undocumented = sorted(n for n in public if f"``.{n}" not in laws.__doc__)
+    assert not undocumented, f"ControlLaw members missing from the laws module doc: {undocumented}"

@@ -25,11 +25,11 @@ from drill_twin.compiled import njit
 # law ids
 OPEN_LOOP, PI, SOFT_TORQUE, ZTORQUE = 0, 1, 2, 3
 # gain vector layout
-G_KP, G_KI, G_GEAR, G_MAX_MOTOR, G_TABLE_TORQUE, G_IMPEDANCE, G_FILTER_S, G_SPARE = range(8)
-N_GAINS = 8
+G_KP, G_KI, G_GEAR, G_MAX_MOTOR, G_TABLE_TORQUE, G_IMPEDANCE, G_FILTER_S = range(7)
+N_GAINS = 7
 # controller state layout
-C_INTEGRAL, C_TORQUE_LP, C_INITIALISED, C_SPARE = range(4)
-N_CSTATE = 4
+C_INTEGRAL, C_TORQUE_LP, C_INITIALISED = range(3)
+N_CSTATE = 3
 
 
 @njit

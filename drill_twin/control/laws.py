@@ -1,10 +1,16 @@
 """The four rotary-drive control laws as small classes over the compiled kernel.
 
 Each object is what ``simulate(controller=...)`` and the controller node both use:
-``.kind`` (the kernel's law id), ``.gains_vector(case)``, ``.new_state()``, a settable
-``.setpoint_rad_s``, ``.describe()``, and ``.update(table_speed_rad_s, surface_torque_nm, dt_s)``
-which calls the same compiled :func:`~drill_twin.control.kernel.control_step` that the offline
-closed loop calls, so both run identical arithmetic.
+
+* ``.name``, ``.kind`` (the kernel's law id) and ``.gain_names``;
+* ``.case``, settable for a live case change (the gain vector follows it);
+* a settable ``.setpoint_rad_s`` (``.setpoint_rpm`` reads it in rpm);
+* ``.gains()`` (named gains in use), ``.default_gains(case)``, ``.set_gains(**overrides)``
+  (a live gain change) and ``.describe()`` (for results and logs);
+* for a compiled loop, ``.gains_vector(case)`` and ``.new_state()``;
+* ``.update(table_speed_rad_s, surface_torque_nm, dt_s)``, which advances ``.state`` with the
+  same compiled :func:`~drill_twin.control.kernel.control_step` that the offline closed loop
+  calls, so both run identical arithmetic.
 
 Gains are table-side and derived from the case (:mod:`drill_twin.control.tuning`) unless
 overridden; the motor torque limit is the case's ``max_motor_torque_nm``.
@@ -18,8 +24,7 @@ import numpy as np
 
 from drill_twin.control import kernel as k
 from drill_twin.control import tuning
-
-RAD_S_PER_RPM = 2.0 * math.pi / 60.0
+from drill_twin.units import RAD_S_PER_RPM
 
 GAIN_UNITS = {"kp_nm_s_rad": "N m s/rad", "ki_nm_rad": "N m/rad", "table_torque_nm": "N m",
               "impedance_nm_s_rad": "N m s/rad", "torque_filter_s": "s",
@@ -40,6 +45,7 @@ class ControlLaw:
     def __init__(self, case, setpoint_rpm: float = 0.0, **gain_overrides):
         self.case = case
         self._overrides: dict[str, float] = {}
+        self._cache_key = self._cache = None
         self.set_gains(**gain_overrides)
         self.setpoint_rad_s = float(setpoint_rpm) * RAD_S_PER_RPM
         self.state = self.new_state()
@@ -86,10 +92,6 @@ class ControlLaw:
     def new_state(self) -> np.ndarray:
         return np.zeros(k.N_CSTATE)
 
-    def reset(self) -> None:
-        """Forget the integral and filter state (a fresh start)."""
-        self.state = self.new_state()
-
     @property
     def setpoint_rpm(self) -> float:
         return self.setpoint_rad_s / RAD_S_PER_RPM
@@ -101,8 +103,14 @@ class ControlLaw:
                                     float(surface_torque_nm), float(dt_s)))
 
     def _vector(self) -> np.ndarray:
-        key = (self.setpoint_rad_s, tuple(sorted(self._overrides.items())), id(self.case))
-        if getattr(self, "_cache_key", None) != key:
+        """The gain vector for the current case, set-point and overrides, rebuilt on change.
+
+        Keyed on the case object itself, not its ``id()``: CPython reuses the id of a freed
+        case for a new one, and a frozen case compares by value, so an equal case may share
+        the vector and a different one never does.
+        """
+        key = (self.setpoint_rad_s, tuple(sorted(self._overrides.items())), self.case)
+        if self._cache_key != key:
             self._cache_key, self._cache = key, self.gains_vector(self.case)
         return self._cache
 
