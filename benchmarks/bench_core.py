@@ -25,8 +25,9 @@ import time
 
 import numpy as np
 
+from drill_twin.units import RPM_PER_RAD_S as RPM
+
 REPEATS = 5
-RPM = 60.0 / (2.0 * math.pi)
 
 
 def _median_time(fn, repeats=REPEATS):

@@ -17,10 +17,10 @@ from std_msgs.msg import Float64
 
 from drill_twin.case import load_case
 from drill_twin.control import make_controller
-from drill_twin.control.laws import RAD_S_PER_RPM
 from drill_twin.ros import messages as m
 from drill_twin.ros import qos, topics
 from drill_twin.ros.controller_node import ControllerNode
+from drill_twin.units import RAD_S_PER_RPM
 from rig_helpers import overrides
 
 CASE = load_case("case2")

@@ -12,6 +12,7 @@ from drill_twin.case import load_case
 from drill_twin.physics import Plant, SimResult, simulate
 from drill_twin.physics import distributed as dl
 from drill_twin.physics import lumped as lm
+from drill_twin.physics.layout import IX_STUCK, IX_TH_B, IX_TH_RT, IX_W_B, IX_W_RT, StateLayout
 from drill_twin.physics.plant import plant_steps
 from drill_twin.physics.result import COLUMNS
 from drill_twin.rig.config import RigConfig, RigResult
@@ -138,6 +139,13 @@ def test_each_model_exposes_its_own_state_layout():
         assert plant.table_angle_rad == 10.0 + layout.table_angle_rad
         assert plant.bit_angle_rad == 10.0 + layout.bit_angle_rad
         assert np.array_equal(layout.as_array(), list(layout))
+
+
+def test_layout_indices_name_the_layout_fields():
+    """Compiled code reads ``idx[IX_*]``: the constants must follow the field order."""
+    ix = {"table_speed_rad_s": IX_W_RT, "bit_speed_rad_s": IX_W_B, "table_angle_rad": IX_TH_RT,
+          "bit_angle_rad": IX_TH_B, "bit_stuck": IX_STUCK}
+    assert [ix[f] for f in StateLayout._fields] == list(range(len(ix)))
 
 
 @pytest.mark.parametrize("model", MODELS)

@@ -3,14 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 import time
 from contextlib import contextmanager
 from pathlib import Path
-
-RAD_S_PER_RPM = 2.0 * math.pi / 60.0
 
 
 class BadInput(Exception):

@@ -16,7 +16,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-RPM_PER_RAD_S = 60.0 / (2.0 * np.pi)
+from drill_twin.units import RPM_PER_RAD_S
 REGIMES = ("smooth", "stick_slip", "stopped")
 STOPPED_RAD_S = 0.1 / RPM_PER_RAD_S        # 0.1 rpm mean table speed
 DEFAULT_STICK_BAND_RAD_S = 1e-3            # our plants hold a stuck bit at exactly 0

@@ -19,9 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from drill_twin.metrics.stick_slip import RPM_PER_RAD_S
-
-RAD_S_PER_RPM = 1.0 / RPM_PER_RAD_S
+from drill_twin.units import RAD_S_PER_RPM
 
 
 @dataclass(frozen=True)

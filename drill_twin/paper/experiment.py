@@ -21,11 +21,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drill_twin.case import load_case
-from drill_twin.metrics.stick_slip import RPM_PER_RAD_S
 from drill_twin.paper.balance import implied_wob_n
 from drill_twin.paper.reference import CASE3_50RPM_TORQUE_NM, CASES, CRITICAL
 from drill_twin.sweep import RunSettings, parse_range, run_cell, run_sweep
 from drill_twin.sweep.cells import Cell
+from drill_twin.units import RPM_PER_RAD_S
 
 MODELS = ("distributed", "lumped")
 TARGET_RPM = 50.0

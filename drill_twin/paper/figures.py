@@ -9,10 +9,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from drill_twin.metrics.stick_slip import RPM_PER_RAD_S
 from drill_twin.paper.experiment import MODELS
 from drill_twin.paper.reference import DEPTH_M
 from drill_twin.sweep.plots import DPI, MODEL_LABELS, plot_sweep, pyplot
+from drill_twin.units import RPM_PER_RAD_S
 
 COLORS = {"distributed": "tab:blue", "lumped": "tab:orange"}
 PAPER_FIGS = {

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from drill_twin.metrics.stick_slip import RPM_PER_RAD_S
 from drill_twin.report.plots import _pyplot
+from drill_twin.units import RPM_PER_RAD_S
 
 DPI = 110
 

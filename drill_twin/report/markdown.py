@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from drill_twin.metrics.stick_slip import RPM_PER_RAD_S
+from drill_twin.units import RPM_PER_RAD_S
 
 
 def _size(n: int) -> str:

@@ -23,11 +23,12 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from drill_twin.control import LAWS, make_controller
-from drill_twin.control.laws import GAIN_UNITS, RAD_S_PER_RPM
+from drill_twin.control.laws import GAIN_UNITS
 from drill_twin.ros import messages as m
 from drill_twin.ros import qos, topics
 from drill_twin.ros.params import (changed_case, declare_case_parameters, float_descriptor,
                                    int_descriptor, str_descriptor)
+from drill_twin.units import RAD_S_PER_RPM
 
 SETPOINT = "speed_setpoint_rpm"
 

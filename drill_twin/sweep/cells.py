@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from drill_twin.metrics.stick_slip import RPM_PER_RAD_S
+from drill_twin.units import RPM_PER_RAD_S
 
 METRIC_COLUMNS = ("mean_table_speed_rpm", "regime", "ssi", "stick_fraction",
                   "peak_bit_speed_rpm")
