@@ -1,4 +1,5 @@
-"""Derived constants against the paper's Table A-1 and MODEL_NOTES §1 (outside numbers).
+"""Derived constants against the paper's Table A-1 and docs/model.md (numbers from outside
+the code: the paper, and the by-hand values in docs/model.md, Derived constants).
 
 The table values are written here from the paper; the code computes them from geometry only.
 """
@@ -12,7 +13,7 @@ from drill_twin.case import load_case, shipped_cases
 CASES = ("case1", "case2", "case3")
 # Table A-1: K_dp [N m/rad]
 TABLE_K_DP = {"case1": 1892.0, "case2": 473.0, "case3": 166.0}
-# MODEL_NOTES §1 (rounded as printed there)
+# rounded as printed in (docs/model.md, Derived constants)
 J_DP = {"case1": 46.6, "case2": 186.6, "case3": 531.7}
 J_DS = {"case1": 346.5, "case2": 393.2, "case3": 508.2}
 TAU = {"case1": 0.157, "case2": 0.628, "case3": 1.790}
@@ -29,7 +30,7 @@ def test_pipe_stiffness_matches_table_a1(name):
 
 
 @pytest.mark.parametrize("name", CASES)
-def test_inertias_impedance_and_travel_time_match_model_notes(name):
+def test_inertias_impedance_and_travel_time_match_the_model_doc(name):
     c = load_case(name)
     # printed to one decimal: allow half a unit in the last digit (plus float slack)
     assert abs(c.drive_inertia_kg_m2 - J_MS) <= 0.051
@@ -51,7 +52,8 @@ def test_lumped_bit_inertia_is_bha_plus_a_third_of_the_pipe(name):
 
 @pytest.mark.parametrize("name", CASES)
 def test_distributed_static_stiffness_equals_lumped(name):
-    """Static limit of Eq 21: T = (xi/tau) twist, and xi/tau must be K_dp (MODEL_NOTES §2)."""
+    """Static limit of Eq 21: T = (xi/tau) twist, and xi/tau must be K_dp
+    (docs/model.md, Distributed-lumped model)."""
     c = load_case(name)
     assert c.pipe_impedance_nm_s_rad / c.wave_travel_time_s == pytest.approx(
         c.pipe_stiffness_nm_rad, rel=1e-12)

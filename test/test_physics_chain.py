@@ -5,7 +5,8 @@ its own stick handling); nothing of ``drill_twin.physics`` is used for it. The D
 lossless, so the chain has no pipe damping: the table lump is ``J_ms``, the bit lump
 ``J_eb``, and the pipe's inertia ``J_dp`` is spread over the N+1 chain nodes (half a segment
 at each end), joined by N springs of ``N K_dp``. As N grows the chain tends to the continuous
-pipe, so its difference from the D-L model must shrink towards zero (MODEL_NOTES §2).
+pipe, so its difference from the D-L model must shrink towards zero
+(docs/model.md, Verification).
 
 Stick handling here is event location, not the core's end-of-step test: each RK4 step is
 tried in the current friction mode (stuck, or sliding forwards/backwards); if the mode's

@@ -1,4 +1,4 @@
-"""Convergence in dt of the stick-slip figures (MODEL_NOTES §3 acceptance test).
+"""Convergence in dt of the stick-slip figures (the acceptance test of docs/model.md, Friction).
 
 The plants handle sticking explicitly (a stuck bit is held at exactly zero speed), so stick
 fraction, stick-slip period and peak bit speed must settle as dt shrinks, and must not hinge

@@ -4,7 +4,7 @@ The torques are what the friction law implies, not tuned: in smooth rotation at 
 torque balances ``(C_ms + C_eb) w + T_cb(w)``, which for 150 rpm is about 13 700 N m; at
 9 250 N m (below T_sb) the string sticks and slips around a 50 rpm mean. Also the paper's
 qualitative claim at 2000 m and 50 rpm: the lumped model's bit-speed peaks repeat, the D-L
-model's vary from cycle to cycle (MODEL_NOTES §6).
+model's vary from cycle to cycle (docs/model.md, The paper's results).
 """
 
 import math

@@ -1,7 +1,7 @@
 """The case object and every derived constant, computed from geometry in one place.
 
-MODEL_NOTES §1. Polar second moment of a tube ``Jp = pi/32 (do^4 - di^4)`` [m^4]; mass moment
-of inertia of a tube section ``rho * l * Jp`` [kg m^2].
+Polar second moment of a tube ``Jp = pi/32 (do^4 - di^4)`` [m^4]; mass moment of inertia of a
+tube section ``rho * l * Jp`` [kg m^2] (docs/model.md, Derived constants).
 """
 
 from __future__ import annotations
@@ -73,7 +73,7 @@ class Case:
     def pipe_polar_moment_m4(self) -> float:
         return polar_moment_m4(self.pipe_outer_diameter_m, self.pipe_inner_diameter_m)
 
-    # --- Table A-1 / MODEL_NOTES §1 ---
+    # --- Table A-1 (docs/model.md, Derived constants) ---
     @property
     def pipe_stiffness_nm_rad(self) -> float:
         """K_dp = G Jp_dp / l_dp (Eq 5 without its stray 3)."""

@@ -14,7 +14,7 @@ MODEL_CHOICES = ("distributed", "lumped", "both")
 def add_parser(sub) -> None:
     p = sub.add_parser(
         "sweep", help="critical and minimum speed: one run from rest per table-torque level",
-        description="The paper's experiment (MODEL_NOTES §5): for each rotary-table torque in "
+        description="The paper's experiment (docs/model.md, The experiment): for each rotary-table torque in "
                     "the range, run the case from rest at that constant torque, judge the "
                     "steady state after the transient (smooth, stick_slip or stopped) and "
                     "write one CSV row per level: table_torque_nm,mean_table_speed_rpm,"

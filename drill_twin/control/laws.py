@@ -165,7 +165,7 @@ class ZTorque(ControlLaw):
     first-order low-pass (time constant ``torque_filter_s``). Tracking ``w_rt = w_set - T_hp/xi``
     makes the top end obey ``dT_1 = -xi dw_rt``, which is exactly the condition for the
     up-going wave ``T_1 - xi w_rt`` to be absorbed with no down-going reflection (the
-    Riemann invariants of MODEL_NOTES §2; Kyllingstad & Nessjøen 2009). Only the dynamic part
+    Riemann invariants of docs/model.md, Distributed-lumped model; Kyllingstad & Nessjøen 2009). Only the dynamic part
     of the torque is fed back: the mean surface torque is the bit load (thousands of N m, i.e.
     tens of rad/s once divided by xi) and would otherwise shift the mean speed far below the
     set-point. Z-Torque itself is Shell's system (Dwars et al. 2015, SPE/IADC 173037); this is

@@ -1,4 +1,4 @@
-"""Stick-slip metrics as the field reports them (MODEL_NOTES §5), from sampled series.
+"""Stick-slip metrics as the field reports them (docs/model.md, The experiment), from samples.
 
 * severity ``(w_b,max - w_b,min) / (2 mean w_b)`` over the window;
 * stick fraction: share of samples with ``|w_b| <= stick_band_rad_s``;

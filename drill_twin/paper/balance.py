@@ -37,7 +37,7 @@ class BalanceCheck:
 
 
 def friction_coefficient(case, speed_rad_s: float) -> float:
-    """mu_b(w) = mu_cb + (mu_sb - mu_cb) exp(-gamma_b |w|) (Eq 8, MODEL_NOTES §3)."""
+    """mu_b(w) = mu_cb + (mu_sb - mu_cb) exp(-gamma_b |w|) (Eq 8; docs/model.md, Friction)."""
     mu_s, mu_c = case.static_friction_coefficient, case.coulomb_friction_coefficient
     return mu_c + (mu_s - mu_c) * math.exp(-case.friction_decay_s_rad * abs(speed_rad_s))
 

@@ -1,7 +1,8 @@
 """What the paper reports, as numbers, with where each one is stated (for comparison only).
 
 Alkaragoolee, Ebrahimi & Whalley, "A Hybrid model for a Drilling Process for Hydrocarbon Well
-Boring Operations", section 6 ("Results"), case studies 1-3; summarised in MODEL_NOTES §6.
+Boring Operations", section 6 ("Results"), case studies 1-3 (also in docs/model.md, The
+paper's results).
 Nothing in the model reads these values: they are what our results are set beside.
 
 Two printed torques are slips of the extracted text, read as follows:

@@ -1,6 +1,7 @@
 """The distributed-lumped (hybrid) model: the drill pipe as a lossless torsional line.
 
-Eq 21 with ``w(s) = coth(s tau)`` is exactly two travelling waves (MODEL_NOTES §2):
+Eq 21 with ``w(s) = coth(s tau)`` is exactly two travelling waves
+(docs/model.md, Distributed-lumped model):
 
     T_1(t) - xi w_rt(t) = T_2(t - tau) - xi w_b(t - tau)     up-going wave, arrives at the top
     T_2(t) + xi w_b(t)  = T_1(t - tau) + xi w_rt(t - tau)    down-going wave, arrives at the bit

@@ -1,6 +1,6 @@
 """Bit-rock friction: the Stribeck cutting torque and the Karnopp stick/slip switch.
 
-Eqs 6-8 of the paper with MODEL_NOTES §3 resolved: ``mu_b(w) = mu_cb + (mu_sb - mu_cb)
+Eqs 6-8 of the paper as read in docs/model.md (Typos in the paper): ``mu_b(w) = mu_cb + (mu_sb - mu_cb)
 exp(-gamma_b |w|)`` (the paper's ``exp(-gamma_b / w)`` is a typo). A fixed-step integrator
 needs explicit stick detection, so the switch is split in two decisions:
 

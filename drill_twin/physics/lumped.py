@@ -1,11 +1,11 @@
-"""The lumped two-inertia drill-string model (Eqs 1-4, MODEL_NOTES §2).
+"""The lumped two-inertia drill-string model (Eqs 1-4; docs/model.md, Lumped model).
 
     J_ms dw_rt/dt = T_rt - C_ms w_rt - K_dp phi - C_dp (w_rt - w_b)
     J_ds dw_b/dt  = K_dp phi + C_dp (w_rt - w_b) - C_eb w_b - T_fb
     dphi/dt       = w_rt - w_b
 
 One fixed step is Heun's method (explicit trapezoid, 2nd order) with the friction mode frozen
-over the step and explicit stick detection at its end (MODEL_NOTES §3).
+over the step and explicit stick detection at its end (docs/model.md, Friction).
 """
 
 import numpy as np

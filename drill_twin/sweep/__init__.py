@@ -1,6 +1,7 @@
 """Parameter sweeps and stick-slip maps over the physics core, in parallel (pure numerics).
 
-* :func:`run_sweep`: the paper's constant-torque experiment over torque levels (MODEL_NOTES §5),
+* :func:`run_sweep`: the paper's constant-torque experiment over torque levels
+  (docs/model.md, The experiment),
   with the critical and minimum speeds of :mod:`drill_twin.sweep.analysis`;
 * :func:`run_map`: WOB against the surface rpm set-point with a speed controller closed;
 * both run their cells over all local cores or a Dask cluster

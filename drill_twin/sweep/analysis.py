@@ -1,6 +1,6 @@
 """The paper's two boundaries on a torque sweep: the critical and the minimum speed.
 
-Both are read off the levels of one model's sweep, sorted by table torque (MODEL_NOTES §5-6):
+Both are read off the levels of one model's sweep, sorted by table torque (docs/model.md, The experiment):
 
 * **critical speed**: the mean table speed of the level just above the highest torque that
   still stick-slips, i.e. the lowest speed without stick-slip at the upper edge of the

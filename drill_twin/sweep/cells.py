@@ -5,7 +5,7 @@ out, a small :class:`CellResult` comes back (never the time series). :func:`run_
 the task every worker runs, locally or on a Dask cluster; it calls :func:`simulate` (the
 compiled core) and :func:`drill_twin.metrics.summarize`.
 
-Steady state (MODEL_NOTES §5): the metrics are taken over ``t >= transient_s``; by default the
+Steady state (docs/model.md, The experiment): the metrics are taken over ``t >= transient_s``; by default the
 second half of the run (50-100 s of a 100 s run), which leaves the start-up transient out and
 still spans several stick-slip periods of the deepest case (about 10 s at 5700 m).
 """

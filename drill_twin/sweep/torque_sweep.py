@@ -1,4 +1,4 @@
-"""The paper's experiment (MODEL_NOTES §5): constant table torque from rest, one run per level.
+"""The paper's experiment (docs/model.md, The experiment): constant table torque from rest, one run per level.
 
     from drill_twin.sweep import run_sweep, RunSettings
     res = run_sweep(load_case("case3"), ["distributed"], parse_range("8000:14000:50"),
