@@ -96,12 +96,12 @@ def test_non_finite_value(tmp_path, value):
 @pytest.mark.parametrize("value", ["0.0", "-5.0"])
 def test_non_positive_length_or_inertia(tmp_path, key, value):
     msg = _error(tmp_path, _set(key, value))
-    assert f"'{key}'" in msg and "must be > 0" in msg
+    assert f"'{key}' must be in [" in msg and f"got {value}" in msg
 
 
 def test_negative_damping(tmp_path):
     msg = _error(tmp_path, _set("drive_damping_nm_s_rad", "-1.0"))
-    assert "'drive_damping_nm_s_rad'" in msg and ">= 0" in msg
+    assert "'drive_damping_nm_s_rad' must be in [0, 1e7] N m s/rad" in msg
 
 
 @pytest.mark.parametrize("pair", [("pipe_inner_diameter_m", "pipe_outer_diameter_m"),
@@ -173,3 +173,25 @@ def test_a_bad_file_loads_nothing_half_way(tmp_path):
 def test_with_changes_rejects_bad_values_naming_the_key(changes, key):
     with pytest.raises(CaseError, match=key):
         load_case("case2").with_changes(**changes)
+
+
+@pytest.mark.parametrize("text, needle", [
+    ("[" * 5000, "nested too deeply"),                                   # was a RecursionError
+    (_set("pipe_length_m", "9" * 5000), "line 15"),                      # was a ValueError
+    (BASE + "---\n" + BASE, "2 YAML documents"),
+    (BASE.replace("    bit_radius_m:", "    1: 2.0\n    bit_radius_m:"), "unknown key(s) 1"),
+    (BASE.replace('case_name: "case2_2000m"', 'case_name: "two\\nlines"'), "'case_name'"),
+    (_set("case_name", '""'), "'case_name'"),
+    (_set("weight_on_bit_n", "1" + "0" * 300), "digits"),
+])
+def test_hostile_files_are_one_line_errors(tmp_path, text, needle):
+    """Inputs that escaped as other exceptions, or gave multi-line or unbounded messages."""
+    msg = _error(tmp_path, text)
+    assert needle in msg and len(msg) < 400, msg
+
+
+def test_non_string_keys_beside_string_keys():
+    """sorted() of mixed key types raised TypeError inside the error path."""
+    from drill_twin.case.loader import validate_parameters
+    with pytest.raises(CaseError, match="unknown key"):
+        validate_parameters({1: 2.0, "pipe_lenght_m": 1.0, None: 3.0})

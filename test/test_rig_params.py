@@ -24,14 +24,17 @@ RATE_HZ = 10.0                  # 100 physics steps per state: 4 s of sim time i
 # open loop at 1.3 x the static bit torque: the bit breaks free at ~3.3 s and then slides
 MOTOR_NM = 1.3 * CASE.static_friction_torque_nm / CASE.gear_ratio
 
-RANGE = "out of range Min: 0.0"
+RANGE = "out of range Min:"
 BAD_CHANGES = [   # (parameter, value, words the reason must contain)
     ("weight_on_bit_n", -5000.0, f"weight_on_bit_n {RANGE}"),
     ("weight_on_bit_n", math.nan, f"weight_on_bit_n {RANGE}"),
     ("weight_on_bit_n", math.inf, f"weight_on_bit_n {RANGE}"),
     ("weight_on_bit_n", 60000, "Wrong parameter type"),
     ("motor_inertia_kg_m2", -1.0, f"motor_inertia_kg_m2 {RANGE}"),
-    ("rotary_table_inertia_kg_m2", 0.0, "'rotary_table_inertia_kg_m2' must be > 0.0"),
+    ("rotary_table_inertia_kg_m2", 0.0, f"rotary_table_inertia_kg_m2 {RANGE}"),
+    # issue 13: an OverflowError inside the callback, and a delay line that cannot be allocated
+    ("gear_ratio", 1e300, f"gear_ratio {RANGE}"),
+    ("pipe_length_m", 1e12, f"pipe_length_m {RANGE}"),
     ("pipe_inner_diameter_m", CASE.pipe_outer_diameter_m,
      "'pipe_inner_diameter_m' (0.127 m) must be smaller than 'pipe_outer_diameter_m'"),
     # a stiff drive damper the fixed dt_s = 1 ms can no longer integrate
@@ -110,7 +113,8 @@ def test_live_timeout_parameters_are_applied(env):
     ({"dt_s": 0.1, "publish_rate_hz": 10.0}, DtError, "dt_s=0.1 s is too large for case2"),
     ({"dt_s": 3e-3}, ValueError, "must be a whole number of dt_s = 0.003 s steps"),
     ({"weight_on_bit_n": -1.0}, CaseError, "weight_on_bit_n"),
-    ({"motor_inertia_kg_m2": 0.0}, CaseError, "'motor_inertia_kg_m2' must be > 0.0"),
+    ({"motor_inertia_kg_m2": 0.0}, CaseError, "motor_inertia_kg_m2 out of range Min: 0.001"),
+    ({"pipe_length_m": 1e12}, CaseError, "pipe_length_m out of range"),
 ])
 def test_bad_start_up_parameters_are_refused_with_a_reason(env, changes, error, words):
     with pytest.raises(error) as info:

@@ -54,14 +54,17 @@ class Case:
         Python integers (``weight_on_bit_n=60000``) are taken as doubles here; only a YAML
         file must write doubles as ``1.0``, because ROS 2 types its parameters from the text.
         """
-        from drill_twin.case.loader import validate_parameters
+        from drill_twin.case.loader import range_error, validate_parameters
         from drill_twin.case.schema import KEYS_BY_NAME
 
         def as_double(name, value):
             key = KEYS_BY_NAME.get(name)
             if key is not None and key.kind is float and isinstance(value, numbers.Integral) \
                     and not isinstance(value, bool):
-                return float(value)
+                try:
+                    return float(value)
+                except OverflowError:  # an integer beyond any double
+                    raise range_error(name, value, self.case_name) from None
             return value
 
         changes = {k: as_double(k, v) for k, v in changes.items()}

@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 from typing import Any, Mapping
 
-from drill_twin.case.schema import CASE_KEYS, DIAMETER_PAIRS, KEYS_BY_NAME
+from drill_twin.case.schema import CASE_KEYS, DIAMETER_PAIRS, KEYS_BY_NAME, MIN_WALL_M
 
 SHIPPED_ALIASES = {
     "case1": "case1_500m",
@@ -74,60 +74,101 @@ def _ros_parameters(doc: Any, source: str) -> Mapping[str, Any]:
                         f"{' with ' + str(len(doc)) + ' entries' if isinstance(doc, Mapping) else ''}")
     (node_key, body), = doc.items()
     if not isinstance(body, Mapping) or "ros__parameters" not in body or len(body) != 1:
-        raise CaseError(f"{source}: '{node_key}' must hold exactly one key, 'ros__parameters'")
+        raise CaseError(f"{source}: {shown(node_key)} must hold exactly one key, "
+                        f"'ros__parameters'")
     params = body["ros__parameters"]
     if not isinstance(params, Mapping):
         raise CaseError(f"{source}: 'ros__parameters' must be a mapping of key: value")
     return params
 
 
+def _number_text(x: float) -> str:
+    """A bound as people write it: 20000, 0.01, 1e7 (not 1e+07)."""
+    text = f"{x:.6g}"
+    return text.replace("e+0", "e").replace("e+", "e").replace("e-0", "e-")
+
+
+def shown(value: Any, limit: int = 60) -> str:
+    """``repr(value)`` cut to one short line (a huge integer is not even converted)."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 200:
+        return f"an integer of ~{int(value.bit_length() * 0.30103)} digits"
+    try:
+        text = repr(value)
+    except Exception:  # a broken __repr__ must not replace the error being reported
+        text = f"<{type(value).__name__}>"
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def range_text(key) -> str:
+    """``[1, 20000] m`` or ``(0, 2]``: the key's allowed interval with its unit."""
+    lo = "-inf" if key.minimum is None else _number_text(key.minimum)
+    hi = "inf" if key.maximum is None else _number_text(key.maximum)
+    unit = "" if key.unit == "-" else f" {key.unit}"
+    return f"{'(' if key.exclusive_min or key.minimum is None else '['}{lo}, {hi}" \
+           f"{')' if key.maximum is None else ']'}{unit}"
+
+
+def range_error(name: str, value: Any, source: str) -> CaseError:
+    """The one out-of-range message: key, interval with unit, why, and the value given."""
+    key = KEYS_BY_NAME[name]
+    why = f" ({key.why})" if key.why else ""
+    return CaseError(f"{source}: '{name}' must be in {range_text(key)}{why}, got {shown(value)}")
+
+
+def _in_range(key, value: float) -> bool:
+    if key.minimum is not None and (value < key.minimum or
+                                    (key.exclusive_min and value == key.minimum)):
+        return False
+    return key.maximum is None or value <= key.maximum
+
+
+def _check_string(key, value: Any, source: str) -> str:
+    if not isinstance(value, str):
+        raise CaseError(f"{source}: '{key.name}' must be a string, got {shown(value)}")
+    if not value.isprintable() or not _in_range(key, len(value)):
+        raise CaseError(f"{source}: '{key.name}' must be {key.why or 'a printable string'}, "
+                        f"got {shown(value)}")
+    return value
+
+
 def _check_value(name: str, value: Any, source: str) -> Any:
     key = KEYS_BY_NAME[name]
     if key.kind is str:
-        if not isinstance(value, str):
-            raise CaseError(f"{source}: '{name}' must be a string, got {value!r}")
-        return value
+        return _check_string(key, value, source)
     if isinstance(value, bool) or not isinstance(value, float):
-        hint = f" (write {value}.0, not {value}: ROS 2 reads it as an integer)" \
-            if isinstance(value, int) and not isinstance(value, bool) else ""
+        hint = ""
+        if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() <= 64:
+            hint = f" (write {value}.0, not {value}: ROS 2 reads it as an integer)"
         raise CaseError(f"{source}: '{name}' must be a double [{key.unit}], "
-                        f"got {type(value).__name__} {value!r}{hint}")
+                        f"got {type(value).__name__} {shown(value)}{hint}")
     if not math.isfinite(value):
         raise CaseError(f"{source}: '{name}' must be finite, got {value!r}")
-    if key.minimum is not None and key.maximum is not None:
-        if not key.minimum <= value <= key.maximum:
-            raise CaseError(f"{source}: '{name}' must be in [{key.minimum:g}, {key.maximum:g}] "
-                            f"[{key.unit}], got {value!r}")
-        return value
-    if key.minimum is not None:
-        if key.exclusive_min and value <= key.minimum:
-            raise CaseError(f"{source}: '{name}' must be > {key.minimum} [{key.unit}], got {value!r}")
-        if value < key.minimum:
-            raise CaseError(f"{source}: '{name}' must be >= {key.minimum} [{key.unit}], got {value!r}")
-    if key.maximum is not None and value > key.maximum:
-        raise CaseError(f"{source}: '{name}' must be in [{key.minimum}, {key.maximum}] "
-                        f"[{key.unit}], got {value!r}")
+    if not _in_range(key, value):
+        raise range_error(name, value, source)
     return value
 
 
 def validate_parameters(params: Mapping[str, Any], source: str = "case") -> dict[str, Any]:
     """Check a full parameter mapping against the schema and return a clean copy."""
-    unknown = sorted(set(params) - set(KEYS_BY_NAME))
+    if not isinstance(params, Mapping):
+        raise CaseError(f"{source}: expected a mapping of key: value, got {type(params).__name__}")
+    unknown = sorted((k for k in params if k not in KEYS_BY_NAME), key=str)
     if unknown:
         from difflib import get_close_matches
         hints = []
         for u in unknown:
-            close = get_close_matches(u, KEYS_BY_NAME, n=1)
-            hints.append(f"'{u}'" + (f" (did you mean '{close[0]}'?)" if close else ""))
+            close = get_close_matches(u, KEYS_BY_NAME, n=1) if isinstance(u, str) else []
+            hints.append(shown(u) + (f" (did you mean '{close[0]}'?)" if close else ""))
         raise CaseError(f"{source}: unknown key(s) {', '.join(hints)}")
     missing = [k.name for k in CASE_KEYS if k.name not in params]
     if missing:
         raise CaseError(f"{source}: missing key(s) {', '.join(repr(m) for m in missing)}")
     clean = {k.name: _check_value(k.name, params[k.name], source) for k in CASE_KEYS}
     for inner, outer in DIAMETER_PAIRS:
-        if clean[inner] >= clean[outer]:
+        if clean[inner] > clean[outer] - 2.0 * MIN_WALL_M:
             raise CaseError(f"{source}: '{inner}' ({clean[inner]} m) must be smaller than "
-                            f"'{outer}' ({clean[outer]} m)")
+                            f"'{outer}' ({clean[outer]} m) by two walls of at least "
+                            f"{MIN_WALL_M * 1e3:g} mm")
     if clean["coulomb_friction_coefficient"] > clean["static_friction_coefficient"]:
         raise CaseError(f"{source}: 'coulomb_friction_coefficient' "
                         f"({clean['coulomb_friction_coefficient']}) must not exceed "
@@ -156,10 +197,19 @@ def _strict_loader():
                     continue  # unhashable keys: SafeLoader reports them itself
                 if key in seen:
                     raise yaml.constructor.ConstructorError(
-                        None, None, f"key {key!r} is given twice", key_node.start_mark)
+                        None, None, f"key {shown(key)} is given twice", key_node.start_mark)
                 seen.add(key)
             return super().construct_mapping(node, deep=deep)
 
+        def construct_yaml_int(self, node):
+            try:
+                return super().construct_yaml_int(node)
+            except ValueError:  # beyond Python's 4300-digit limit for int(str)
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"an integer of {len(node.value)} characters is too long",
+                    node.start_mark) from None
+
+    StrictLoader.add_constructor("tag:yaml.org,2002:int", StrictLoader.construct_yaml_int)
     return StrictLoader
 
 
@@ -178,9 +228,17 @@ def load_case(name_or_path: str | os.PathLike = "case2"):
     except (OSError, UnicodeDecodeError) as exc:
         raise CaseError(f"{path}: cannot read the case file: {exc}") from None
     try:
-        doc = yaml.load(text, Loader=_strict_loader())
+        docs = list(yaml.load_all(text, Loader=_strict_loader()))
     except yaml.YAMLError as exc:
         raise CaseError(f"{path}: not valid YAML: {_yaml_problem(exc)}") from None
+    except RecursionError:
+        raise CaseError(f"{path}: not valid YAML for a case: nested too deeply") from None
+    except ValueError as exc:  # e.g. an integer beyond Python's 4300-digit conversion limit
+        raise CaseError(f"{path}: not valid YAML for a case: {shown(str(exc), 120)}") from None
+    if len(docs) > 1:
+        raise CaseError(f"{path}: holds {len(docs)} YAML documents (separated by '---'); "
+                        f"a case file holds one")
+    doc = docs[0] if docs else None
     if doc is None:
         raise CaseError(f"{path}: the file is empty; expected '/**:' holding 'ros__parameters:'")
     params = validate_parameters(_ros_parameters(doc, str(path)), str(path))

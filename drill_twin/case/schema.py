@@ -2,6 +2,13 @@
 
 One entry per key of ``config/case*.yaml``. The loader checks a file against this table, so
 a misspelled, missing, mistyped or out-of-range key is an error that names the key.
+
+Every number has a lower and an upper bound that no real drill string crosses; ``why`` says
+where the bound comes from and is shown in the error. The bounds keep each derived constant
+(stiffness, inertias, impedance, wave time) finite and positive, so a value such as
+``gear_ratio: 1e300`` or ``pipe_length_m: 1e12`` is an ordinary error that names the key,
+never an overflow or an allocation that cannot succeed. (What a run may allocate at a given
+time step is the memory budget's business: :mod:`drill_twin.physics.budget`.)
 """
 
 from dataclasses import dataclass
@@ -11,8 +18,8 @@ from dataclasses import dataclass
 class Key:
     """One case parameter.
 
-    ``minimum``/``maximum`` bound the value; ``exclusive_min`` makes the minimum strict
-    (used for lengths, diameters and inertias, which must be positive).
+    ``minimum``/``maximum`` bound the value (for a string key: its length); ``exclusive_min``
+    makes the minimum strict. ``why`` says where the bounds come from.
     """
 
     name: str
@@ -22,50 +29,84 @@ class Key:
     minimum: float | None = None
     maximum: float | None = None
     exclusive_min: bool = False
+    why: str = ""
 
 
-def _pos(name, unit, description):
-    return Key(name, float, unit, description, minimum=0.0, exclusive_min=True)
+def _num(name, unit, description, lo, hi, why):
+    return Key(name, float, unit, description, minimum=lo, maximum=hi, why=why)
 
 
-def _nonneg(name, unit, description):
-    return Key(name, float, unit, description, minimum=0.0)
+# Shared bounds, each with its source.
+# Lengths: the longest wells ever drilled measure ~12-15 km along the hole (Kola SG-3 12.3 km
+# deep; Sakhalin's Chayvo/Odoptu extended-reach wells ~15 km), so no section of a string is
+# longer than 20 km; one joint of pipe is ~9 m, so a section below 1 m is not a section.
+LENGTH_M = (1.0, 20_000.0, "no well is longer than ~15 km; a pipe joint is ~9 m")
+# Outer diameters: from coiled tubing (19 mm) up to the largest collars (~0.3 m) and
+# conductor pipe (~0.9 m): every tube of a drill string is between 1 cm and 1 m across.
+OUTER_M = (0.01, 1.0, "drill-string tubes are 1 cm to 1 m across")
+# Inner diameters: 0 (a solid bar) up to the outer bound; the wall rule below does the rest.
+INNER_M = (0.0, 1.0, "drill-string tubes are at most 1 m across")
+# Viscous damping: at 1 rpm (0.105 rad/s) a damper of 1e7 N m s/rad takes ~1 MN m, ten times
+# the torque of the largest top drives (~100 kN m); no drive or string damps more.
+DAMPING = (0.0, 1.0e7, "1e7 N m s/rad takes 1 MN m at 1 rpm, ten times any top drive")
+# Bit-rock friction coefficients: measured values lie within 0.1-1.0; 2 is a generous cap.
+MU = (0.0, 2.0, "bit-rock friction coefficients are below ~1")
 
-
-def _mu(name, description):
-    return Key(name, float, "-", description, minimum=0.0, maximum=2.0)
-
+# The thinnest wall of a tube that carries drilling torque (coiled tubing: ~2-3 mm) is above
+# 1 mm; a thinner wall makes the polar moment vanish in rounding (a 'pipe' of zero stiffness).
+MIN_WALL_M = 1.0e-3
 
 CASE_KEYS: tuple[Key, ...] = (
-    Key("case_name", str, "-", "name of the case, used in outputs"),
-    _pos("shear_modulus_pa", "Pa", "G, shear modulus of the string steel"),
-    _pos("density_kg_m3", "kg/m^3", "rho, density of the string steel"),
-    _pos("pipe_length_m", "m", "l_dp, drill pipe length"),
-    _pos("pipe_outer_diameter_m", "m", "d_o,dp, drill pipe outer diameter"),
-    _nonneg("pipe_inner_diameter_m", "m", "d_i,dp, drill pipe inner diameter"),
-    _pos("hwdp_length_m", "m", "l_hdp, heavy-weight drill pipe length"),
-    _pos("hwdp_outer_diameter_m", "m", "d_o,hw, HWDP outer diameter"),
-    _nonneg("hwdp_inner_diameter_m", "m", "d_i,hw, HWDP inner diameter"),
-    _pos("collar_length_m", "m", "l_dc, drill collar (BHA) length"),
-    _pos("collar_outer_diameter_m", "m", "d_o,dc, drill collar outer diameter"),
-    _nonneg("collar_inner_diameter_m", "m", "d_i,dc, drill collar inner diameter"),
-    _pos("gear_ratio", "-", "n, table torque = n * motor torque"),
-    _pos("motor_inertia_kg_m2", "kg m^2", "J_m, motor inertia"),
-    _pos("rotary_table_inertia_kg_m2", "kg m^2", "J_rt, rotary table inertia"),
-    _pos("max_motor_torque_nm", "N m", "motor torque limit"),
-    _nonneg("drive_damping_nm_s_rad", "N m s/rad", "C_ms, drive-system viscous damping"),
-    _nonneg("pipe_damping_nm_s_rad", "N m s/rad", "C_dp, drill-pipe damping (lumped model)"),
-    _nonneg("bha_damping_nm_s_rad", "N m s/rad", "C_eb, BHA viscous damping"),
-    _nonneg("weight_on_bit_n", "N", "W_ob, weight on bit"),
-    _pos("bit_radius_m", "m", "R_b, bit radius"),
-    _mu("static_friction_coefficient", "mu_sb, static bit-rock friction coefficient"),
-    _mu("coulomb_friction_coefficient", "mu_cb, Coulomb bit-rock friction coefficient"),
-    _nonneg("friction_decay_s_rad", "s/rad", "gamma_b, Stribeck decay of the friction law"),
+    Key("case_name", str, "-", "name of the case, used in outputs", minimum=1, maximum=100,
+        why="a name of 1 to 100 printable characters on one line"),
+    # any drill-string metal: aluminium G 26 GPa, titanium 44, steel 80, tungsten alloy ~160
+    _num("shear_modulus_pa", "Pa", "G, shear modulus of the string steel", 1.0e10, 3.0e11,
+         "drill-string metals range from aluminium's 26 GPa to tungsten alloy's ~160 GPa"),
+    # aluminium 2700, titanium 4500, steel 7850, tungsten alloy up to ~18500 kg/m^3
+    _num("density_kg_m3", "kg/m^3", "rho, density of the string steel", 1500.0, 20_000.0,
+         "drill-string metals range from aluminium's 2700 to tungsten alloy's ~18500"),
+    _num("pipe_length_m", "m", "l_dp, drill pipe length", *LENGTH_M),
+    _num("pipe_outer_diameter_m", "m", "d_o,dp, drill pipe outer diameter", *OUTER_M),
+    _num("pipe_inner_diameter_m", "m", "d_i,dp, drill pipe inner diameter", *INNER_M),
+    _num("hwdp_length_m", "m", "l_hdp, heavy-weight drill pipe length", *LENGTH_M),
+    _num("hwdp_outer_diameter_m", "m", "d_o,hw, HWDP outer diameter", *OUTER_M),
+    _num("hwdp_inner_diameter_m", "m", "d_i,hw, HWDP inner diameter", *INNER_M),
+    _num("collar_length_m", "m", "l_dc, drill collar (BHA) length", *LENGTH_M),
+    _num("collar_outer_diameter_m", "m", "d_o,dc, drill collar outer diameter", *OUTER_M),
+    _num("collar_inner_diameter_m", "m", "d_i,dc, drill collar inner diameter", *INNER_M),
+    # rotary tables and top drives gear 1:1 (direct drive) to ~15:1
+    _num("gear_ratio", "-", "n, table torque = n * motor torque", 0.1, 100.0,
+         "drilling drives gear 1:1 to ~15:1"),
+    # a 1 kW servo's rotor has ~1e-3 kg m^2, a multi-MW machine's ~1e3
+    _num("motor_inertia_kg_m2", "kg m^2", "J_m, motor inertia", 1.0e-3, 1.0e4,
+         "motor rotors have 1e-3 (1 kW) to ~1e3 (multi-MW) kg m^2"),
+    # the paper's table: 930 kg m^2; top-drive quills and gear trains have less
+    _num("rotary_table_inertia_kg_m2", "kg m^2", "J_rt, rotary table inertia", 0.1, 1.0e5,
+         "100 times the paper's 930 kg m^2 table"),
+    # the largest top drives give ~100-135 kN m at the quill, more than their motors
+    _num("max_motor_torque_nm", "N m", "motor torque limit", 1.0, 1.0e6,
+         "ten times the largest top drive's ~100 kN m"),
+    _num("drive_damping_nm_s_rad", "N m s/rad", "C_ms, drive-system viscous damping", *DAMPING),
+    _num("pipe_damping_nm_s_rad", "N m s/rad", "C_dp, drill-pipe damping (lumped model)",
+         *DAMPING),
+    _num("bha_damping_nm_s_rad", "N m s/rad", "C_eb, BHA viscous damping", *DAMPING),
+    # the largest (36 in) bits are rated ~1.3 MN; the largest rigs hoist ~9 MN in all
+    _num("weight_on_bit_n", "N", "W_ob, weight on bit", 0.0, 5.0e6,
+         "beyond the ~1.3 MN rating of the largest bits"),
+    # slim-hole bits are ~38 mm across, the largest conductor bits ~1.07 m (42 in)
+    _num("bit_radius_m", "m", "R_b, bit radius", 0.01, 0.6, "bits are 2 cm to ~1.07 m across"),
+    _num("static_friction_coefficient", "-", "mu_sb, static bit-rock friction coefficient",
+         *MU),
+    _num("coulomb_friction_coefficient", "-", "mu_cb, Coulomb bit-rock friction coefficient",
+         *MU),
+    # the Stribeck drop is over within ~1/gamma rad/s: at 100 s/rad, 0.01 rad/s (0.1 rpm)
+    _num("friction_decay_s_rad", "s/rad", "gamma_b, Stribeck decay of the friction law",
+         0.0, 100.0, "at 100 s/rad the friction drop is over by 0.1 rpm"),
 )
 
 KEYS_BY_NAME = {k.name: k for k in CASE_KEYS}
 
-# (inner, outer) pairs: the inner diameter must be strictly below the outer one.
+# (inner, outer) pairs: the inner diameter must be below the outer one by two walls.
 DIAMETER_PAIRS = (
     ("pipe_inner_diameter_m", "pipe_outer_diameter_m"),
     ("hwdp_inner_diameter_m", "hwdp_outer_diameter_m"),
