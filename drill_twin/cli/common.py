@@ -26,6 +26,17 @@ def bad_input_from(*exc_types):
         raise BadInput(str(exc)) from None
 
 
+@contextmanager
+def memory_advice(advice: str):
+    """A run refused by the memory budget, reported with this command's options as advice."""
+    from drill_twin.physics.budget import MemoryBudgetError
+
+    try:
+        yield
+    except MemoryBudgetError as exc:
+        raise BadInput(exc.text(advice)) from None
+
+
 def output_path(path: str | os.PathLike | None, overwrite: bool = True) -> Path | None:
     """Check, before any work, that ``path`` can be written; create its folder."""
     if path is None:

@@ -67,7 +67,7 @@ def run(args) -> int:
         check_dt(case, args.model, args.dt)
         map_cells(case, args.model, args.controller, wobs, rpms[:1])   # every WOB validates
         make_controller(args.controller, case, setpoint_rpm=rpms[0], **gains)
-    settings = run_settings(args)
+    settings = run_settings(args, case, (args.model,), len(wobs) * len(rpms))
     print(f"case {case.case_name}, {args.model} model, {args.controller} control: "
           f"{len(wobs)} x {len(rpms)} cells of {settings.duration_s:g} s from rest, steady "
           f"state over t >= {settings.window_start_s:g} s", flush=True)

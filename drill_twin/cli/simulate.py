@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import math
 
-from drill_twin.cli.common import BadInput, HelpFormatter, Progress, bad_input_from, output_path
+from drill_twin.cli.common import (BadInput, HelpFormatter, Progress, bad_input_from,
+                                   memory_advice, output_path)
 
 LONG_RUN_STEPS = 2_000_000   # show a progress bar beyond this many steps
 
@@ -52,7 +53,8 @@ def run(args) -> int:
     csv = output_path(args.out)
     png = output_path(args.plot)
     mcap = output_path(args.mcap, overwrite=args.overwrite)
-    with bad_input_from(CaseError, DtError, ValueError):
+    with bad_input_from(CaseError, DtError, ValueError), \
+            memory_advice("use a larger --output-dt or a shorter --duration"):
         case = load_case(args.case)
         dt = check_dt(case, args.model, args.dt)
         long_run = math.isfinite(args.duration) and args.duration / dt > LONG_RUN_STEPS

@@ -6,7 +6,8 @@ import argparse
 import sys
 from contextlib import contextmanager
 
-from drill_twin.cli.common import BadInput, HelpFormatter, Progress, bad_input_from, output_path
+from drill_twin.cli.common import (BadInput, HelpFormatter, Progress, bad_input_from,
+                                   memory_advice, output_path)
 
 MODEL_CHOICES = ("distributed", "lumped", "both")
 
@@ -68,13 +69,19 @@ def check_outputs(args):
     return csv, output_path(args.plot)
 
 
-def run_settings(args):
-    from drill_twin.sweep import RunSettings
+def run_settings(args, case, models, n_cells: int):
+    """The checked settings of every cell, refused before any work if ``n_cells`` runs, as
+    many at a time as there are workers, would exceed the memory budget."""
+    from drill_twin.sweep import RunSettings, default_workers
 
     settings = RunSettings(duration_s=args.duration, dt_s=args.dt, output_dt_s=args.output_dt,
                            transient_s=args.transient)
-    with bad_input_from(ValueError):
+    parallel = min(n_cells, args.workers or (1 if args.scheduler else default_workers()))
+    with bad_input_from(ValueError), \
+            memory_advice("use a larger --output-dt, a shorter --duration or fewer --workers"):
         settings.check()
+        for model in models:
+            settings.check_memory(case, model, max(1, parallel))
     return settings
 
 
@@ -126,8 +133,8 @@ def run(args) -> int:
         torques = parse_range(args.torque_range, "--torque-range", "N m")
         for m in models:
             check_dt(case, m, args.dt)
-    settings = run_settings(args)
     n = len(models) * len(torques)
+    settings = run_settings(args, case, models, n)
     print(f"case {case.case_name}, {' and '.join(models)} model{'s' * (len(models) > 1)}: "
           f"{n} runs of {settings.duration_s:g} s from rest, steady state over "
           f"t >= {settings.window_start_s:g} s", flush=True)

@@ -47,6 +47,13 @@ def history_length(delay_steps: float) -> int:
     return int(math.floor(delay_steps)) + 2
 
 
+def history_bytes(case, dt_s: float) -> float:
+    """Bytes of the wave history at ``dt_s``: two rings of ``tau/dt + 2`` doubles (a float,
+    so the memory budget can refuse an absurd size before anything is allocated)."""
+    steps = case.wave_travel_time_s / dt_s
+    return 2.0 * 8.0 * (math.floor(steps) + 2) if math.isfinite(steps) else math.inf
+
+
 def distributed_initial_state(delay_steps: float) -> tuple[np.ndarray, np.ndarray]:
     """At rest, untwisted, bit stuck: zero waves everywhere in the pipe."""
     x = np.zeros(N_STATE)

@@ -30,6 +30,11 @@ def lumped_parameters(case) -> np.ndarray:
     ], dtype=np.float64)
 
 
+def history_bytes(case, dt_s: float) -> float:
+    """The lumped model keeps no wave history (a 2 x 1 placeholder array)."""
+    return 16.0
+
+
 def lumped_initial_state() -> np.ndarray:
     """At rest, untwisted, bit stuck."""
     x = np.zeros(N_STATE)

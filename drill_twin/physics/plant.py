@@ -16,6 +16,7 @@ import numpy as np
 from drill_twin.physics import distributed as dl
 from drill_twin.physics import lumped as lm
 from drill_twin.physics._jit import njit
+from drill_twin.physics.budget import MemoryNeed, check_memory, check_run_memory, run_memory
 
 LUMPED, DISTRIBUTED = 0, 1
 MODEL_IDS = {"lumped": LUMPED, "distributed": DISTRIBUTED}
@@ -48,6 +49,16 @@ def plant_outputs(model, x, hist, p):
     if model == LUMPED:
         return lm.lumped_outputs(x, p)
     return dl.distributed_outputs(x, hist, p)
+
+
+def history_bytes(case, model: str, dt_s: float) -> float:
+    """Bytes of ``model``'s wave history for ``case`` at ``dt_s``: the hook through which each
+    model tells the memory budget (:mod:`drill_twin.physics.budget`) what it will allocate.
+    A new model adds its own ``history_bytes(case, dt_s)`` to :data:`HISTORY_BYTES`."""
+    return HISTORY_BYTES[model_id(model)](case, dt_s)
+
+
+HISTORY_BYTES = {LUMPED: lm.history_bytes, DISTRIBUTED: dl.history_bytes}
 
 
 def model_id(model: str) -> int:
@@ -110,6 +121,8 @@ class Plant:
         self.model = model
         self.model_id = model_id(model)
         self.dt_s = check_dt(case, model, dt_s)
+        check_run_memory(case, model, self.dt_s, what=f"the {model} model of {case.case_name}",
+                         advice="use a larger dt_s")
         self.case = case
         self.params = parameters(case, model, self.dt_s)
         if self.model_id == LUMPED:
@@ -168,6 +181,16 @@ class Plant:
         return float(surface), float(bit)
 
     # --- live parameter change ---
+    def check_case(self, case) -> None:
+        """Raise DtError or MemoryBudgetError (both ValueErrors) if :meth:`set_case` would
+        refuse ``case``: for a parameter callback to reject a change before applying it."""
+        check_dt(case, self.model, self.dt_s)
+        need = run_memory(case, self.model, self.dt_s,
+                          what=f"the live change to {case.case_name}")
+        check_memory(MemoryNeed(need.what, need.parts + (
+            ("the current history, held during the swap", float(self.history.nbytes)),)),
+            advice="use a larger dt_s or a shorter pipe")
+
     def set_case(self, case) -> None:
         """Swap in new case constants (say a new WOB) and keep the motion going.
 
@@ -176,7 +199,7 @@ class Plant:
         model keeps the torque and speed profiles along the pipe, re-sampled to the new wave
         travel time and re-split into waves with the new impedance.
         """
-        check_dt(case, self.model, self.dt_s)
+        self.check_case(case)
         new = parameters(case, self.model, self.dt_s)
         if self.model_id == LUMPED:
             self.state[lm.TWIST] *= self.params[lm.K_DP] / new[lm.K_DP]

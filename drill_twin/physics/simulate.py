@@ -14,10 +14,12 @@ import numpy as np
 
 from drill_twin.control.kernel import control_step
 from drill_twin.physics._jit import njit
-from drill_twin.physics.plant import Plant, plant_outputs, plant_step
+from drill_twin.physics.budget import check_run_memory, format_number
+from drill_twin.physics.plant import Plant, check_dt, plant_outputs, plant_step
 from drill_twin.physics.result import COLUMNS, SimResult
 
 CHUNK_STEPS = 250_000
+MEMORY_ADVICE = "keep fewer samples (a larger output_dt_s) or simulate a shorter duration_s"
 (COL_T, COL_W_RT, COL_W_B, COL_T_AB, COL_T_SURF, COL_T_RT, COL_TH_RT, COL_TH_B) = range(len(COLUMNS))
 
 
@@ -78,6 +80,8 @@ def _is_number(value) -> bool:
 def _steps(value_s: float, dt_s: float, what: str) -> int:
     if not (_is_number(value_s) and value_s > 0):
         raise ValueError(f"{what} must be a positive number of seconds, got {value_s!r}")
+    if not math.isfinite(value_s / dt_s):
+        raise ValueError(f"{what}={value_s:g} s is too many steps of dt_s={dt_s:g} s")
     n = int(round(value_s / dt_s))
     if n < 1 or abs(n * dt_s - value_s) > 1e-6 * max(value_s, dt_s):
         raise ValueError(f"{what}={value_s:g} s must be a whole number of steps of dt_s={dt_s:g} s")
@@ -129,11 +133,15 @@ def simulate(case, model: str = "distributed", table_torque_nm: float | Callable
         if not _is_number(table_torque_nm):
             raise ValueError(f"table_torque_nm must be a finite number [N m], "
                              f"got {table_torque_nm!r}")
-    plant = Plant(case, model, dt_s)
-    dt = plant.dt_s
+    dt = check_dt(case, model, dt_s)
     n_steps = _steps(duration_s, dt, "duration_s")
     out_every = 1 if output_dt_s is None else _steps(output_dt_s, dt, "output_dt_s")
     ctrl_every = _steps(control_period_s, dt, "control_period_s") if controller else 1
+    check_run_memory(case, model, dt, n_steps // out_every + 1, len(COLUMNS),
+                     what=f"simulating {format_number(duration_s)} s of {case.case_name} "
+                          f"with an output step of {format_number(out_every * dt)} s",
+                     advice=MEMORY_ADVICE)
+    plant = Plant(case, model, dt)
     out = np.empty((n_steps // out_every + 1, len(COLUMNS)))
     idx = np.array([plant._index(n) for n in ("W_RT", "W_B", "TH_RT", "TH_B")], dtype=np.int64)
     kind, gains, cstate, setpoint = -1, np.zeros(8), np.zeros(4), 0.0

@@ -12,6 +12,7 @@ still spans several stick-slip periods of the deepest case (about 10 s at 5700 m
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from drill_twin.metrics.stick_slip import RPM_PER_RAD_S
@@ -42,16 +43,33 @@ class RunSettings:
     def check(self) -> None:
         """Raise ValueError for settings that cannot make a run (before any work)."""
         for name in ("duration_s", "dt_s", "output_dt_s", "control_period_s"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be > 0 s, got {getattr(self, name)!r}")
+            if not (getattr(self, name) > 0 and math.isfinite(getattr(self, name))):
+                raise ValueError(f"{name} must be a finite number > 0 s, "
+                                 f"got {getattr(self, name)!r}")
         for name in ("duration_s", "output_dt_s", "control_period_s"):
             n = getattr(self, name) / self.dt_s
+            if not math.isfinite(n):
+                raise ValueError(f"{name}={getattr(self, name):g} s is too many steps of "
+                                 f"dt_s={self.dt_s:g} s")
             if round(n) < 1 or abs(n - round(n)) > 1e-6 * max(1.0, n):
                 raise ValueError(f"{name}={getattr(self, name):g} s must be a whole number of "
                                  f"steps of dt_s={self.dt_s:g} s")
         if not 0 <= self.window_start_s < self.duration_s:
             raise ValueError(f"the steady-state window start {self.window_start_s:g} s must be "
                              f"in [0, duration {self.duration_s:g} s)")
+
+    def check_memory(self, case, model: str, parallel: int = 1, advice: str = ""):
+        """Refuse cells whose runs, ``parallel`` at a time, exceed the memory budget
+        (:mod:`drill_twin.physics.budget`): before any worker starts."""
+        from drill_twin.physics.budget import MemoryNeed, check_memory, format_number, run_memory
+        from drill_twin.physics.result import COLUMNS
+
+        one = run_memory(case, model, self.dt_s, round(self.duration_s / self.output_dt_s) + 1,
+                         len(COLUMNS))
+        parts = tuple((f"{parallel} x {label}", parallel * b) for label, b in one.parts)
+        what = f"running {parallel} {model} cell{'s' * (parallel > 1)} of " \
+               f"{format_number(self.duration_s)} s at once"
+        return check_memory(MemoryNeed(what, parts), advice)
 
 
 @dataclass(frozen=True)
