@@ -3,14 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 import time
 from contextlib import contextmanager
 from pathlib import Path
-
-RAD_S_PER_RPM = 2.0 * math.pi / 60.0
 
 
 class BadInput(Exception):
@@ -24,6 +21,17 @@ def bad_input_from(*exc_types):
         yield
     except exc_types as exc:
         raise BadInput(str(exc)) from None
+
+
+@contextmanager
+def memory_advice(advice: str):
+    """A run refused by the memory budget, reported with this command's options as advice."""
+    from drill_twin.physics.budget import MemoryBudgetError
+
+    try:
+        yield
+    except MemoryBudgetError as exc:
+        raise BadInput(exc.text(advice)) from None
 
 
 def output_path(path: str | os.PathLike | None, overwrite: bool = True) -> Path | None:
