@@ -69,8 +69,13 @@ def test_messages_arrive_as_the_recorded_cdr_bytes_stamped_with_sim_time(bridged
     sent = {topics.JOINT_STATES: [], topics.MOTOR_TORQUE_CMD: [], topics.CLOCK: []}
     for k in range(50):
         t_ns = 10_000_000 * k + 7
-        for topic, msg in ((topics.CLOCK, Clock(clock=m.time_msg(t_ns))),
-                           (topics.JOINT_STATES, _joint_state(t_ns, 0.1 * k)),
+        clock = Clock(clock=m.time_msg(t_ns))
+        pubs[topics.CLOCK].publish(clock)
+        sent[topics.CLOCK].append((t_ns, clock))
+        # topics are independent streams: the command (no stamp of its own) gets the sim
+        # time the bridge knows when it arrives, so let the clock arrive first
+        env.spin_until(lambda n=k + 1: bridge.forwarded[topics.CLOCK] == n, f"clock {k}")
+        for topic, msg in ((topics.JOINT_STATES, _joint_state(t_ns, 0.1 * k)),
                            (topics.MOTOR_TORQUE_CMD, Float64(data=1000.0 - k))):
             pubs[topic].publish(msg)
             sent[topic].append((t_ns, msg))

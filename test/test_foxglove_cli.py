@@ -114,28 +114,19 @@ def test_rig_serves_on_localhost_until_ctrl_c(cli):
     client.close()
 
 
-def test_rig_binds_the_named_host(cli):
-    rig = cli("rig", "--clock", "realtime", "--duration", "600", "--foxglove",
-              "127.0.0.2:0", "--quiet")
-    url = rig.wait_url()
-    assert url.startswith("ws://127.0.0.2:") and _refused("127.0.0.1", _port(url))
-    client = FoxgloveClient(url)
-    client.wait_advertised([t for t, _ in topics.RIG_TOPICS])
-    assert rig.interrupt()[0] == 130
-    client.close()
+def test_rig_refuses_a_bad_or_busy_address(capsys):
+    from drill_twin.cli.main import main
 
-
-def test_rig_refuses_a_bad_or_busy_address(cli):
-    code, err = cli("rig", "--duration", "1", "--foxglove", "localhost:99999",
-                    "--quiet").finish()
-    assert code == 2 and "error: Foxglove address must be [HOST:]PORT" in err, err
+    assert main(["rig", "--duration", "1", "--foxglove", "localhost:99999", "--quiet"]) == 2
+    assert "error: Foxglove address must be [HOST:]PORT" in capsys.readouterr().err
     with socket.socket() as busy:
         busy.bind(("127.0.0.1", 0))
         busy.listen()
-        code, err = cli("rig", "--duration", "1", "--foxglove", str(busy.getsockname()[1]),
-                        "--quiet").finish()
-    assert code == 2, err
-    assert "cannot serve Foxglove on 127.0.0.1:" in err and "Address already in use" in err
+        port = busy.getsockname()[1]
+        assert main(["rig", "--duration", "1", "--foxglove", str(port), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert f"error: cannot serve Foxglove on 127.0.0.1:{port}: " in err, err
+    assert "Address already in use" in err
 
 
 @pytest.fixture(scope="module")

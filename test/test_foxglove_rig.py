@@ -150,6 +150,24 @@ def test_clients_that_stall_or_drop_out_do_not_change_or_slow_the_run():
           f"{plain.steps / plain.wall_time_s:.0f}")
 
 
+def test_the_server_binds_the_named_host_only():
+    import socket
+
+    seen = {}
+
+    def hook(_sim, _ctl, _monitor, executor):
+        bridge = _bridge(executor)
+        seen["url"] = bridge.url
+        with pytest.raises(ConnectionRefusedError):
+            socket.create_connection(("127.0.0.1", bridge.port), timeout=5)
+        client = FoxgloveClient(bridge.url)
+        client.wait_advertised(ALL)
+        client.close()
+
+    run_inprocess(_config(duration_s=0.5, foxglove="127.0.0.2:0"), node_hook=hook)
+    assert seen["url"].startswith("ws://127.0.0.2:")
+
+
 @pytest.mark.parametrize("bad", ["70000", "host:", "localhost:http"])
 def test_a_bad_address_is_refused_before_the_run(bad):
     with pytest.raises(ValueError, match=r"Foxglove address must be \[HOST:\]PORT"):

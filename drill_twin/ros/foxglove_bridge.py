@@ -98,7 +98,8 @@ class FoxgloveBridge(Node):
             raise FoxgloveError(f"cannot serve Foxglove on {host}:{port}: {reason}") from None
         self.host, self.port = host, self.server.port
         self.url = ws_url(host, self.port)
-        self._time_ns, self._sent_ns, self._sent_wall_ns = 0, -1, 0
+        self._time_ns, self._sent_ns, self._sent_wall_ns = 0, None, 0   # none sent yet
+        self._time_known = False
         self._clock_seen = False
         self._channels, self._subs = {}, []
         for t in self.topics:
@@ -172,13 +173,13 @@ class FoxgloveBridge(Node):
     # ---- time --------------------------------------------------------------------------
     def _set_time(self, t_ns: int, backwards: bool = False) -> None:
         t_ns = max(0, int(t_ns))
-        if t_ns > self._time_ns or (backwards and t_ns != self._time_ns):
-            self._time_ns = t_ns
+        if not self._time_known or t_ns > self._time_ns or (backwards and t_ns != self._time_ns):
+            self._time_ns, self._time_known = t_ns, True
             if time.monotonic_ns() - self._sent_wall_ns >= TIME_PERIOD_S * 1e9:
                 self._broadcast()
 
     def _flush_time(self) -> None:
-        if self._time_ns != self._sent_ns:
+        if self._time_known and self._time_ns != self._sent_ns:
             self._broadcast()
 
     def _broadcast(self) -> None:
