@@ -149,3 +149,31 @@ def test_memory_is_locked_in_a_child_process_and_unlocked_after():
     before, during, after, policy = map(int, last[1:])
     assert (before, after, policy) == (0, 0, os.SCHED_OTHER)
     assert during > 1024            # the interpreter's pages, in KiB
+
+
+@pytest.mark.parametrize("argv", [
+    ["drill_twin.ros.simulator_node", "--rt-priority", "1", "--ros-args", "-p", "model:=nope"],
+    ["drill_twin.ros.controller_node", "--rt-priority", "1", "--ros-args", "-p",
+     "controller:=nope"],
+    ["drill_twin.ros.recorder_node", "--rt-priority", "1", "--output", "/dev/null/x.mcap"]])
+def test_node_scripts_apply_the_option_before_they_start(argv):
+    """Each node script takes --rt-priority and applies it first (then these exit 2 on a
+    bad parameter, so nothing spins at SCHED_FIFO)."""
+    proc = subprocess.run([sys.executable, "-m", *argv], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 2, proc.stderr
+    first = proc.stderr.splitlines()[0]
+    assert first.startswith(("real-time: SCHED_FIFO priority 1",
+                             "rt-priority: the system refused SCHED_FIFO priority 1")), first
+
+
+def test_the_processes_rig_passes_the_option_to_each_node():
+    from pathlib import Path
+
+    from drill_twin.rig.processes import node_command
+
+    argv = node_command("drill_twin.ros.simulator_node", {"dt_s": 0.001}, Path("c.yaml"),
+                        None, rt_priority=42)
+    assert argv[argv.index("--rt-priority") + 1] == "42"
+    assert argv.index("--rt-priority") < argv.index("--ros-args")
+    assert "--rt-priority" not in node_command("m", {}, Path("c.yaml"), None)
