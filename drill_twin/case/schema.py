@@ -65,6 +65,19 @@ CASE_KEYS: tuple[Key, ...] = (
 
 KEYS_BY_NAME = {k.name: k for k in CASE_KEYS}
 
+# The case keys a running simulation may change (scenario events, live parameters): the
+# bit-rock interaction and the damping. Geometry, material and the drive are fixed for a run;
+# the pipe length changes only by drilling ahead (a scenario's rate of penetration).
+LIVE_KEYS: tuple[str, ...] = (
+    "weight_on_bit_n",
+    "static_friction_coefficient",
+    "coulomb_friction_coefficient",
+    "friction_decay_s_rad",
+    "drive_damping_nm_s_rad",
+    "pipe_damping_nm_s_rad",
+    "bha_damping_nm_s_rad",
+)
+
 # (inner, outer) pairs: the inner diameter must be strictly below the outer one.
 DIAMETER_PAIRS = (
     ("pipe_inner_diameter_m", "pipe_outer_diameter_m"),

@@ -27,6 +27,8 @@ class SimResult:
     dt_s: float
     controller: dict | None = None
     meta: dict = field(default_factory=dict)
+    scenario: object | None = None      # drill_twin.scenario.trace.ScenarioTrace of the run
+    sensed: object | None = None        # drill_twin.sensors.SensedRecord: the sensors' samples
 
     def __getattr__(self, name):
         if name in COLUMNS:

@@ -1,0 +1,219 @@
+"""The controller scorecard: metrics of one run and the ranking over runs (pure numpy).
+
+All metrics are over the scored window ``W``: the samples with ``t >= start_s`` (a scenario's
+``score_from_s``); samples are uniform in time, so a mean over samples is a time average.
+Symbols: bit speed w_b, set-point w_set, surface pipe torque T_s, applied table torque T_rt,
+table angle th_rt, table-torque limit T_max = n T_m,max.
+
+=============================  ==============================================================
+``severity``                   ours (as :func:`drill_twin.metrics.summarize`): (max w_b - min
+                               w_b) / (2 mean w_b) over all of W
+``windowed_severity_mean``     Simulator4nDOF's stick-slip index: SSI_i = (max - min) /
+                               (2 mean) of w_b over the 20 s window of samples ending at
+                               sample i, for every i whose window lies in W; the mean of SSI_i
+                               (their AverageStickSlipIndex); ``..._max`` is the largest SSI_i
+``stick_fraction``             share of samples with ``|w_b| <= stick_band_rad_s``
+``suppression_s``              per event e (the run's start and each scenario event) at t_e,
+                               until the next event (or the end) t_n: 0 if the bit never sticks
+                               in [t_e, t_n); else t_last - t_e, t_last the last stuck sample,
+                               provided the bit then stays free for ``hold_s`` (t_n - t_last >=
+                               hold_s); otherwise inf (not suppressed)
+``speed_error_rms_rad_s``      sqrt(mean((w_b - w_set)^2))
+``surface_torque_rms_nm``      sqrt(mean(T_s^2)); ``surface_torque_peak_nm``: max |T_s|
+``drive_energy_j``             sum over consecutive samples of T_rt,i (th_rt,i+1 - th_rt,i):
+                               the table drive's net work (exact when the torque is held
+                               between samples, as it is between control updates)
+``torque_limit_fraction``      share of samples with ``|T_rt| >= T_max (1 - 1e-9)``
+=============================  ==============================================================
+
+Ranking (:func:`rank`): for each scenario and each metric of :data:`RANKED`, the controllers
+are ranked from best (1, the lowest value) to worst; equal values share the mean of their
+ranks; a failed run and an undefined value (NaN) rank last. A controller's score is the mean
+of its ranks over all scenarios and ranked metrics; the order is by score, then by name. The
+severity counts once (the windowed one); ``severity`` (ours) is reported beside it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from drill_twin.metrics.stick_slip import DEFAULT_STICK_BAND_RAD_S
+
+SSI_WINDOW_S = 20.0       # Simulator4nDOF's SSIWindowSize
+HOLD_S = 20.0             # stick-free time that counts as suppressed
+LIMIT_TOLERANCE = 1e-9
+
+RANKED = ("windowed_severity_mean", "stick_fraction", "worst_suppression_s",
+          "speed_error_rms_rad_s", "surface_torque_rms_nm", "surface_torque_peak_nm",
+          "drive_energy_j", "torque_limit_fraction")
+
+
+@dataclass(frozen=True)
+class Scorecard:
+    """The metrics of one run (SI); see the module docstring for each formula."""
+
+    window_start_s: float
+    window_end_s: float
+    severity: float
+    windowed_severity_mean: float
+    windowed_severity_max: float
+    stick_fraction: float
+    event_times_s: tuple[float, ...]
+    suppression_s: tuple[float, ...]
+    worst_suppression_s: float
+    speed_error_rms_rad_s: float
+    surface_torque_rms_nm: float
+    surface_torque_peak_nm: float
+    drive_energy_j: float
+    torque_limit_fraction: float
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def severity(bit_speed_rad_s) -> float:
+    """(max - min) / (2 mean); inf when the mean is not positive."""
+    w = np.asarray(bit_speed_rad_s, dtype=float)
+    mean = float(w.mean())
+    return float((w.max() - w.min()) / (2.0 * mean)) if mean > 0 else math.inf
+
+
+def windowed_severity(time_s, bit_speed_rad_s, window_s: float = SSI_WINDOW_S) -> np.ndarray:
+    """SSI_i for each sample i that ends a full window of ``window_s`` (uniform samples)."""
+    from scipy.ndimage import maximum_filter1d, minimum_filter1d
+
+    t = np.asarray(time_s, dtype=float)
+    w = np.asarray(bit_speed_rad_s, dtype=float)
+    if t.size < 2:
+        return np.empty(0)
+    n = int(round(window_s / float(np.median(np.diff(t)))))
+    if n < 1 or n > w.size:
+        return np.empty(0)
+    # windows [i - n + 1, i]: a filter centred at c covers [c - n//2, c - n//2 + n - 1]
+    shift = -(n // 2) + (n - 1)
+    hi = maximum_filter1d(w, n, origin=0, mode="nearest")
+    lo = minimum_filter1d(w, n, origin=0, mode="nearest")
+    centre = np.arange(n - 1, w.size) - shift
+    csum = np.concatenate(([0.0], np.cumsum(w)))
+    mean = (csum[n:] - csum[:-n]) / n
+    span = hi[centre] - lo[centre]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(mean > 0, span / (2.0 * mean), np.inf)
+
+
+def suppression_times(time_s, bit_speed_rad_s, event_times_s, hold_s: float = HOLD_S,
+                      stick_band_rad_s: float = DEFAULT_STICK_BAND_RAD_S) -> tuple[float, ...]:
+    """Per event: time from the event to the end of stick-slip (see the module docstring)."""
+    t = np.asarray(time_s, dtype=float)
+    stuck = np.abs(np.asarray(bit_speed_rad_s, dtype=float)) <= stick_band_rad_s
+    starts = sorted(event_times_s)
+    out = []
+    for i, t_e in enumerate(starts):
+        last_segment = i + 1 == len(starts)
+        t_n = t[-1] if last_segment else starts[i + 1]
+        sel = (t >= t_e) & ((t <= t_n) if last_segment else (t < t_n))
+        hits = t[sel & stuck]
+        if hits.size == 0:
+            out.append(0.0)
+        elif t_n - hits[-1] >= hold_s:
+            out.append(float(hits[-1] - t_e))
+        else:
+            out.append(math.inf)
+    return tuple(out)
+
+
+def score(time_s, bit_speed_rad_s, setpoint_rad_s, surface_torque_nm, table_torque_nm,
+          table_angle_rad, table_torque_limit_nm: float, event_times_s=(),
+          start_s: float = 0.0, window_s: float = SSI_WINDOW_S, hold_s: float = HOLD_S,
+          stick_band_rad_s: float = DEFAULT_STICK_BAND_RAD_S) -> Scorecard:
+    """The scorecard of one run from its sampled series (SI). ``event_times_s``: the
+    scenario's events; the run's start (the first sample) is added as the first event."""
+    t = np.asarray(time_s, dtype=float)
+    arrays = [np.broadcast_to(np.asarray(a, dtype=float), t.shape) for a in
+              (bit_speed_rad_s, setpoint_rad_s, surface_torque_nm, table_torque_nm,
+               table_angle_rad)]
+    if t.size == 0:
+        raise ValueError("no samples to score")
+    sel = t >= start_s
+    if not sel.any():
+        raise ValueError(f"no samples at or after start_s = {start_s:g} s")
+    w_b, w_set, t_s, t_rt, th = (a[sel] for a in arrays)
+    tw = t[sel]
+    ssi = windowed_severity(tw, w_b, window_s)
+    events = tuple(sorted({float(t[0]), *(float(e) for e in event_times_s)}))
+    supp = suppression_times(t, arrays[0], events, hold_s, stick_band_rad_s)
+    limit = abs(table_torque_limit_nm) * (1.0 - LIMIT_TOLERANCE)
+    return Scorecard(
+        window_start_s=float(tw[0]), window_end_s=float(tw[-1]),
+        severity=severity(w_b),
+        windowed_severity_mean=float(ssi.mean()) if ssi.size else math.nan,
+        windowed_severity_max=float(ssi.max()) if ssi.size else math.nan,
+        stick_fraction=float(np.mean(np.abs(w_b) <= stick_band_rad_s)),
+        event_times_s=events, suppression_s=supp, worst_suppression_s=max(supp),
+        speed_error_rms_rad_s=float(np.sqrt(np.mean((w_b - w_set) ** 2))),
+        surface_torque_rms_nm=float(np.sqrt(np.mean(t_s ** 2))),
+        surface_torque_peak_nm=float(np.max(np.abs(t_s))),
+        drive_energy_j=float(np.sum(t_rt[:-1] * np.diff(th))),
+        torque_limit_fraction=float(np.mean(np.abs(t_rt) >= limit)))
+
+
+def score_result(res, start_s: float | None = None, **kwargs) -> Scorecard:
+    """The scorecard of a :class:`~drill_twin.physics.SimResult` of a scenario run (set-point,
+    events and scoring window from ``res.scenario``)."""
+    trace = res.scenario
+    if trace is None:
+        raise ValueError("the result has no scenario: run it with simulate(scenario=...)")
+    case = res.case
+    return score(res.time_s, res.bit_speed_rad_s, trace.setpoint_rad_s(res.time_s),
+                 res.surface_torque_nm, res.table_torque_nm, res.table_angle_rad,
+                 case.gear_ratio * case.max_motor_torque_nm, trace.event_times_s,
+                 trace.score_from_s if start_s is None else start_s, **kwargs)
+
+
+@dataclass(frozen=True)
+class Ranking:
+    controller: str
+    position: int
+    mean_rank: float
+    failed_runs: int
+
+
+def _ranks(values: list[float]) -> list[float]:
+    """1 = lowest; NaN (failed or undefined) after every number, inf included; ties share
+    their mean rank."""
+    keyed = [(1, 0.0) if (v is None or math.isnan(v)) else (0, v) for v in values]
+    order = sorted(range(len(keyed)), key=lambda i: keyed[i])
+    ranks = [0.0] * len(keyed)
+    i = 0
+    while i < len(order):
+        j = i
+        while j + 1 < len(order) and keyed[order[j + 1]] == keyed[order[i]]:
+            j += 1
+        for m in order[i:j + 1]:
+            ranks[m] = (i + j) / 2.0 + 1.0
+        i = j + 1
+    return ranks
+
+
+def rank(scores) -> list[Ranking]:
+    """Overall order of controllers from ``scores[controller][scenario]`` (a
+    :class:`Scorecard`, or ``None`` for a failed run); see the module docstring."""
+    controllers = sorted(scores)
+    scenarios = sorted({s for c in controllers for s in scores[c]})
+    total = {c: 0.0 for c in controllers}
+    count = 0
+    for s in scenarios:
+        cards = [scores[c].get(s) for c in controllers]
+        for metric in RANKED:
+            values = [math.nan if card is None else float(getattr(card, metric))
+                      for card in cards]
+            for c, r in zip(controllers, _ranks(values)):
+                total[c] += r
+            count += 1
+    means = {c: total[c] / count if count else 0.0 for c in controllers}
+    order = sorted(controllers, key=lambda c: (means[c], c))
+    return [Ranking(c, i + 1, means[c], sum(scores[c].get(s) is None for s in scenarios))
+            for i, c in enumerate(order)]

@@ -1,0 +1,216 @@
+"""Strict loading of scenario files: every error before anything runs, on one line, with the
+file, the line and the key (``standard/wob_step.yaml:14: events[1].set.weight_on_bit_n: ...``).
+
+Checked here: the YAML itself (a key given twice), unknown keys (with a did-you-mean), types,
+units and ranges (:mod:`drill_twin.scenario.schema`; case keys by the case schema), the case
+and its overrides, the controller hints (a law and gains it has), the sensors (periods and
+latencies on the control-period grid), events in time order and before the end, keys that
+cannot change live. The timeline is then built once with the scenario's own case and control
+period (:class:`~drill_twin.scenario.timeline.Timeline`), which checks overlapping changes and
+validates every case the run will see.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+from drill_twin.case import CaseError, case_path, load_case
+from drill_twin.case.schema import KEYS_BY_NAME, LIVE_KEYS
+from drill_twin.scenario.document import Document, ScenarioError, parse_document, read_document
+from drill_twin.scenario.model import ControllerHints, Event, Scenario
+from drill_twin.scenario.schema import (CHANNELS, CONTROLLER_FIELDS, EVENT_FIELDS, LENGTH,
+                                        QUANTITIES, ROP, SCENARIO_FIELDS, channel_fields,
+                                        check_fields, check_number, unknown_key)
+
+
+def scenario_dirs() -> list[Path]:
+    """Where shipped scenarios live: ``scenarios/`` in the source tree, or the installed
+    ``share/drill_twin/scenarios`` (like ``config/``)."""
+    here = Path(__file__).resolve()
+    dirs = [here.parents[2] / "scenarios"]
+    if len(here.parents) > 5:
+        dirs.append(here.parents[5] / "share" / "drill_twin" / "scenarios")
+    dirs.append(Path(sys.prefix) / "share" / "drill_twin" / "scenarios")
+    return dirs
+
+
+def shipped_scenarios(group: str = "standard") -> list[Path]:
+    """The shipped scenario files of a group (``standard``: the scorecard battery), sorted."""
+    for d in scenario_dirs():
+        if (d / group).is_dir():
+            return sorted((d / group).glob("*.yaml"))
+    return []
+
+
+def scenario_path(name_or_path: str | os.PathLike) -> Path:
+    """A path to a scenario file, or the name of a shipped one (``standard/wob_step``)."""
+    text = str(name_or_path)
+    p = Path(text)
+    if p.suffix in (".yaml", ".yml") and p.is_file():
+        return p
+    for d in scenario_dirs():
+        for candidate in (d / text, d / f"{text}.yaml"):
+            if candidate.is_file():
+                return candidate
+    if p.suffix in (".yaml", ".yml") or os.sep in text:
+        raise ScenarioError(f"scenario file not found: {p}")
+    names = ", ".join(f"{q.parent.name}/{q.stem}" for q in shipped_scenarios())
+    raise ScenarioError(f"unknown scenario {text!r}; shipped: {names}; or give a .yaml path")
+
+
+def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
+    """Load and validate a scenario file (a path or a shipped name). Raises ScenarioError."""
+    path = scenario_path(name_or_path)
+    return scenario_from_document(read_document(path), base_dir=path.parent, name=path.stem)
+
+
+def parse_scenario(text: str, source: str = "<scenario>", base_dir: str | os.PathLike = ".",
+                   name: str = "scenario") -> Scenario:
+    """A scenario from YAML text (tests, notebooks); case paths are relative to ``base_dir``."""
+    return scenario_from_document(parse_document(text, source), Path(base_dir), name)
+
+
+def scenario_from_document(doc: Document, base_dir: Path, name: str) -> Scenario:
+    if doc.data is None:
+        raise ScenarioError(f"{doc.source}: the file is empty")
+    top = check_fields(doc, (), doc.data, SCENARIO_FIELDS)
+    case = _load_case(doc, top["case"], base_dir, top["case_overrides"])
+    hints, law_gains = _controller(doc, top["controller"], top["sensors"] is not None)
+    sensors = None if top["sensors"] is None else \
+        _sensors(doc, top["sensors"], hints.control_period_s)
+    events = _events(doc, top["events"], top["duration_s"])
+    scenario = Scenario(
+        name=top["name"] or name, description=top["description"], source=doc.source,
+        case_ref=top["case"], case=case, model=top["model"], duration_s=top["duration_s"],
+        setpoint_rpm=top["speed_setpoint_rpm"], score_from_s=top["score_from_s"],
+        controller=hints, sensors=sensors, events=events, doc=doc)
+    if top["score_from_s"] >= top["duration_s"]:
+        raise doc.error(("score_from_s",), f"must be before the end of the run "
+                                           f"({top['duration_s']:g} s)")
+    if law_gains:
+        _check_gains(scenario, law_gains)
+    scenario.timeline()            # overlaps, and every case the run will see
+    return scenario
+
+
+def _load_case(doc, ref, base_dir, overrides):
+    try:
+        text = str(ref)
+        if text.endswith((".yaml", ".yml")) and not Path(text).is_absolute():
+            text = str(base_dir / text)
+        case = load_case(case_path(text))
+    except CaseError as exc:
+        raise doc.error(("case",), str(exc)) from None
+    for key, value in overrides.items():
+        if key not in KEYS_BY_NAME:
+            raise unknown_key(doc, ("case_overrides",), key, KEYS_BY_NAME)
+    try:
+        return case.with_changes(**overrides)
+    except CaseError as exc:
+        named = [k for k in overrides if f"'{k}'" in str(exc)]
+        raise doc.error(("case_overrides",) + tuple(named[:1]),
+                        str(exc).split(": ", 1)[-1]) from None
+
+
+def _controller(doc, raw, has_sensors) -> tuple[ControllerHints, dict]:
+    from drill_twin.control import LAWS
+
+    c = check_fields(doc, ("controller",), raw, CONTROLLER_FIELDS)
+    gains = c["gains"]
+    if gains and c["law"] is None:
+        raise doc.error(("controller", "gains"), "gains need controller.law to say whose")
+    clean = {}
+    if gains:
+        allowed = LAWS[c["law"]].gain_names + ("max_motor_torque_nm",)
+        for key, value in gains.items():
+            if key not in allowed:
+                raise unknown_key(doc, ("controller", "gains"), key, allowed)
+            clean[key] = check_number(doc, ("controller", "gains", key), value, "SI")
+    feedback = c["feedback"] or ("sensed" if has_sensors else "truth")
+    hints = ControllerHints(c["law"], tuple(clean.items()), c["control_period_s"], feedback)
+    return hints, clean
+
+
+def _check_gains(scenario, gains) -> None:
+    for key, value in gains.items():
+        try:
+            scenario.make_controller(**{key: value})
+        except ValueError as exc:
+            raise scenario.error(("controller", "gains", key), str(exc)) from None
+
+
+def _sensors(doc, raw, control_period_s):
+    from drill_twin.sensors import ChannelSpec, SensorError, SensorModel
+
+    if not isinstance(raw, dict):
+        raise doc.error(("sensors",), "must be a mapping of channel: settings")
+    specs = {}
+    for channel, body in raw.items():
+        if channel not in CHANNELS:
+            raise unknown_key(doc, ("sensors",), channel, CHANNELS)
+        unit, to_si = CHANNELS[channel]
+        v = check_fields(doc, ("sensors", channel), body, channel_fields(channel))
+        specs[channel] = ChannelSpec(v["sample_rate_hz"], v["latency_s"],
+                                     v[f"noise_std_{unit}"] * to_si,
+                                     v[f"resolution_{unit}"] * to_si, v["seed"])
+    model = SensorModel(**specs)
+    try:
+        model.grid(control_period_s)
+    except SensorError as exc:
+        channel = next(c for c in CHANNELS if f"sensor {c}:" in str(exc))
+        key = "latency_s" if "latency_s" in str(exc) else "sample_rate_hz"
+        raise doc.error(("sensors", channel, key), str(exc)) from None
+    return model
+
+
+def _events(doc, raw, duration_s) -> tuple[Event, ...]:
+    out, last = [], None
+    for i, body in enumerate(raw):
+        path = ("events", i)
+        e = check_fields(doc, path, body, EVENT_FIELDS)
+        actions = [a for a in ("set", "ramp", "bit") if e[a] is not None]
+        if len(actions) != 1:
+            raise doc.error(path, "an event needs exactly one of set, ramp or bit, got "
+                                  f"{', '.join(actions) if actions else 'none'}")
+        action = actions[0]
+        if e["over_s"] is not None and action != "ramp":
+            raise doc.error(path + ("over_s",), "over_s applies to ramp events only")
+        if action == "ramp" and e["over_s"] is None:
+            raise doc.error(path, "missing key 'over_s' (a ramp needs its duration)")
+        if e["at_s"] >= duration_s:
+            raise doc.error(path + ("at_s",), f"{e['at_s']:g} s is at or after the end of "
+                                              f"the run (duration_s = {duration_s:g} s)")
+        if last is not None and e["at_s"] < last[0]:
+            raise doc.error(path + ("at_s",), f"events must be in time order: {e['at_s']:g} s "
+                                              f"comes after {last[0]:g} s (line {last[1]})")
+        last = (e["at_s"], doc.line(path))
+        values = () if action == "bit" else _values(doc, path + (action,), e[action], action)
+        kind = e["bit"] if action == "bit" else action
+        ev = Event(i, doc.line(path), e["at_s"], kind, values, e["over_s"], e["label"] or "")
+        out.append(ev if ev.label else Event(i, ev.line, ev.at_s, kind, values, ev.over_s,
+                                             ev.describe()))
+    return tuple(out)
+
+
+def _values(doc, path, raw, action) -> tuple[tuple[str, float], ...]:
+    if not raw:
+        raise doc.error(path, f"a {action} needs at least one quantity")
+    out = []
+    for key, value in raw.items():
+        q = QUANTITIES.get(key)
+        if q is None:
+            if key == LENGTH:
+                raise doc.error(path + (key,), f"'{key}' changes only by drilling ahead: "
+                                               f"set {ROP}")
+            if key in KEYS_BY_NAME:
+                raise doc.error(path + (key,), f"'{key}' cannot change live; the live case "
+                                               f"keys are {', '.join(LIVE_KEYS)}")
+            raise unknown_key(doc, path, key, QUANTITIES)
+        if action == "ramp" and not q.rampable:
+            raise doc.error(path + (key,), f"'{key}' can be set, not ramped")
+        v = check_number(doc, path + (key,), value, q.unit, q.minimum, q.maximum,
+                         q.exclusive_min)
+        out.append((key, v * q.to_si))
+    return tuple(out)

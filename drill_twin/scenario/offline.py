@@ -1,0 +1,171 @@
+"""A scenario offline: the compiled loop of :mod:`drill_twin.physics.simulate`, in segments.
+
+The run is the sequence the lockstep rig performs, period by period: before period k apply
+``timeline.change(k)`` (``Plant.set_case`` for a new case, the new set-point for the
+controller), sample the state (and the sensors), let the controller answer, step the plant
+``steps_per_period`` steps with that table torque held.
+
+* Truth feedback and no sensors: between two changes nothing but the plant and the law runs,
+  so each stretch is one call of the compiled closed loop ``run_chunk`` (the same kernel and
+  control law the node and ``simulate()`` run).
+* Sensors, or sensed feedback: the sensors sample once per period in Python
+  (:class:`~drill_twin.sensors.SensorBank`, the object the simulator node will use), the law
+  is the same compiled ``control_step`` called once per period, and the plant steps in the
+  compiled loop with the torque held, as the node's ``Plant.step``.
+
+Either way there is one plant step: ``plant_step``, called inside ``run_chunk``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drill_twin.control.kernel import G_GEAR, control_step
+from drill_twin.physics.plant import Plant, plant_outputs
+from drill_twin.physics.result import COLUMNS, SimResult
+from drill_twin.physics.simulate import (CHUNK_STEPS, _steps, _torque_samples, _write_row,
+                                         run_chunk)
+from drill_twin.scenario.trace import ScenarioTrace
+
+
+def run_scenario(scenario, case=None, model=None, duration_s=None, dt_s: float = 1e-3,
+                 output_dt_s=None, controller=None, table_torque_nm=None,
+                 control_period_s=None, feedback: str | None = None,
+                 progress=None) -> SimResult:
+    """Run ``scenario`` (a :class:`~drill_twin.scenario.Scenario`, a path or a shipped name)
+    offline; the arguments override the scenario's case, model, duration and controller
+    hints. Without ``controller`` and ``table_torque_nm`` the scenario's ``controller.law``
+    runs. Every controller gets the scenario's set-points. Returns a SimResult with
+    ``scenario`` (a :class:`~drill_twin.scenario.trace.ScenarioTrace`) and ``sensed`` set."""
+    from drill_twin.scenario import Scenario, load_scenario
+
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    if isinstance(case, (str, bytes)) or hasattr(case, "__fspath__"):
+        from drill_twin.case import load_case
+        case = load_case(case)
+    model = model or sc.model
+    plant_case = sc.case if case is None else case
+    if controller is not None and table_torque_nm is not None:
+        raise ValueError("give at most one of table_torque_nm and controller")
+    if controller is None and table_torque_nm is None:
+        controller = sc.make_controller(plant_case)
+    timeline = sc.timeline(plant_case, control_period_s, duration_s, model, dt_s)
+    plant = Plant(timeline.initial_case, model, dt_s)
+    dt = plant.dt_s
+    every = _steps(timeline.control_period_s, dt, "control_period_s")
+    n_steps = timeline.n_periods * every
+    out_every = 1 if output_dt_s is None else _steps(output_dt_s, dt, "output_dt_s")
+    feedback = feedback or sc.controller.feedback
+    if feedback not in ("truth", "sensed"):
+        raise ValueError(f"feedback must be truth or sensed, got {feedback!r}")
+    run = _Run(plant, timeline, every, out_every, controller, table_torque_nm, n_steps)
+    if sc.sensors is None and feedback == "truth":
+        run.segments(progress)
+        sensed = None
+    else:
+        from drill_twin.sensors import SensorLog, SensorModel
+
+        sensors = sc.sensors or SensorModel()
+        sensed = run.periods(sensors.bind(timeline.control_period_s),
+                             SensorLog(timeline.control_period_s), feedback == "sensed",
+                             progress)
+    data = run.finish()
+    trace = ScenarioTrace(sc.name, sc.source, timeline, dt, every, feedback, sc.score_from_s)
+    return SimResult(data=data, case=timeline.initial_case, model=model, dt_s=dt,
+                     controller=None if controller is None else controller.describe(),
+                     scenario=trace, sensed=sensed)
+
+
+class _Run:
+    """The kernel arguments of one run and the loop over its periods."""
+
+    def __init__(self, plant, timeline, every, out_every, controller, torque, n_steps):
+        self.plant, self.timeline, self.every, self.out_every = plant, timeline, every, out_every
+        self.torque_nm, self.n_steps = torque, n_steps
+        self.out = np.empty((n_steps // out_every + 1, len(COLUMNS)))
+        self.idx = np.array([plant._index(n) for n in ("W_RT", "W_B", "TH_RT", "TH_B")],
+                            dtype=np.int64)
+        self.kind, self.gains, self.cstate = -1, np.zeros(8), np.zeros(4)
+        if controller is not None:
+            self.kind = controller.kind
+            self.gains = controller.gains_vector(timeline.initial_case)
+            self.cstate = controller.new_state()
+        self.setpoint = timeline.initial_setpoint_rad_s
+        self.held = np.zeros(1)
+        self.row = 0
+
+    def _apply(self, k: int) -> None:
+        change = self.timeline.change(k)
+        if change is not None:
+            if change.case is not None:
+                self.plant.set_case(change.case)
+            if change.setpoint_rad_s is not None:
+                self.setpoint = change.setpoint_rad_s
+
+    def _torque(self, k0: int, n: int) -> np.ndarray:
+        if self.kind >= 0:
+            return np.zeros(1)
+        return _torque_samples(self.torque_nm, (k0 + np.arange(n) + 0.5) * self.plant.dt_s)
+
+    def _chunk(self, k0, n, kind, torque) -> None:
+        p = self.plant
+        self.row = run_chunk(p.model_id, p.state, p.history, p.params, self.idx, p.dt_s, k0, n,
+                             torque, kind, self.cstate, self.gains, self.setpoint, self.every,
+                             self.held, self.out_every, self.out, self.row)
+
+    def segments(self, progress) -> None:
+        """Closed loop on the truth: one compiled call per stretch without changes."""
+        tl, k = self.timeline, 0
+        while k < tl.n_periods:
+            self._apply(k)
+            end = min(tl.next_change(k + 1), tl.n_periods)
+            step, stop = k * self.every, end * self.every
+            while step < stop:
+                n = min(CHUNK_STEPS, stop - step)
+                self._chunk(step, n, self.kind, self._torque(step, n))
+                step += n
+                if progress is not None:
+                    progress(step / self.n_steps)
+            k = end
+        self.last_u = self.held[0] if self.kind >= 0 else None
+
+    def periods(self, bank, log, sensed_feedback: bool, progress):
+        """One period at a time: sensors, then the law, then the plant with the torque held."""
+        p, tl, every = self.plant, self.timeline, self.every
+        period_s = every * p.dt_s
+        next_change, report = 0, max(1, CHUNK_STEPS // every)
+        w_rt = self.idx[0]
+        u = 0.0
+        for k in range(tl.n_periods):
+            if k == next_change:
+                self._apply(k)
+                next_change = tl.next_change(k + 1)
+            surface, _ = plant_outputs(p.model_id, p.state, p.history, p.params)
+            log.add(bank.observe(k, p.state[w_rt], surface))
+            if self.kind >= 0:
+                speed, torque = bank.feedback if sensed_feedback else (p.state[w_rt], surface)
+                motor = control_step(self.kind, self.cstate, self.gains, self.setpoint,
+                                     speed, torque, period_s)
+                u = self.gains[G_GEAR] * motor
+                table = np.array([u])
+            else:
+                table = self._torque(k * every, every)
+            self._chunk(k * every, every, -1, table)
+            if progress is not None and (k + 1) % report == 0:
+                progress((k + 1) / tl.n_periods)
+        if progress is not None:
+            progress(1.0)
+        self.last_u = u if self.kind >= 0 else None
+        return log.record()
+
+    def finish(self) -> np.ndarray:
+        """The final row (state after the last step), as ``simulate()`` writes it."""
+        p = self.plant
+        p.steps = self.n_steps
+        last_u = self.last_u if self.last_u is not None else float(_torque_samples(
+            self.torque_nm, np.array([(self.n_steps + 0.5) * p.dt_s]))[-1])
+        if self.n_steps % self.out_every == 0:
+            _write_row(self.out, self.row, p.model_id, p.state, p.history, p.params,
+                       self.n_steps * p.dt_s, last_u, self.idx)
+            self.row += 1
+        return self.out[:self.row]

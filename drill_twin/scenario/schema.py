@@ -1,0 +1,210 @@
+"""The scenario-file schema: every key, its type, unit, range and default, in tables.
+
+A scenario file (YAML, our own format) has the top-level keys of :data:`SCENARIO_FIELDS`;
+``controller`` holds :data:`CONTROLLER_FIELDS`, ``sensors`` one mapping per channel of
+:data:`CHANNEL_FIELDS`, and each entry of ``events`` the keys of :data:`EVENT_FIELDS`. What an
+event may set or ramp is :data:`QUANTITIES`: the live case keys
+(:data:`drill_twin.case.schema.LIVE_KEYS`, with the case schema's own ranges), the speed
+set-point and the rate of penetration. Values in the file are in the unit their name carries
+(rpm, m/h); :class:`Quantity` converts them to SI.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from difflib import get_close_matches
+from typing import Any
+
+from drill_twin.case.schema import KEYS_BY_NAME, LIVE_KEYS
+from drill_twin.control.laws import LAWS, RAD_S_PER_RPM
+from drill_twin.physics.plant import MODELS
+from drill_twin.scenario.document import Document, KeyPath
+
+FEEDBACKS = ("truth", "sensed")
+BIT_ACTIONS = ("off_bottom", "on_bottom")
+SETPOINT = "speed_setpoint_rpm"
+ROP = "rate_of_penetration_m_h"
+LENGTH = "pipe_length_m"          # the case key drilling ahead grows
+SETPOINT_LIMIT_RPM = 1000.0       # as the controller node's speed_setpoint_rpm descriptor
+
+
+@dataclass(frozen=True)
+class Field:
+    """One key of a scenario mapping. ``kind``: number, int, str, mapping or list."""
+
+    name: str
+    kind: str
+    unit: str
+    description: str
+    required: bool = False
+    default: Any = None
+    minimum: float | None = None
+    maximum: float | None = None
+    exclusive_min: bool = False
+    choices: tuple | None = None
+
+
+SCENARIO_FIELDS: tuple[Field, ...] = (
+    Field("name", "str", "-", "scenario name in outputs (default: the file name)"),
+    Field("description", "str", "-", "what the scenario tests, for people", default=""),
+    Field("case", "str", "-", "shipped case (case1, case2, ...) or a case YAML path, "
+          "relative to the scenario file", required=True),
+    Field("case_overrides", "mapping", "-", "case keys changed before the run starts "
+          "(any key, SI; checked by the case schema)", default={}),
+    Field("model", "str", "-", "drill-string model", required=True, choices=MODELS),
+    Field("duration_s", "number", "s", "simulated time", required=True, minimum=0.0,
+          exclusive_min=True),
+    Field(SETPOINT, "number", "rpm", "table speed set-point at t = 0", required=True,
+          minimum=-SETPOINT_LIMIT_RPM, maximum=SETPOINT_LIMIT_RPM),
+    Field("score_from_s", "number", "s", "the scorecard ignores the run before this time",
+          default=0.0, minimum=0.0),
+    Field("controller", "mapping", "-", "hints for the controller (law, gains, period)",
+          default={}),
+    Field("sensors", "mapping", "-", "surface sensor model per channel", default=None),
+    Field("events", "list", "-", "timed changes, in time order", default=[]),
+)
+
+CONTROLLER_FIELDS: tuple[Field, ...] = (
+    Field("law", "str", "-", "control law used when the run names none", choices=tuple(LAWS)),
+    Field("gains", "mapping", "-", "gain overrides of that law by name (SI)", default={}),
+    Field("control_period_s", "number", "s", "control period; scenario changes apply at its "
+          "boundaries", default=0.01, minimum=0.0, exclusive_min=True),
+    Field("feedback", "str", "-", "what the controller reads: truth (the plant's table speed "
+          "and surface torque) or sensed (the sensor model's output; default when the "
+          "scenario has sensors)", choices=FEEDBACKS),
+)
+
+CHANNELS = {"table_speed": ("rpm", RAD_S_PER_RPM), "surface_torque": ("nm", 1.0)}
+
+
+def channel_fields(channel: str) -> tuple[Field, ...]:
+    unit, _ = CHANNELS[channel]
+    people = "rpm" if unit == "rpm" else "N m"
+    return (
+        Field("sample_rate_hz", "number", "Hz", "samples per second (default: one per "
+              "control period); its period must be a whole number of control periods",
+              minimum=0.0, exclusive_min=True),
+        Field("latency_s", "number", "s", "delay from sampling to delivery; a whole number "
+              "of control periods", default=0.0, minimum=0.0),
+        Field(f"noise_std_{unit}", "number", people, "standard deviation of the Gaussian "
+              "noise added to each sample", default=0.0, minimum=0.0),
+        Field(f"resolution_{unit}", "number", people, "quantisation step (0: none)",
+              default=0.0, minimum=0.0),
+        Field("seed", "int", "-", "seed of the channel's own noise generator",
+              default=list(CHANNELS).index(channel) + 1, minimum=0),
+    )
+
+
+EVENT_FIELDS: tuple[Field, ...] = (
+    Field("at_s", "number", "s", "sim time of the event (applied at the first control-period "
+          "boundary at or after it)", required=True, minimum=0.0),
+    Field("set", "mapping", "-", "quantities stepped to new values"),
+    Field("ramp", "mapping", "-", "quantities ramped linearly to new values over over_s"),
+    Field("over_s", "number", "s", "ramp duration", minimum=0.0, exclusive_min=True),
+    Field("bit", "str", "-", "off_bottom (weight on bit to 0) or on_bottom (back to the "
+          "value before)", choices=BIT_ACTIONS),
+    Field("label", "str", "-", "name of the event in scorecards and plots"),
+)
+
+
+@dataclass(frozen=True)
+class Quantity:
+    """Something an event can set or ramp: ``si = value * to_si``."""
+
+    name: str
+    unit: str
+    to_si: float
+    minimum: float | None
+    maximum: float | None
+    exclusive_min: bool = False
+    case_key: bool = True
+    rampable: bool = True
+
+
+def _case_quantity(name: str) -> Quantity:
+    key = KEYS_BY_NAME[name]
+    return Quantity(name, key.unit, 1.0, key.minimum, key.maximum, key.exclusive_min)
+
+
+QUANTITIES: dict[str, Quantity] = {
+    **{name: _case_quantity(name) for name in LIVE_KEYS},
+    SETPOINT: Quantity(SETPOINT, "rpm", RAD_S_PER_RPM, -SETPOINT_LIMIT_RPM, SETPOINT_LIMIT_RPM,
+                       case_key=False),
+    ROP: Quantity(ROP, "m/h", 1.0 / 3600.0, 0.0, 1000.0, case_key=False, rampable=False),
+}
+
+
+# --- checking values against a table ---
+def unknown_key(doc: Document, path: KeyPath, key: str, allowed) -> Exception:
+    close = get_close_matches(key, list(allowed), n=1)
+    hint = f" (did you mean '{close[0]}'?)" if close else \
+        f"; allowed: {', '.join(allowed)}"
+    return doc.error(path + (key,), f"unknown key '{key}'{hint}")
+
+
+def check_number(doc: Document, path: KeyPath, value, unit: str, minimum=None, maximum=None,
+                 exclusive_min=False) -> float:
+    """A finite number (int or float, not bool) within the bounds, as float."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise doc.error(path, f"must be a number [{unit}], got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise doc.error(path, f"must be finite, got {value!r}")
+    low_ok = minimum is None or (value > minimum if exclusive_min else value >= minimum)
+    if not low_ok or (maximum is not None and value > maximum):
+        if maximum is not None:
+            rng = f"in {'(' if exclusive_min else '['}{minimum:g}, {maximum:g}]"
+        else:
+            rng = f"{'>' if exclusive_min else '>='} {minimum:g}"
+        raise doc.error(path, f"must be {rng} [{unit}], got {value:g}")
+    return value
+
+
+def check_fields(doc: Document, path: KeyPath, mapping, fields: tuple[Field, ...]) -> dict:
+    """Validate ``mapping`` against ``fields``; return every field's value (defaults filled)."""
+    if not isinstance(mapping, dict):
+        raise doc.error(path, f"must be a mapping of key: value, got {type(mapping).__name__}")
+    by_name = {f.name: f for f in fields}
+    for key in mapping:
+        if key not in by_name:
+            raise unknown_key(doc, path, key, by_name)
+    out = {}
+    for f in fields:
+        p = path + (f.name,)
+        if f.name not in mapping or mapping[f.name] is None and f.kind != "mapping":
+            if f.required:
+                raise doc.error(path, f"missing key '{f.name}' ({f.description})")
+            out[f.name] = f.default
+            continue
+        out[f.name] = _check_field(doc, p, mapping[f.name], f)
+    return out
+
+
+def _check_field(doc: Document, path: KeyPath, value, f: Field):
+    if f.kind == "number":
+        return check_number(doc, path, value, f.unit, f.minimum, f.maximum, f.exclusive_min)
+    if f.kind == "int":
+        if isinstance(value, bool) or not isinstance(value, int) or \
+                (f.minimum is not None and value < f.minimum):
+            raise doc.error(path, f"must be an integer >= {f.minimum:g}, got {value!r}")
+        return value
+    if f.kind == "str":
+        if not isinstance(value, str):
+            raise doc.error(path, f"must be a string, got {value!r}")
+        if f.choices is not None and value not in f.choices:
+            close = get_close_matches(value, f.choices, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            raise doc.error(path, f"must be one of {', '.join(f.choices)}, got "
+                                  f"'{value}'{hint}")
+        return value
+    if f.kind == "mapping":
+        if value is None:
+            return {}
+        if not isinstance(value, dict):
+            raise doc.error(path, f"must be a mapping of key: value, got "
+                                  f"{type(value).__name__}")
+        return value
+    if not isinstance(value, list):
+        raise doc.error(path, f"must be a list, got {type(value).__name__}")
+    return value

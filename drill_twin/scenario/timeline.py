@@ -1,0 +1,272 @@
+"""The scenario engine: what to apply before each control period (pure, no ROS, no I/O).
+
+A :class:`Timeline` turns a scenario's events into one :class:`~drill_twin.scenario.tracks.Track`
+per quantity (each live case key, the speed set-point, the rate of penetration, and the pipe
+length that drilling ahead grows) over the control periods ``k = 0 .. n_periods - 1`` of a run.
+Changes apply only at period boundaries: that is where the lockstep rig exchanges messages, so
+the offline run and the rig apply the same change before the same period. A driver (the offline
+loop or the simulator node) does, before period k::
+
+    change = timeline.change(k)            # None when nothing changes at k
+    if change is not None:
+        if change.case is not None: plant.set_case(change.case)
+        if change.setpoint_rad_s is not None: <give the controller the new set-point>
+
+and then samples the state, lets the controller answer, and steps the plant one period.
+:meth:`Timeline.next_change` skips the periods where nothing changes.
+
+Semantics, in control periods of length T (``t_k = k T``):
+
+* an event at ``at_s`` applies from the first period with ``t_k >= at_s``;
+* ``set``: the new values hold from that period on;
+* ``ramp``: a straight line from the value in force to the target over ``over_s``, read at each
+  period's midpoint (:mod:`~drill_twin.scenario.tracks`);
+* ``bit: off_bottom``: weight on bit 0 from that period; ``bit: on_bottom``: back to the value it
+  had when the bit left. No weight-on-bit change is allowed while off bottom;
+* drilling ahead at a rate of penetration r (on bottom only): the pipe length is
+  ``L(t) = L(t_a) + r (t - t_a)`` from the period ``t_a`` where that rate began, read at each
+  period's midpoint and applied through ``Plant.set_case`` once per period, so the line's
+  travel time grows in steps of ``r T / c`` (at 30 m/h and T = 10 ms: 83 um of pipe, 26 ns of
+  travel time per period). The bit depth grows with it.
+
+Every case the run will see is checked before the run starts: at each breakpoint (an event's
+period, a ramp's end, the last period) the case in force is validated by the case schema (and,
+given ``model`` and ``dt_s``, against the time-step limit); an error names the event's line.
+"""
+
+from __future__ import annotations
+
+from bisect import bisect_right
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from drill_twin.case import CaseError
+from drill_twin.case.schema import LIVE_KEYS
+from drill_twin.scenario.document import ScenarioError
+from drill_twin.scenario.schema import LENGTH, ROP, SETPOINT
+from drill_twin.scenario.tracks import Track, period_at, ramp_end_period
+
+CASE_TRACKS = LIVE_KEYS + (LENGTH,)
+TRACKS = CASE_TRACKS + (SETPOINT, ROP)
+
+
+@dataclass(frozen=True)
+class TimedEvent:
+    """An event of the file placed on the period grid."""
+
+    period: int
+    time_s: float
+    label: str
+    index: int
+    line: int
+
+
+@dataclass(frozen=True)
+class PeriodChange:
+    """What to apply before period ``period``: the new case (``None``: unchanged), the new
+    set-point [rad/s] (``None``: unchanged), every changed quantity (SI: set-point rad/s, rate of
+    penetration m/s, lengths m) and the file events that start here."""
+
+    period: int
+    time_s: float
+    changed: dict
+    case: object | None
+    setpoint_rad_s: float | None
+    events: tuple[TimedEvent, ...]
+
+
+class Timeline:
+    """The per-period plan of one scenario for one case and control period."""
+
+    def __init__(self, scenario, case=None, control_period_s: float | None = None,
+                 duration_s: float | None = None, model: str | None = None,
+                 dt_s: float | None = None):
+        self.scenario = scenario
+        self.initial_case = scenario.case if case is None else case
+        self.control_period_s = float(control_period_s or scenario.controller.control_period_s)
+        self.duration_s = float(duration_s or scenario.duration_s)
+        T = self.control_period_s
+        n = round(self.duration_s / T)
+        if n < 1 or abs(n * T - self.duration_s) > 1e-9 * self.duration_s:
+            raise scenario.error(("duration_s",), f"{self.duration_s:g} s must be a whole number "
+                                 f"of control periods ({T:g} s)")
+        self.n_periods = int(n)
+        self.initial_setpoint_rad_s = scenario.setpoint_rad_s
+        c = self.initial_case
+        self.tracks = {name: Track(getattr(c, name), T) for name in CASE_TRACKS}
+        self.tracks[SETPOINT] = Track(self.initial_setpoint_rad_s, T)
+        self.tracks[ROP] = Track(0.0, T)
+        self.initial_bit_depth_m = c.pipe_length_m + c.hwdp_length_m + c.collar_length_m
+        self.events: tuple[TimedEvent, ...] = ()
+        self._build(scenario.events)
+        self._dirty = _merge([r for t in self.tracks.values() for r in t.varying()],
+                             self.n_periods)
+        self._check_cases(model, dt_s)
+
+    # --- building ---
+    def _build(self, events) -> None:
+        T, timed = self.control_period_s, []
+        busy: dict[str, tuple[int, object]] = {}        # quantity -> (ramp end period, event)
+        on_bottom, saved_wob, rop = True, None, 0.0
+        for ev in events:
+            k = period_at(ev.at_s, T)
+            if k >= self.n_periods:
+                raise self._error(ev, f"at_s = {ev.at_s:g} s is at or after the end of the "
+                                      f"run ({self.duration_s:g} s)")
+            timed.append(TimedEvent(k, k * T, ev.label, ev.index, ev.line))
+            if ev.kind in ("off_bottom", "on_bottom"):
+                if (ev.kind == "off_bottom") != on_bottom:
+                    raise self._error(ev, f"the bit is already "
+                                          f"{'off' if not on_bottom else 'on'} bottom")
+                self._check_free("weight_on_bit_n", k, ev, busy)
+                wob = self.tracks["weight_on_bit_n"]
+                if ev.kind == "off_bottom":
+                    saved_wob = wob.at(k)
+                self._add("weight_on_bit_n", k, ("const", 0.0 if ev.kind == "off_bottom"
+                                                  else saved_wob), ev)
+                on_bottom = ev.kind == "on_bottom"
+                self._drill(k, rop if on_bottom else 0.0, ev)
+                continue
+            for name, value in ev.values:
+                self._check_free(name, k, ev, busy)
+                if name == "weight_on_bit_n" and not on_bottom:
+                    raise self._error(ev, "weight_on_bit_n cannot change while the bit is off "
+                                          "bottom; change it after bit: on_bottom")
+                if name == ROP:
+                    rop = value
+                    self._add(ROP, k, ("const", value), ev)
+                    self._drill(k, rop if on_bottom else 0.0, ev)
+                elif ev.kind == "set":
+                    self._add(name, k, ("const", value), ev)
+                else:
+                    self._ramp(name, k, value, ev, busy)
+        self.events = tuple(timed)
+        self._events_at: dict[int, tuple[TimedEvent, ...]] = {}
+        for e in timed:
+            self._events_at[e.period] = self._events_at.get(e.period, ()) + (e,)
+
+    def _ramp(self, name, k, target, ev, busy) -> None:
+        T, track = self.control_period_s, self.tracks[name]
+        t0 = k * T
+        if t0 + ev.over_s > self.duration_s * (1 + 1e-12):
+            raise self._error(ev, f"the ramp ends at {t0 + ev.over_s:g} s, after the end of the "
+                                  f"run ({self.duration_s:g} s)", ("over_s",))
+        end = ramp_end_period(k, t0, ev.over_s, T)
+        start_value = track.at(k)
+        if end > k:
+            self._add(name, k, ("ramp", start_value, target, t0, ev.over_s), ev)
+        self._add(name, end, ("const", target), ev, tail=True)
+        busy[name] = (end, ev)
+
+    def _drill(self, k, rate_m_s, ev) -> None:
+        track = self.tracks[LENGTH]
+        length = track.exact_at_time(k * self.control_period_s)
+        piece = ("line", length, rate_m_s, k * self.control_period_s) if rate_m_s > 0 \
+            else ("const", length)
+        self._add(LENGTH, k, piece, ev, tail=True)
+
+    def _add(self, name, k, piece, ev, tail=False) -> None:
+        clash = self.tracks[name].add(k, piece, ev, tail)
+        if clash is not None and clash is not ev:
+            raise self._error(ev, f"{name} is changed twice at t = {k * self.control_period_s:g}"
+                                  f" s (also by the event on line {clash.line})")
+
+    def _check_free(self, name, k, ev, busy) -> None:
+        if name in busy and k < busy[name][0]:
+            other = busy[name][1]
+            raise self._error(ev, f"{name} is still ramping (the ramp on line {other.line} "
+                                  f"ends at {busy[name][0] * self.control_period_s:g} s)")
+
+    def _error(self, ev, text, sub=()) -> ScenarioError:
+        return self.scenario.error(("events", ev.index) + tuple(sub), text)
+
+    def _check_cases(self, model, dt_s) -> None:
+        """Validate the case in force at every breakpoint; the error names the event."""
+        from drill_twin.physics.plant import DtError, check_dt
+
+        owners: dict[int, object] = {}
+        for track in self.tracks.values():
+            for start, owner in zip(track.starts, track.owners):
+                if owner is not None:
+                    owners[start] = owner
+        length_owner = self.tracks[LENGTH].owners[-1]
+        if length_owner is not None:
+            owners[self.n_periods - 1] = length_owner
+        for k in sorted(owners):
+            if k >= self.n_periods:
+                continue
+            values = {name: self.tracks[name].at(k) for name in CASE_TRACKS}
+            try:
+                case = self.initial_case.with_changes(**values)
+                if model is not None and dt_s is not None:
+                    check_dt(case, model, dt_s)
+            except (CaseError, DtError) as exc:
+                text = str(exc)
+                prefix = f"{self.initial_case.case_name}: "
+                text = text[len(prefix):] if text.startswith(prefix) else text
+                raise self._error(owners[k], f"at t = {k * self.control_period_s:g} s: "
+                                             f"{text}") from None
+
+    # --- reading ---
+    def values(self, k: int) -> dict[str, float]:
+        """Every quantity in force during period ``k`` (SI)."""
+        return {name: track.at(k) for name, track in self.tracks.items()}
+
+    def case(self, k: int):
+        """The case in force during period ``k``."""
+        return replace(self.initial_case,
+                       **{name: self.tracks[name].at(k) for name in CASE_TRACKS})
+
+    def setpoint_rad_s(self, k: int) -> float:
+        return self.tracks[SETPOINT].at(k)
+
+    def bit_depth_m(self, k: int) -> float:
+        """Measured depth of the bit during period ``k``: the string's length."""
+        return self.initial_bit_depth_m + (self.tracks[LENGTH].at(k)
+                                           - self.initial_case.pipe_length_m)
+
+    def series(self, name: str, periods) -> np.ndarray:
+        """Vectorised :meth:`values` of one quantity (``bit_depth_m`` too)."""
+        if name == "bit_depth_m":
+            return self.initial_bit_depth_m + (self.tracks[LENGTH].series(periods)
+                                               - self.initial_case.pipe_length_m)
+        return self.tracks[name].series(periods)
+
+    def next_change(self, k: int) -> int:
+        """The first period ``>= k`` where something may change (``n_periods`` if none)."""
+        i = bisect_right(self._dirty, (k, float("inf"))) - 1
+        if i >= 0 and self._dirty[i][0] <= k < self._dirty[i][1]:
+            return k
+        return self._dirty[i + 1][0] if i + 1 < len(self._dirty) else self.n_periods
+
+    def change(self, k: int) -> PeriodChange | None:
+        """What changes before period ``k`` compared with period ``k - 1`` (for k = 0: with
+        the scenario's initial case and set-point); ``None`` if nothing does."""
+        if self.next_change(k) != k:
+            return None
+        now = self.values(k)
+        before = self.values(k - 1) if k > 0 else {
+            **{n: getattr(self.initial_case, n) for n in CASE_TRACKS},
+            SETPOINT: self.initial_setpoint_rad_s, ROP: 0.0}
+        changed = {n: v for n, v in now.items() if v != before[n]}
+        starting = self._events_at.get(k, ())
+        if not changed and not starting:
+            return None
+        case = replace(self.initial_case, **{n: now[n] for n in CASE_TRACKS}) \
+            if any(n in changed for n in CASE_TRACKS) else None
+        return PeriodChange(k, k * self.control_period_s, changed, case,
+                            changed.get(SETPOINT), starting)
+
+
+def _merge(ranges, n) -> list[tuple[int, int]]:
+    out: list[list[int]] = []
+    for start, end in sorted((s, n if e is None else e) for s, e in ranges):
+        start, end = min(start, n), min(end, n)
+        if start >= end:
+            continue
+        if out and start <= out[-1][1]:
+            out[-1][1] = max(out[-1][1], end)
+        else:
+            out.append([start, end])
+    return [tuple(r) for r in out]
