@@ -4,7 +4,8 @@ interpreter, loads neither rclpy nor drill_twin.ros."""
 import subprocess
 import sys
 
-PURE = ("case", "physics", "control", "metrics", "sweep", "recording", "report", "paper")
+PURE = ("case", "physics", "control", "metrics", "sweep", "recording", "report", "paper",
+        "scenario", "sensors")
 
 PROBE = f"""
 import importlib, pkgutil, sys

@@ -101,6 +101,8 @@ class Track:
         ranges (end exclusive, ``None`` = to the next piece or the end)."""
         out = []
         for i, (start, piece) in enumerate(zip(self.starts, self.pieces)):
+            if self.owners[i] is None:
+                continue                   # the initial value: nothing to apply
             end = self.starts[i + 1] if i + 1 < len(self.starts) else None
             moving = piece[0] == "ramp" or (piece[0] == "line" and piece[2] != 0.0)
             out.append((start, end if moving else start + 1))
