@@ -100,9 +100,8 @@ def test_bad_option_value_is_an_argparse_error(capsys, option):
 
 
 def test_missing_required_option(capsys):
-    with pytest.raises(SystemExit) as info:
-        main(["simulate", "--case", "case2"])
-    assert info.value.code == 2 and "--table-torque" in capsys.readouterr().err
+    assert main(["simulate", "--case", "case2"]) == 2      # --table-torque or --scenario
+    assert "--table-torque" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("which", ["--out", "--plot"])

@@ -61,3 +61,18 @@ def test_installed_copy_finds_its_shipped_cases(installed_prefix, tmp_path):
     proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
                           text=True, env={"PYTHONPATH": str(site), "PATH": "/usr/bin:/bin"})
     assert proc.returncode == 0, proc.stderr
+
+
+def test_installed_copy_finds_its_standard_scenarios(installed_prefix, tmp_path):
+    shipped = sorted(p.name for p in (ROOT / "scenarios" / "standard").glob("*.yaml"))
+    installed = installed_prefix / "share" / "drill_twin" / "scenarios" / "standard"
+    assert sorted(p.name for p in installed.glob("*.yaml")) == shipped and shipped
+    site = next(installed_prefix.glob("lib/python3*/site-packages"))
+    code = ("from drill_twin.scenario import shipped_scenarios, load_scenario; "
+            "paths = shipped_scenarios(); print(paths); "
+            f"assert len(paths) == {len(shipped)}; "
+            f"assert all(str(p).startswith({str(installed_prefix)!r}) for p in paths); "
+            "load_scenario('standard/steady_60rpm')")
+    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
+                          text=True, env={"PYTHONPATH": str(site), "PATH": "/usr/bin:/bin"})
+    assert proc.returncode == 0, proc.stderr

@@ -7,19 +7,29 @@ import math
 
 from drill_twin.cli.common import BadInput, HelpFormatter, Progress, bad_input_from, output_path
 
+LAW_NAMES = ("open_loop", "pi", "soft_torque", "ztorque")
 LONG_RUN_STEPS = 2_000_000   # show a progress bar beyond this many steps
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
-        "simulate", help="run one offline simulation from rest at a constant table torque",
+        "simulate", help="run one offline simulation from rest (constant table torque or a "
+                         "scenario)",
         description="Run one case from rest with a constant rotary-table torque (the paper's "
-                    "open-loop experiment), write the time series as CSV, print the steady-state "
-                    "stick-slip summary in rpm, and optionally plot it.",
+                    "open-loop experiment), or a scenario file (events, sensors, a controller) "
+                    "through the same compiled loop; write the time series as CSV, print the "
+                    "steady-state stick-slip summary in rpm (and a scenario's scorecard), and "
+                    "optionally plot it.",
         formatter_class=HelpFormatter)
-    add_run_options(p)
-    p.add_argument("--table-torque", type=float, required=True, metavar="N_M",
-                   help="rotary-table torque T_rt = n * T_m [N m]")
+    add_run_options(p, scenario_defaults=True)
+    p.add_argument("--table-torque", type=float, metavar="N_M",
+                   help="rotary-table torque T_rt = n * T_m [N m] (required without --scenario;"
+                        " with it, runs the scenario open loop)")
+    p.add_argument("--scenario", metavar="FILE", help="a scenario YAML file or a shipped one "
+                   "(standard/steady_60rpm): its case, model, duration, events and sensors; "
+                   "--case, --model, --duration override them")
+    p.add_argument("--controller", choices=LAW_NAMES, help="control law for --scenario "
+                   "(default: the scenario's controller.law)")
     p.add_argument("--out", metavar="CSV", help="write time_s,table_speed_rad_s,"
                    "bit_speed_rad_s,bit_torque_nm to this CSV file")
     p.add_argument("--plot", metavar="PNG", help="write speed and torque plots to this PNG")
@@ -29,14 +39,18 @@ def add_parser(sub) -> None:
     p.set_defaults(func=run)
 
 
-def add_run_options(p) -> None:
-    """Options shared by the commands that run the plant."""
-    p.add_argument("--case", default="case2", help="shipped case (case1, case2, case3) or a "
-                   "path to a case YAML file")
-    p.add_argument("--model", default="distributed", choices=("lumped", "distributed"),
-                   help="drill-string model")
-    p.add_argument("--duration", type=float, default=60.0, metavar="S",
-                   help="simulated time [s]")
+def add_run_options(p, scenario_defaults: bool = False) -> None:
+    """Options shared by the commands that run the plant. ``scenario_defaults``: case, model
+    and duration default to a scenario's (given later), else to case2, distributed, 60 s."""
+    fallback = " (default: the scenario's, else %s)" if scenario_defaults else ""
+    p.add_argument("--case", default=None if scenario_defaults else "case2",
+                   help="shipped case (case1, case2, case3) or a path to a case YAML file"
+                        + (fallback % "case2"))
+    p.add_argument("--model", default=None if scenario_defaults else "distributed",
+                   choices=("lumped", "distributed"),
+                   help="drill-string model" + (fallback % "distributed"))
+    p.add_argument("--duration", type=float, default=None if scenario_defaults else 60.0,
+                   metavar="S", help="simulated time [s]" + (fallback % "60"))
     p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="physics time step [s]")
     p.add_argument("--output-dt", type=float, default=None, metavar="S",
                    help="keep one sample per this interval [s] (default: every step)")
@@ -49,20 +63,36 @@ def run(args) -> int:
     from drill_twin.case import CaseError, load_case
     from drill_twin.physics import DtError, check_dt, simulate
 
+    if args.scenario is None and args.table_torque is None:
+        raise BadInput("give --table-torque N_M (or --scenario FILE)")
+    if args.scenario is None and args.controller is not None:
+        raise BadInput("--controller needs --scenario (closed-loop runs without one: "
+                       "drill-twin rig)")
     csv = output_path(args.out)
     png = output_path(args.plot)
     mcap = output_path(args.mcap, overwrite=args.overwrite)
-    with bad_input_from(CaseError, DtError, ValueError):
-        case = load_case(args.case)
-        dt = check_dt(case, args.model, args.dt)
-        long_run = math.isfinite(args.duration) and args.duration / dt > LONG_RUN_STEPS
-        res = simulate(case, model=args.model, table_torque_nm=args.table_torque,
-                       duration_s=args.duration, dt_s=dt, output_dt_s=args.output_dt,
-                       progress=Progress("simulate", enabled=not args.quiet and long_run))
+    if args.scenario is not None:
+        res = _run_scenario(args)
+    else:
+        with bad_input_from(CaseError, DtError, ValueError):
+            case = load_case(args.case or "case2")
+            model, duration = args.model or "distributed", args.duration or 60.0
+            dt = check_dt(case, model, args.dt)
+            long_run = math.isfinite(duration) and duration / dt > LONG_RUN_STEPS
+            res = simulate(case, model=model, table_torque_nm=args.table_torque,
+                           duration_s=duration, dt_s=dt, output_dt_s=args.output_dt,
+                           progress=Progress("simulate", enabled=not args.quiet and long_run))
+        print(f"case {case.case_name}, {model} model, T_rt = {args.table_torque:.1f} N m, "
+              f"{duration:g} s at dt = {args.dt:g} s")
+    with bad_input_from(ValueError):
         summary = res.summary(args.transient)
-    print(f"case {case.case_name}, {args.model} model, T_rt = {args.table_torque:.1f} N m, "
-          f"{args.duration:g} s at dt = {args.dt:g} s")
     print("\n".join(summary.lines()))
+    if res.scenario is not None:
+        from drill_twin.metrics import score_result
+
+        print("scorecard:")
+        print("\n".join("  " + line for line in
+                        score_result(res).lines(res.scenario.event_labels)))
     if csv:
         res.to_csv(csv)
         print(f"wrote {csv}")
@@ -77,3 +107,30 @@ def run(args) -> int:
         write_result_mcap(res, mcap)
         print(f"wrote {mcap}")
     return 0
+
+
+def _run_scenario(args):
+    from drill_twin.case import CaseError, load_case
+    from drill_twin.physics import DtError, simulate
+    from drill_twin.scenario import ScenarioError, load_scenario
+    from drill_twin.sensors import SensorError
+
+    with bad_input_from(CaseError, DtError, ScenarioError, SensorError, ValueError):
+        sc = load_scenario(args.scenario)
+        case = load_case(args.case) if args.case else sc.case
+        model, duration = args.model or sc.model, args.duration or sc.duration_s
+        controller = None
+        if args.table_torque is None:
+            controller = sc.make_controller(case, law=args.controller)
+        long_run = math.isfinite(duration) and duration / args.dt > LONG_RUN_STEPS
+        res = simulate(case, model=model, table_torque_nm=args.table_torque,
+                       duration_s=duration, dt_s=args.dt, output_dt_s=args.output_dt,
+                       controller=controller, scenario=sc,
+                       progress=Progress("simulate", enabled=not args.quiet and long_run))
+    drive = f"T_rt = {args.table_torque:.1f} N m" if controller is None else \
+        f"{controller.name} at {sc.setpoint_rpm:g} rpm ({res.scenario.feedback} feedback)"
+    print(f"scenario {sc.name} ({sc.source}): case {case.case_name}, {model} model, {drive}, "
+          f"{duration:g} s at dt = {args.dt:g} s")
+    for e in res.scenario.timeline.events:
+        print(f"  {e.time_s:8.2f} s  {e.label}")
+    return res

@@ -73,6 +73,30 @@ class Scorecard:
     def to_dict(self) -> dict:
         return asdict(self)
 
+    def lines(self, event_labels: dict | None = None) -> list[str]:
+        """Human-readable lines: speeds in rpm, torques in kN m, energy in MJ."""
+        labels = event_labels or {}
+        rpm = 60.0 / (2.0 * math.pi)
+
+        def when(t, s):
+            name = "start" if t == self.event_times_s[0] else labels.get(t, "event")
+            return f"{name} ({t:g} s): " + ("not suppressed" if math.isinf(s) else f"{s:.1f} s")
+
+        return [
+            f"scored window:          {self.window_start_s:.1f} s to {self.window_end_s:.1f} s",
+            f"stick-slip severity:    {self.severity:.3f} (ours, whole window)",
+            f"stick-slip index:       {self.windowed_severity_mean:.3f} mean, "
+            f"{self.windowed_severity_max:.3f} max (Simulator4nDOF, 20 s windows)",
+            f"stick fraction:         {self.stick_fraction:.3f}",
+            "time to suppress:       " + "; ".join(
+                when(t, s) for t, s in zip(self.event_times_s, self.suppression_s)),
+            f"bit speed error RMS:    {self.speed_error_rms_rad_s * rpm:.2f} rpm",
+            f"surface torque:         {self.surface_torque_rms_nm / 1e3:.2f} kN m RMS, "
+            f"{self.surface_torque_peak_nm / 1e3:.2f} kN m peak",
+            f"drive energy:           {self.drive_energy_j / 1e6:.3f} MJ",
+            f"at the torque limit:    {100.0 * self.torque_limit_fraction:.1f} % of the time",
+        ]
+
 
 def severity(bit_speed_rad_s) -> float:
     """(max - min) / (2 mean); inf when the mean is not positive."""

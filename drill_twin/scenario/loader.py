@@ -54,7 +54,7 @@ def scenario_path(name_or_path: str | os.PathLike) -> Path:
         for candidate in (d / text, d / f"{text}.yaml"):
             if candidate.is_file():
                 return candidate
-    if p.suffix in (".yaml", ".yml") or os.sep in text:
+    if p.suffix in (".yaml", ".yml"):
         raise ScenarioError(f"scenario file not found: {p}")
     names = ", ".join(f"{q.parent.name}/{q.stem}" for q in shipped_scenarios())
     raise ScenarioError(f"unknown scenario {text!r}; shipped: {names}; or give a .yaml path")
