@@ -16,6 +16,7 @@ import numpy as np
 from drill_twin.physics import distributed as dl
 from drill_twin.physics import lumped as lm
 from drill_twin.physics._jit import njit
+from drill_twin.physics.remap import remap_waves
 
 LUMPED, DISTRIBUTED = 0, 1
 MODEL_IDS = {"lumped": LUMPED, "distributed": DISTRIBUTED}
@@ -188,30 +189,7 @@ class Plant:
 
 
 def _remap_waves(hist, head, old, new):
-    """Wave history for new (xi, delay) that carries the same T(s), w(s) along the pipe."""
-    a_old, a_new = old[dl.DELAY_STEPS], new[dl.DELAY_STEPS]
-    if a_old == a_new and old[dl.XI] == new[dl.XI]:
-        return hist, head
-    m = hist.shape[1]
-    ages = np.arange(m)
-    ordered = hist[:, (head - ages) % m]           # column j = sample of age j
-
-    def at(row, age):
-        return np.interp(age, ages, ordered[row])
-
-    n_new = dl.history_length(a_new)
-    # down-wave of age j sits at s = j/A, up-wave of age j at 1 - j/A. The oldest sample is
-    # just past the far end (s > 1); it only partners the interpolation at age A, so take
-    # it from the old waves that already passed there rather than clamping it to s = 1,
-    # which would make the arriving wave jump by O(dt) times its slope.
-    s_down = np.arange(n_new) / a_new
-    ordered_new = np.empty((2, n_new))
-    for row, s in ((dl.DOWN, s_down), (dl.UP, 1.0 - s_down)):  # up-wave of age j at 1 - j/A
-        down = at(dl.DOWN, s * a_old)
-        up = at(dl.UP, (1.0 - s) * a_old)
-        torque, speed = 0.5 * (down + up), 0.5 * (down - up) / old[dl.XI]
-        sign = 1.0 if row == dl.DOWN else -1.0
-        ordered_new[row] = torque + sign * new[dl.XI] * speed
-    buf = np.empty_like(ordered_new)
-    buf[:, (-np.arange(n_new)) % n_new] = ordered_new   # head 0 holds age 0
-    return buf, 0
+    """Wave history for new (xi, delay) that carries the same T(s), w(s) along the pipe
+    (compiled: :func:`drill_twin.physics.remap.remap_waves`)."""
+    return remap_waves(hist, head, old[dl.DELAY_STEPS], old[dl.XI], new[dl.DELAY_STEPS],
+                       new[dl.XI])

@@ -37,7 +37,7 @@ given ``model`` and ``dt_s``, against the time-step limit); an error names the e
 from __future__ import annotations
 
 from bisect import bisect_right
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -100,8 +100,13 @@ class Timeline:
         self.initial_bit_depth_m = c.pipe_length_m + c.hwdp_length_m + c.collar_length_m
         self.events: tuple[TimedEvent, ...] = ()
         self._build(scenario.events)
+        self._track_dirty = {name: _merge(t.varying(), self.n_periods)
+                             for name, t in self.tracks.items()}
+        self._track_dirty = {n: r for n, r in self._track_dirty.items() if r}
         self._dirty = _merge([r for t in self.tracks.values() for r in t.varying()],
                              self.n_periods)
+        self._initial = {**{n: getattr(c, n) for n in CASE_TRACKS},
+                         SETPOINT: self.initial_setpoint_rad_s, ROP: 0.0}
         self._check_cases(model, dt_s)
 
     # --- building ---
@@ -215,8 +220,8 @@ class Timeline:
 
     def case(self, k: int):
         """The case in force during period ``k``."""
-        return replace(self.initial_case,
-                       **{name: self.tracks[name].at(k) for name in CASE_TRACKS})
+        return _with_values(self.initial_case,
+                            {name: self.tracks[name].at(k) for name in CASE_TRACKS})
 
     def setpoint_rad_s(self, k: int) -> float:
         return self.tracks[SETPOINT].at(k)
@@ -235,28 +240,44 @@ class Timeline:
 
     def next_change(self, k: int) -> int:
         """The first period ``>= k`` where something may change (``n_periods`` if none)."""
-        i = bisect_right(self._dirty, (k, float("inf"))) - 1
-        if i >= 0 and self._dirty[i][0] <= k < self._dirty[i][1]:
+        if _inside(self._dirty, k):
             return k
-        return self._dirty[i + 1][0] if i + 1 < len(self._dirty) else self.n_periods
+        i = bisect_right(self._dirty, (k, float("inf")))
+        return self._dirty[i][0] if i < len(self._dirty) else self.n_periods
 
     def change(self, k: int) -> PeriodChange | None:
         """What changes before period ``k`` compared with period ``k - 1`` (for k = 0: with
         the scenario's initial case and set-point); ``None`` if nothing does."""
-        if self.next_change(k) != k:
-            return None
-        now = self.values(k)
-        before = self.values(k - 1) if k > 0 else {
-            **{n: getattr(self.initial_case, n) for n in CASE_TRACKS},
-            SETPOINT: self.initial_setpoint_rad_s, ROP: 0.0}
-        changed = {n: v for n, v in now.items() if v != before[n]}
         starting = self._events_at.get(k, ())
+        moving = [name for name, ranges in self._track_dirty.items() if _inside(ranges, k)]
+        if not moving and not starting:
+            return None
+        changed = {}
+        for name in moving:
+            track = self.tracks[name]
+            now = track.at(k)
+            if now != (track.at(k - 1) if k > 0 else self._initial[name]):
+                changed[name] = now
         if not changed and not starting:
             return None
-        case = replace(self.initial_case, **{n: now[n] for n in CASE_TRACKS}) \
-            if any(n in changed for n in CASE_TRACKS) else None
+        case = self.case(k) if any(n in changed for n in CASE_TRACKS) else None
         return PeriodChange(k, k * self.control_period_s, changed, case,
                             changed.get(SETPOINT), starting)
+
+
+def _with_values(case, values):
+    """``dataclasses.replace(case, **values)`` without re-running the frozen ``__init__``
+    (a tenth of the cost, once per period while drilling ahead). Safe because every case the
+    timeline can produce was validated at the breakpoints when it was built."""
+    new = object.__new__(type(case))
+    new.__dict__.update(case.__dict__)
+    new.__dict__.update(values)
+    return new
+
+
+def _inside(ranges, k) -> bool:
+    i = bisect_right(ranges, (k, float("inf"))) - 1
+    return i >= 0 and ranges[i][0] <= k < ranges[i][1]
 
 
 def _merge(ranges, n) -> list[tuple[int, int]]:
