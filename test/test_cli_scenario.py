@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from drill_twin.cli.main import main
-from drill_twin.control.laws import RAD_S_PER_RPM
+from drill_twin.units import RAD_S_PER_RPM
 from drill_twin.metrics import score_result
 from drill_twin.physics import simulate
 from drill_twin.scenario import load_scenario, shipped_scenarios

@@ -100,9 +100,14 @@ def test_value_out_of_the_case_schemas_range():
            "events[0].set.static_friction_coefficient: must be in [0, 2]" in msg
 
 
-def test_negative_weight_on_bit_is_out_of_range():
-    msg = error(BASE.replace("{weight_on_bit_n: 100000.0}", "{weight_on_bit_n: -5.0}"))
-    assert "events[0].set.weight_on_bit_n: must be >= 0 [N], got -5" in msg
+def test_weight_on_bit_outside_the_case_schemas_bounds():
+    from drill_twin.case.schema import KEYS_BY_NAME
+
+    top = KEYS_BY_NAME["weight_on_bit_n"].maximum
+    for value in (-5.0, 2 * top):
+        msg = error(BASE.replace("{weight_on_bit_n: 100000.0}", f"{{weight_on_bit_n: {value}}}"))
+        assert f"events[0].set.weight_on_bit_n: must be in [0, {top:g}] [N], got {value:g}" \
+            in msg
 
 
 def test_cross_key_rule_of_the_case_schema_at_the_event_that_breaks_it():

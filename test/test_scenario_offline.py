@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from drill_twin.control import make_controller
-from drill_twin.control.laws import RAD_S_PER_RPM
+from drill_twin.units import RAD_S_PER_RPM
 from drill_twin.physics import Plant, simulate
 from drill_twin.scenario import parse_scenario
 from drill_twin.sensors import SensorLog

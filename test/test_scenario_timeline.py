@@ -8,7 +8,7 @@ not taken from the code.
 import numpy as np
 import pytest
 
-from drill_twin.control.laws import RAD_S_PER_RPM
+from drill_twin.units import RAD_S_PER_RPM
 from drill_twin.scenario import parse_scenario
 
 HEAD = """\

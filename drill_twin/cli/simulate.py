@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import math
 
-from drill_twin.cli.common import BadInput, HelpFormatter, Progress, bad_input_from, output_path
+from drill_twin.cli.common import (BadInput, HelpFormatter, Progress, bad_input_from,
+                                   memory_advice, output_path)
 
 LAW_NAMES = ("open_loop", "pi", "soft_torque", "ztorque")
 LONG_RUN_STEPS = 2_000_000   # show a progress bar beyond this many steps
@@ -74,7 +75,8 @@ def run(args) -> int:
     if args.scenario is not None:
         res = _run_scenario(args)
     else:
-        with bad_input_from(CaseError, DtError, ValueError):
+        with bad_input_from(CaseError, DtError, ValueError), \
+                memory_advice("use a larger --output-dt or a shorter --duration"):
             case = load_case(args.case or "case2")
             model, duration = args.model or "distributed", args.duration or 60.0
             dt = check_dt(case, model, args.dt)

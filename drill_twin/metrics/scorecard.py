@@ -41,6 +41,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from drill_twin.metrics.stick_slip import DEFAULT_STICK_BAND_RAD_S
+from drill_twin.units import RPM_PER_RAD_S
 
 SSI_WINDOW_S = 20.0       # Simulator4nDOF's SSIWindowSize
 HOLD_S = 20.0             # stick-free time that counts as suppressed
@@ -76,7 +77,7 @@ class Scorecard:
     def lines(self, event_labels: dict | None = None) -> list[str]:
         """Human-readable lines: speeds in rpm, torques in kN m, energy in MJ."""
         labels = event_labels or {}
-        rpm = 60.0 / (2.0 * math.pi)
+        rpm = RPM_PER_RAD_S
 
         def when(t, s):
             name = "start" if t == self.event_times_s[0] else labels.get(t, "event")

@@ -1,6 +1,7 @@
 """The distributed-lumped (hybrid) model: the drill pipe as a lossless torsional line.
 
-Eq 21 with ``w(s) = coth(s tau)`` is exactly two travelling waves (MODEL_NOTES §2):
+Eq 21 with ``w(s) = coth(s tau)`` is exactly two travelling waves
+(docs/model.md, Distributed-lumped model):
 
     T_1(t) - xi w_rt(t) = T_2(t - tau) - xi w_b(t - tau)     up-going wave, arrives at the top
     T_2(t) + xi w_b(t)  = T_1(t - tau) + xi w_rt(t - tau)    down-going wave, arrives at the bit
@@ -20,12 +21,15 @@ import math
 
 import numpy as np
 
-from drill_twin.physics._jit import njit
+from drill_twin.compiled import njit
 from drill_twin.physics.friction import bit_acceleration, slip_direction, sticks_at_crossing
+from drill_twin.physics.layout import StateLayout
 
 # state vector layout
 W_RT, W_B, TH_RT, TH_B, STUCK, HEAD = range(6)
 N_STATE = 6
+LAYOUT = StateLayout(table_speed_rad_s=W_RT, bit_speed_rad_s=W_B, table_angle_rad=TH_RT,
+                     bit_angle_rad=TH_B, bit_stuck=STUCK)
 # parameter vector layout
 J_MS, J_EB, XI, C_MS, C_EB, T_SB, T_CB, GAMMA, DELAY_STEPS = range(9)
 # history rows: waves emitted at the top (going down) and at the bottom (going up)
@@ -45,6 +49,13 @@ def distributed_parameters(case, dt_s: float) -> np.ndarray:
 def history_length(delay_steps: float) -> int:
     """Ring-buffer length that holds every sample up to age ``delay_steps + 1``."""
     return int(math.floor(delay_steps)) + 2
+
+
+def history_bytes(case, dt_s: float) -> float:
+    """Bytes of the wave history at ``dt_s``: two rings of ``tau/dt + 2`` doubles (a float,
+    so the memory budget can refuse an absurd size before anything is allocated)."""
+    steps = case.wave_travel_time_s / dt_s
+    return 2.0 * 8.0 * (math.floor(steps) + 2) if math.isfinite(steps) else math.inf
 
 
 def distributed_initial_state(delay_steps: float) -> tuple[np.ndarray, np.ndarray]:

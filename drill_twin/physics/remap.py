@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from drill_twin.physics._jit import njit
+from drill_twin.compiled import njit
 from drill_twin.physics.distributed import DOWN, UP, history_length
 
 

@@ -62,7 +62,7 @@ class Scenario:
     @property
     def setpoint_rad_s(self) -> float:
         """The set-point at t = 0 [rad/s], converted as the control laws convert rpm."""
-        from drill_twin.control.laws import RAD_S_PER_RPM
+        from drill_twin.units import RAD_S_PER_RPM
 
         return float(self.setpoint_rpm) * RAD_S_PER_RPM
 

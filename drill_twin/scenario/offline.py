@@ -20,11 +20,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from drill_twin.control.kernel import G_GEAR, control_step
+from drill_twin.control.kernel import G_GEAR, N_CSTATE, N_GAINS, control_step
+from drill_twin.physics.budget import check_run_memory, format_number
 from drill_twin.physics.plant import Plant, plant_outputs
 from drill_twin.physics.result import COLUMNS, SimResult
-from drill_twin.physics.simulate import (CHUNK_STEPS, _steps, _torque_samples, _write_row,
-                                         run_chunk)
+from drill_twin.physics.simulate import (CHUNK_STEPS, MEMORY_ADVICE, _steps, _torque_samples,
+                                         _write_row, run_chunk)
 from drill_twin.scenario.trace import ScenarioTrace
 
 
@@ -55,6 +56,11 @@ def run_scenario(scenario, case=None, model=None, duration_s=None, dt_s: float =
     every = _steps(timeline.control_period_s, dt, "control_period_s")
     n_steps = timeline.n_periods * every
     out_every = 1 if output_dt_s is None else _steps(output_dt_s, dt, "output_dt_s")
+    longest = timeline.case(timeline.n_periods - 1)      # drilling ahead only lengthens
+    check_run_memory(longest, model, dt, n_steps // out_every + 1, len(COLUMNS),
+                     what=f"simulating {format_number(timeline.duration_s)} s of scenario "
+                          f"{sc.name} with an output step of {format_number(out_every * dt)} s",
+                     advice=MEMORY_ADVICE)
     feedback = feedback or sc.controller.feedback
     if feedback not in ("truth", "sensed"):
         raise ValueError(f"feedback must be truth or sensed, got {feedback!r}")
@@ -71,9 +77,9 @@ def run_scenario(scenario, case=None, model=None, duration_s=None, dt_s: float =
                              progress)
     data = run.finish()
     trace = ScenarioTrace(sc.name, sc.source, timeline, dt, every, feedback, sc.score_from_s)
-    return SimResult(data=data, case=timeline.initial_case, model=model, dt_s=dt,
-                     controller=None if controller is None else controller.describe(),
-                     scenario=trace, sensed=sensed)
+    return SimResult.from_rows(data, case=timeline.initial_case, model=model, dt_s=dt,
+                               controller=None if controller is None else controller.describe(),
+                               scenario=trace, sensed=sensed)
 
 
 class _Run:
@@ -83,9 +89,8 @@ class _Run:
         self.plant, self.timeline, self.every, self.out_every = plant, timeline, every, out_every
         self.torque_nm, self.n_steps = torque, n_steps
         self.out = np.empty((n_steps // out_every + 1, len(COLUMNS)))
-        self.idx = np.array([plant._index(n) for n in ("W_RT", "W_B", "TH_RT", "TH_B")],
-                            dtype=np.int64)
-        self.kind, self.gains, self.cstate = -1, np.zeros(8), np.zeros(4)
+        self.idx = plant.layout.as_array()
+        self.kind, self.gains, self.cstate = -1, np.zeros(N_GAINS), np.zeros(N_CSTATE)
         if controller is not None:
             self.kind = controller.kind
             self.gains = controller.gains_vector(timeline.initial_case)
@@ -109,9 +114,10 @@ class _Run:
 
     def _chunk(self, k0, n, kind, torque) -> None:
         p = self.plant
-        self.row = run_chunk(p.model_id, p.state, p.history, p.params, self.idx, p.dt_s, k0, n,
-                             torque, kind, self.cstate, self.gains, self.setpoint, self.every,
-                             self.held, self.out_every, self.out, self.row)
+        self.row = run_chunk(*p.kernel_args(), self.idx, p.dt_s, k0, n, torque, kind,
+                             self.cstate, self.gains, self.setpoint, self.every, self.held,
+                             self.out_every, self.out, self.row)
+        p.count_steps(n)
 
     def segments(self, progress) -> None:
         """Closed loop on the truth: one compiled call per stretch without changes."""
@@ -134,13 +140,13 @@ class _Run:
         p, tl, every = self.plant, self.timeline, self.every
         period_s = every * p.dt_s
         next_change, report = 0, max(1, CHUNK_STEPS // every)
-        w_rt = self.idx[0]
+        w_rt = p.layout.table_speed_rad_s
         u = 0.0
         for k in range(tl.n_periods):
             if k == next_change:
                 self._apply(k)
                 next_change = tl.next_change(k + 1)
-            surface, _ = plant_outputs(p.model_id, p.state, p.history, p.params)
+            surface, _ = plant_outputs(*p.kernel_args())
             log.add(bank.observe(k, p.state[w_rt], surface))
             if self.kind >= 0:
                 speed, torque = bank.feedback if sensed_feedback else (p.state[w_rt], surface)
@@ -161,11 +167,10 @@ class _Run:
     def finish(self) -> np.ndarray:
         """The final row (state after the last step), as ``simulate()`` writes it."""
         p = self.plant
-        p.steps = self.n_steps
         last_u = self.last_u if self.last_u is not None else float(_torque_samples(
             self.torque_nm, np.array([(self.n_steps + 0.5) * p.dt_s]))[-1])
         if self.n_steps % self.out_every == 0:
-            _write_row(self.out, self.row, p.model_id, p.state, p.history, p.params,
-                       self.n_steps * p.dt_s, last_u, self.idx)
+            _write_row(self.out, self.row, *p.kernel_args(), self.n_steps * p.dt_s, last_u,
+                       self.idx)
             self.row += 1
         return self.out[:self.row]

@@ -17,7 +17,8 @@ from difflib import get_close_matches
 from typing import Any
 
 from drill_twin.case.schema import KEYS_BY_NAME, LIVE_KEYS
-from drill_twin.control.laws import LAWS, RAD_S_PER_RPM
+from drill_twin.control.laws import LAWS
+from drill_twin.units import RAD_S_PER_RPM
 from drill_twin.physics.plant import MODELS
 from drill_twin.scenario.document import Document, KeyPath
 
