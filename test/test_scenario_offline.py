@@ -212,3 +212,13 @@ def test_bad_combinations_are_refused():
                             "speed_setpoint_rpm: 50.0\n")
     with pytest.raises(ValueError, match="no controller: name controller.law"):
         simulate(scenario=no_law)
+
+
+def test_arguments_given_replace_the_scenarios_and_bad_ones_are_refused():
+    sc = parse_scenario(EVENTS.format(model="distributed", law="pi"))
+    res = simulate(scenario=sc, model="lumped", duration_s=20.0, control_period_s=0.02)
+    assert res.model == "lumped" and res.time_s[-1] == pytest.approx(20.0)
+    assert res.scenario.timeline.control_period_s == 0.02
+    for bad in (0.0, -1.0, float("nan"), float("inf"), "10", True):
+        with pytest.raises(ValueError, match="duration_s must be a positive number"):
+            simulate(scenario=sc, duration_s=bad)

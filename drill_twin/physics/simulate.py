@@ -110,10 +110,30 @@ def _torque_samples(torque, t: np.ndarray) -> np.ndarray:
     return vals
 
 
-def simulate(case=None, model: str | None = None,
-             table_torque_nm: float | Callable | None = None, duration_s: float | None = None,
-             dt_s: float = 1e-3, output_dt_s: float | None = None, controller=None,
-             control_period_s: float | None = None,
+class _ScenarioOr:
+    """A default that a scenario replaces (``simulate(scenario=...)``); shown as such."""
+
+    def __init__(self, value):
+        self.value = value
+
+    def __repr__(self):
+        return f"{self.value!r} (or the scenario's)"
+
+
+def _given(value):
+    """The argument, or None when it was left at its scenario-replaceable default."""
+    return None if isinstance(value, _ScenarioOr) else value
+
+
+def _value(value):
+    return value.value if isinstance(value, _ScenarioOr) else value
+
+
+def simulate(case=None, model: str = _ScenarioOr("distributed"),
+             table_torque_nm: float | Callable | None = None,
+             duration_s: float = _ScenarioOr(60.0), dt_s: float = 1e-3,
+             output_dt_s: float | None = None, controller=None,
+             control_period_s: float = _ScenarioOr(0.01),
              progress: Callable[[float], None] | None = None, scenario=None) -> SimResult:
     """Run one case from rest and return a :class:`SimResult` (SI arrays).
 
@@ -128,21 +148,20 @@ def simulate(case=None, model: str | None = None,
     ``output_dt_s``: keep one sample per this interval (a multiple of ``dt_s``; default every
     step). ``progress`` is called with the fraction done after each chunk.
     ``scenario``: a :class:`~drill_twin.scenario.Scenario`, a scenario file or a shipped name;
-    its case, model, duration, control period and controller law are the defaults, and its
-    events change the run (:func:`drill_twin.scenario.offline.run_scenario`).
-    Without a scenario the defaults are ``model="distributed"``, ``duration_s=60``,
-    ``control_period_s=0.01``.
+    its case, model, duration, control period and controller law replace the defaults (not
+    the arguments given), and its events change the run
+    (:func:`drill_twin.scenario.offline.run_scenario`).
     """
     if scenario is not None:
         from drill_twin.scenario.offline import run_scenario
 
-        return run_scenario(scenario, case, model, duration_s, dt_s, output_dt_s, controller,
-                            table_torque_nm, control_period_s, progress=progress)
+        return run_scenario(scenario, case, _given(model), _given(duration_s), dt_s,
+                            output_dt_s, controller, table_torque_nm, _given(control_period_s),
+                            progress=progress)
     if case is None:
         raise ValueError("give a case (or a scenario)")
-    model = "distributed" if model is None else model
-    duration_s = 60.0 if duration_s is None else duration_s
-    control_period_s = 0.01 if control_period_s is None else control_period_s
+    model, duration_s, control_period_s = _value(model), _value(duration_s), \
+        _value(control_period_s)
     if isinstance(case, (str, bytes)) or hasattr(case, "__fspath__"):
         from drill_twin.case import load_case
         case = load_case(case)

@@ -44,7 +44,7 @@ def run_scenario(scenario, case=None, model=None, duration_s=None, dt_s: float =
     if isinstance(case, (str, bytes)) or hasattr(case, "__fspath__"):
         from drill_twin.case import load_case
         case = load_case(case)
-    model = model or sc.model
+    model = sc.model if model is None else model
     plant_case = sc.case if case is None else case
     if controller is not None and table_torque_nm is not None:
         raise ValueError("give at most one of table_torque_nm and controller")
@@ -61,7 +61,7 @@ def run_scenario(scenario, case=None, model=None, duration_s=None, dt_s: float =
                      what=f"simulating {format_number(timeline.duration_s)} s of scenario "
                           f"{sc.name} with an output step of {format_number(out_every * dt)} s",
                      advice=MEMORY_ADVICE)
-    feedback = feedback or sc.controller.feedback
+    feedback = sc.controller.feedback if feedback is None else feedback
     if feedback not in ("truth", "sensed"):
         raise ValueError(f"feedback must be truth or sensed, got {feedback!r}")
     run = _Run(plant, timeline, every, out_every, controller, table_torque_nm, n_steps)

@@ -36,6 +36,7 @@ given ``model`` and ``dt_s``, against the time-step limit); an error names the e
 
 from __future__ import annotations
 
+import math
 from bisect import bisect_right
 from dataclasses import dataclass
 
@@ -84,8 +85,15 @@ class Timeline:
                  dt_s: float | None = None):
         self.scenario = scenario
         self.initial_case = scenario.case if case is None else case
-        self.control_period_s = float(control_period_s or scenario.controller.control_period_s)
-        self.duration_s = float(duration_s or scenario.duration_s)
+        for name, value in (("control_period_s", control_period_s),
+                            ("duration_s", duration_s)):
+            if value is not None and not (isinstance(value, (int, float))
+                                          and not isinstance(value, bool)
+                                          and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a positive number of seconds, got {value!r}")
+        self.control_period_s = float(scenario.controller.control_period_s
+                                      if control_period_s is None else control_period_s)
+        self.duration_s = float(scenario.duration_s if duration_s is None else duration_s)
         T = self.control_period_s
         n = round(self.duration_s / T)
         if n < 1 or abs(n * T - self.duration_s) > 1e-9 * self.duration_s:
