@@ -95,3 +95,14 @@ def test_battery_changes_are_what_their_names_say(name, key, factor):
     before = getattr(tl.case(0), key)
     after = getattr(tl.case(tl.n_periods - 1), key)
     assert after == pytest.approx(factor * before, rel=1e-12)
+
+
+def test_a_scenario_on_another_case_keeps_its_overrides(capsys):
+    from drill_twin.case import load_case
+
+    sc = load_scenario("standard/wob_step_60_to_120kn")
+    res = simulate(load_case("case3"), scenario=sc, duration_s=50.0)
+    assert res.case.case_name == "case3_5700m" and res.case.weight_on_bit_n == 60000.0
+    assert main(["simulate", "--scenario", "standard/wob_step_60_to_120kn", "--case", "case1",
+                 "--duration", "0", "--quiet"]) == 2
+    assert "duration_s must be a positive number" in _error(capsys)

@@ -7,8 +7,7 @@ import math
 
 from drill_twin.cli.common import (BadInput, HelpFormatter, Progress, bad_input_from,
                                    memory_advice, output_path)
-
-LAW_NAMES = ("open_loop", "pi", "soft_torque", "ztorque")
+from drill_twin.cli.rig import LAW_NAMES
 LONG_RUN_STEPS = 2_000_000   # show a progress bar beyond this many steps
 
 
@@ -117,14 +116,17 @@ def _run_scenario(args):
     from drill_twin.scenario import ScenarioError, load_scenario
     from drill_twin.sensors import SensorError
 
-    with bad_input_from(CaseError, DtError, ScenarioError, SensorError, ValueError):
+    with bad_input_from(CaseError, DtError, ScenarioError, SensorError, ValueError), \
+            memory_advice("use a larger --output-dt or a shorter --duration"):
         sc = load_scenario(args.scenario)
-        case = load_case(args.case) if args.case else sc.case
-        model, duration = args.model or sc.model, args.duration or sc.duration_s
+        case = sc.case if args.case is None else sc.with_overrides(load_case(args.case))
+        model = sc.model if args.model is None else args.model
+        duration = sc.duration_s if args.duration is None else args.duration
         controller = None
         if args.table_torque is None:
             controller = sc.make_controller(case, law=args.controller)
-        long_run = math.isfinite(duration) and duration / args.dt > LONG_RUN_STEPS
+        long_run = math.isfinite(duration) and args.dt > 0 and \
+            duration / args.dt > LONG_RUN_STEPS
         res = simulate(case, model=model, table_torque_nm=args.table_torque,
                        duration_s=duration, dt_s=args.dt, output_dt_s=args.output_dt,
                        controller=controller, scenario=sc,

@@ -85,7 +85,8 @@ def scenario_from_document(doc: Document, base_dir: Path, name: str) -> Scenario
         name=top["name"] or name, description=top["description"], source=doc.source,
         case_ref=top["case"], case=case, model=top["model"], duration_s=top["duration_s"],
         setpoint_rpm=top["speed_setpoint_rpm"], score_from_s=top["score_from_s"],
-        controller=hints, sensors=sensors, events=events, doc=doc)
+        controller=hints, sensors=sensors, events=events,
+        case_overrides=tuple(top["case_overrides"].items()), doc=doc)
     if top["score_from_s"] >= top["duration_s"]:
         raise doc.error(("score_from_s",), f"must be before the end of the run "
                                            f"({top['duration_s']:g} s)")

@@ -57,7 +57,8 @@ class Scenario:
     controller: ControllerHints
     sensors: object | None
     events: tuple[Event, ...]
-    doc: Document = field(repr=False)
+    case_overrides: tuple[tuple[str, object], ...] = ()
+    doc: Document = field(repr=False, default=None)
 
     @property
     def setpoint_rad_s(self) -> float:
@@ -65,6 +66,10 @@ class Scenario:
         from drill_twin.units import RAD_S_PER_RPM
 
         return float(self.setpoint_rpm) * RAD_S_PER_RPM
+
+    def with_overrides(self, case):
+        """``case`` with the scenario's ``case_overrides`` (running it on another case)."""
+        return case.with_changes(**dict(self.case_overrides)) if self.case_overrides else case
 
     def error(self, path, text: str) -> ScenarioError:
         """A one-line error at ``path`` of the file (``("events", 2, "over_s")``)."""

@@ -34,8 +34,8 @@ def run_scenario(scenario, case=None, model=None, duration_s=None, dt_s: float =
                  control_period_s=None, feedback: str | None = None,
                  progress=None) -> SimResult:
     """Run ``scenario`` (a :class:`~drill_twin.scenario.Scenario`, a path or a shipped name)
-    offline; the arguments override the scenario's case, model, duration and controller
-    hints. Without ``controller`` and ``table_torque_nm`` the scenario's ``controller.law``
+    offline; the arguments override the scenario's case (its ``case_overrides`` still
+    apply), model, duration and controller hints. Without ``controller`` and ``table_torque_nm`` the scenario's ``controller.law``
     runs. Every controller gets the scenario's set-points. Returns a SimResult with
     ``scenario`` (a :class:`~drill_twin.scenario.trace.ScenarioTrace`) and ``sensed`` set."""
     from drill_twin.scenario import Scenario, load_scenario
@@ -45,7 +45,7 @@ def run_scenario(scenario, case=None, model=None, duration_s=None, dt_s: float =
         from drill_twin.case import load_case
         case = load_case(case)
     model = sc.model if model is None else model
-    plant_case = sc.case if case is None else case
+    plant_case = sc.case if case is None else sc.with_overrides(case)
     if controller is not None and table_torque_nm is not None:
         raise ValueError("give at most one of table_torque_nm and controller")
     if controller is None and table_torque_nm is None:
