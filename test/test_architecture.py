@@ -10,7 +10,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
-PURE = ("case", "physics", "control", "metrics", "sweep", "recording", "report", "paper")
+PURE = ("case", "physics", "control", "metrics", "sweep", "recording", "report", "paper",
+        "scenario", "sensors")
 PURE_MODULES = ("compiled", "trajectory", "units")
 
 PROBE = f"""
