@@ -14,6 +14,7 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
         (f"share/{PACKAGE}/foxglove", glob("docs/foxglove/*.json")),
+        (f"share/{PACKAGE}/scenarios/standard", glob("scenarios/standard/*.yaml")),
     ],
     install_requires=["setuptools", "numpy", "PyYAML"],
     extras_require={
