@@ -6,9 +6,9 @@
 """
 
 from drill_twin.case import Case, CaseError, load_case
-from drill_twin.physics.plant import MODELS, DtError, Plant, check_dt, max_dt_s
+from drill_twin.physics.plant import DEFAULT_DT_S, MODELS, DtError, Plant, check_dt, max_dt_s
 from drill_twin.physics.result import SimResult
 from drill_twin.physics.simulate import simulate
 
-__all__ = ["Case", "CaseError", "DtError", "MODELS", "Plant", "SimResult", "check_dt",
+__all__ = ["Case", "CaseError", "DEFAULT_DT_S", "DtError", "MODELS", "Plant", "SimResult", "check_dt",
            "load_case", "max_dt_s", "simulate"]

@@ -18,8 +18,9 @@ from drill_twin.physics import lumped as lm
 from drill_twin.physics._jit import njit
 
 LUMPED, DISTRIBUTED = 0, 1
-MODEL_IDS = {"lumped": LUMPED, "distributed": DISTRIBUTED}
-MODELS = tuple(MODEL_IDS)
+MODEL_IDS = {"distributed": DISTRIBUTED, "lumped": LUMPED}
+MODELS = tuple(MODEL_IDS)          # the one list of model names (CLI choices, node parameter)
+DEFAULT_DT_S = 1e-3                # the default physics step [s] of every run
 
 
 class DtError(ValueError):
@@ -90,7 +91,7 @@ def check_dt(case, model: str, dt_s: float) -> float:
     limit = max_dt_s(case, model)
     if dt > limit:
         raise DtError(f"dt_s={dt:g} s is too large for {case.case_name} with the {model} model: "
-                      f"it must be at most {limit:.4g} s (1e-3 s is a good default)")
+                      f"it must be at most {limit:.4g} s ({DEFAULT_DT_S:g} s is a good default)")
     return dt
 
 
@@ -106,7 +107,7 @@ class Plant:
     ``plant.step(table_torque_nm)`` advances one ``dt_s``; the reads are SI.
     """
 
-    def __init__(self, case, model: str = "distributed", dt_s: float = 1e-3):
+    def __init__(self, case, model: str = "distributed", dt_s: float = DEFAULT_DT_S):
         self.model = model
         self.model_id = model_id(model)
         self.dt_s = check_dt(case, model, dt_s)

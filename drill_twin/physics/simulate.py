@@ -14,7 +14,7 @@ import numpy as np
 
 from drill_twin.control.kernel import control_step
 from drill_twin.physics._jit import njit
-from drill_twin.physics.plant import Plant, plant_outputs, plant_step
+from drill_twin.physics.plant import DEFAULT_DT_S, Plant, plant_outputs, plant_step
 from drill_twin.physics.result import COLUMNS, SimResult
 
 CHUNK_STEPS = 250_000
@@ -104,7 +104,7 @@ def _torque_samples(torque, t: np.ndarray) -> np.ndarray:
 
 
 def simulate(case, model: str = "distributed", table_torque_nm: float | Callable | None = None,
-             duration_s: float = 60.0, dt_s: float = 1e-3, output_dt_s: float | None = None,
+             duration_s: float = 60.0, dt_s: float = DEFAULT_DT_S, output_dt_s: float | None = None,
              controller=None, control_period_s: float = 0.01,
              progress: Callable[[float], None] | None = None) -> SimResult:
     """Run one case from rest and return a :class:`SimResult` (SI arrays).

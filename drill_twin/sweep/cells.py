@@ -15,6 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from drill_twin.metrics.stick_slip import RPM_PER_RAD_S
+from drill_twin.physics.plant import DEFAULT_DT_S
 
 METRIC_COLUMNS = ("mean_table_speed_rpm", "regime", "ssi", "stick_fraction",
                   "peak_bit_speed_rpm")
@@ -30,7 +31,7 @@ class RunSettings:
     """
 
     duration_s: float = 100.0
-    dt_s: float = 1e-3
+    dt_s: float = DEFAULT_DT_S
     output_dt_s: float = 1e-2
     transient_s: float | None = None
     control_period_s: float = 1e-2

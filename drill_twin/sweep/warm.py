@@ -7,15 +7,15 @@ inherits the compiled machine code instead of reading numba's on-disk cache itse
 """
 
 from drill_twin.case import load_case
-from drill_twin.physics import simulate
+from drill_twin.physics import DEFAULT_DT_S, MODELS, simulate
 
 
 def warm_up() -> None:
-    """Run both models for a few steps: every compiled function of the open-loop and the
+    """Run every model for a few steps: every compiled function of the open-loop and the
     closed-loop paths is in one compiled loop (``run_chunk``), so this loads all of them."""
     case = load_case("case1")
-    for model in ("lumped", "distributed"):
-        simulate(case, model=model, table_torque_nm=1.0e4, duration_s=0.01, dt_s=1e-3)
+    for model in MODELS:
+        simulate(case, model=model, table_torque_nm=1.0e4, duration_s=0.01, dt_s=DEFAULT_DT_S)
 
 
 warm_up()
