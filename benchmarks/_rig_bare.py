@@ -51,9 +51,9 @@ class _Pair:
             self.executor.spin_once(timeout_sec=0.05)
 
     def spin(self, future, timeout_s: float) -> None:
-        from drill_twin.ros.spin import spin_until
+        from drill_twin.ros.spin import spin_until_complete
 
-        if not spin_until(self.executor, future, timeout_s):
+        if not spin_until_complete(self.executor, future, timeout_s):
             raise RuntimeError(f"bare baseline did not finish within {timeout_s:g} s")
 
     def close(self) -> None:

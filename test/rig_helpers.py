@@ -27,8 +27,8 @@ from drill_twin.ros.spin import DEFAULT_EXECUTOR, make_executor
 DEADLINE_S = 20.0          # generous: only a broken rig (or a hang) ever gets near it
 
 
-def spin_until(executor, condition, timeout_s: float = DEADLINE_S,
-               what: str = "condition") -> None:
+def spin_until_or_fail(executor, condition, timeout_s: float = DEADLINE_S,
+                       what: str = "condition") -> None:
     """Spin ``executor`` until ``condition()`` is true; AssertionError naming ``what`` at the
     deadline (never a sleep)."""
     deadline = time.monotonic() + timeout_s
@@ -56,13 +56,13 @@ class RosEnv:
         self.executor.add_node(node)
         return node
 
-    def spin_until(self, condition, what: str, timeout_s: float = DEADLINE_S) -> None:
+    def spin_until_or_fail(self, condition, what: str, timeout_s: float = DEADLINE_S) -> None:
         """Spin until ``condition()`` is true; AssertionError naming ``what`` at the deadline."""
-        spin_until(self.executor, condition, timeout_s, what)
+        spin_until_or_fail(self.executor, condition, timeout_s, what)
 
     def wait_matched(self, *pubs_and_counts) -> None:
         """Spin until each (publisher, n) pair has at least n matched subscriptions."""
-        self.spin_until(lambda: all(p.get_subscription_count() >= n
+        self.spin_until_or_fail(lambda: all(p.get_subscription_count() >= n
                                     for p, n in pubs_and_counts), "matched endpoints")
 
     def close(self) -> None:
@@ -135,7 +135,7 @@ class Stepper:
         self.env.wait_matched((self.pub, 1), (self.sim.state_pub, 1),
                               (self.sim.diagnostics_pub, 1))
         self.sim.start()
-        self.env.spin_until(lambda: len(self.states) >= 1, "the state at t = 0")
+        self.env.spin_until_or_fail(lambda: len(self.states) >= 1, "the state at t = 0")
         return self.states[0]
 
     def publish(self, motor_torque_nm: float) -> None:
@@ -145,7 +145,7 @@ class Stepper:
         """Lockstep: answer the newest state, return the state that follows."""
         n = len(self.states)
         self.publish(motor_torque_nm)
-        self.env.spin_until(lambda: len(self.states) > n, f"the state after command {n}")
+        self.env.spin_until_or_fail(lambda: len(self.states) > n, f"the state after command {n}")
         assert len(self.states) == n + 1, "one command advanced the simulator more than once"
         return self.states[-1]
 
@@ -153,7 +153,7 @@ class Stepper:
         """Realtime: publish one command and spin until the simulator has taken it."""
         received = self.sim.gate.received
         self.publish(motor_torque_nm)
-        self.env.spin_until(lambda: self.sim.gate.received > received, "the command to arrive")
+        self.env.spin_until_or_fail(lambda: self.sim.gate.received > received, "the command to arrive")
 
 
 def diagnostic_values(msg: DiagnosticArray) -> dict:

@@ -12,7 +12,7 @@ from std_msgs.msg import Float64, String
 
 from drill_twin.recording.output import OutputPathError
 from drill_twin.recording.reader import describe, iter_messages
-from rig_helpers import spin_until
+from rig_helpers import spin_until_or_fail
 
 from drill_twin.ros import qos as rig_qos
 from drill_twin.ros.recorder_node import RecorderNode
@@ -45,7 +45,7 @@ def test_recorded_topics_types_counts_and_values_match_what_was_published(ros, t
     # deep reliable histories: a burst from this test must not outrun DDS resends
     cmd = pub_node.create_publisher(Float64, "/drill/motor_torque_cmd", rig_qos.state_qos())
     clk = pub_node.create_publisher(Clock, "/clock", rig_qos.state_qos())
-    spin_until(ex, lambda: all(p.get_subscription_count() for p in (js, cmd, clk)),
+    spin_until_or_fail(ex, lambda: all(p.get_subscription_count() for p in (js, cmd, clk)),
                what="the recorder to match")
     t_before = time.time_ns()
     rng = np.random.default_rng(1)
@@ -61,7 +61,7 @@ def test_recorded_topics_types_counts_and_values_match_what_was_published(ros, t
         js.publish(m)
         cmd.publish(Float64(data=float(i)))
         ex.spin_once(timeout_sec=0)
-    spin_until(ex, lambda: rec.counts.total_received == 3 * N, what="all messages")
+    spin_until_or_fail(ex, lambda: rec.counts.total_received == 3 * N, what="all messages")
     counts = rec.close()
     assert counts.written == {"/drill/joint_states": N, "/drill/motor_torque_cmd": N,
                               "/clock": N, "/diagnostics": 0}
@@ -108,7 +108,7 @@ def test_unknown_topic_type_is_discovered_and_best_effort_publishers_are_followe
         r = rec.counts.received
         return r["/drill/controller/diagnostics"] >= 5 and r["/drill/motor_torque_cmd"] >= 5
 
-    spin_until(ex, publish_and_check, what="discovery of the type and of the best-effort offer")
+    spin_until_or_fail(ex, publish_and_check, what="discovery of the type and of the best-effort offer")
     counts = rec.close()
     assert counts.written == counts.received
     types, msgs = _read_back(rec.writer.path)

@@ -4,7 +4,6 @@ open chunk, a taken output path exits 2. Data goes in through real DDS from this
 import signal
 import subprocess
 import sys
-import time
 
 import pytest
 import rclpy
@@ -16,6 +15,7 @@ from std_msgs.msg import Float64
 from drill_twin.recording import cdr
 from drill_twin.recording.reader import describe, iter_messages, recover_mcap
 from drill_twin.ros import qos as rig_qos
+from rig_helpers import spin_until_or_fail
 
 TOPICS = ["/drill/joint_states", "/drill/motor_torque_cmd"]
 
@@ -43,14 +43,6 @@ def rig():
     rclpy.shutdown(context=ctx)
 
 
-def spin_until(ex, cond, timeout, what):
-    end = time.monotonic() + timeout
-    while not cond():
-        if time.monotonic() > end:
-            raise AssertionError(f"timed out waiting for {what}")
-        ex.spin_once(timeout_sec=0.05)
-
-
 def publish(ex, js, cmd, first, n):
     for i in range(first, first + n):
         m = JointState(name=["rotary_table", "bit"], position=[0.0, 0.0],
@@ -73,7 +65,7 @@ def _recording(rig, path):
     ex, js, cmd = rig
     proc = start_recorder(path)
     try:
-        spin_until(ex, lambda: js.get_subscription_count() and cmd.get_subscription_count(),
+        spin_until_or_fail(ex, lambda: js.get_subscription_count() and cmd.get_subscription_count(),
                    30, "the recorder process to subscribe")
     except AssertionError:
         proc.kill()
@@ -91,7 +83,7 @@ def test_a_signal_finishes_the_file_and_exits_0(rig, tmp_path, sig):
     proc = _recording(rig, path)
     publish(ex, js, cmd, 0, 200)
     # the time bound puts everything on disk without a stop or further messages
-    spin_until(ex, lambda: visible(path) == 400, 20, "the chunk to reach the disk")
+    spin_until_or_fail(ex, lambda: visible(path) == 400, 20, "the chunk to reach the disk")
     proc.send_signal(sig)
     out, err = proc.communicate(timeout=30)
     assert proc.returncode == 0, err[-2000:]
@@ -106,7 +98,7 @@ def test_sigkill_keeps_everything_up_to_the_last_whole_chunk(rig, tmp_path):
     path = tmp_path / "run.mcap"
     proc = _recording(rig, path)
     publish(ex, js, cmd, 0, 200)
-    spin_until(ex, lambda: visible(path) == 400, 20, "the first chunk to reach the disk")
+    spin_until_or_fail(ex, lambda: visible(path) == 400, 20, "the first chunk to reach the disk")
     publish(ex, js, cmd, 200, 200)          # these may still be in the open chunk
     proc.kill()
     proc.communicate(timeout=30)

@@ -12,7 +12,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
-from rig_helpers import spin_until
+from rig_helpers import spin_until_or_fail
 
 from drill_twin.case import load_case
 from drill_twin.cli.main import main as cli
@@ -51,7 +51,7 @@ def _replay(ctx, ex, nodes, path, wait=True, **kw):
     nodes.append(rp)
     ex.add_node(rp)
     if wait:
-        spin_until(ex, rp.matched, what="the listener to match")
+        spin_until_or_fail(ex, rp.matched, what="the listener to match")
     return rp
 
 
@@ -63,9 +63,9 @@ def test_listener_gets_the_recording_in_order_and_sim_time_follows(ros, run):
     rp = _replay(ctx, ex, nodes, path, rate=rate)
     t0 = time.monotonic()
     rp.start()
-    spin_until(ex, lambda: rp.finished, what="the replay to end")
+    spin_until_or_fail(ex, lambda: rp.finished, what="the replay to end")
     elapsed = time.monotonic() - t0
-    spin_until(ex, lambda: (len(got["js"]), len(got["clock"]), len(got["cmd"])) == (n, n, n),
+    spin_until_or_fail(ex, lambda: (len(got["js"]), len(got["clock"]), len(got["cmd"])) == (n, n, n),
                what="every message")
     assert elapsed >= 0.9 * res.duration_s / rate          # the recorded spacing, scaled
     assert rp.published == {"/clock": n, "/drill/joint_states": n, "/drill/motor_torque_cmd": n}
@@ -91,9 +91,9 @@ def test_without_a_recorded_clock_the_stamps_drive_clock(ros, tmp_path):
     rp = _replay(ctx, ex, nodes, w.path, rate=10.0)
     assert rp.clock_source == "stamps"
     rp.start()
-    spin_until(ex, lambda: rp.finished and len(got["clock"]) == 20, what="the clock")
+    spin_until_or_fail(ex, lambda: rp.finished and len(got["clock"]) == 20, what="the clock")
     assert [c.clock.sec * 10**9 + c.clock.nanosec for c in got["clock"]] == list(stamps)
-    spin_until(ex, lambda: len(got["js"]) == 20, what="the joint states")
+    spin_until_or_fail(ex, lambda: len(got["js"]) == 20, what="the joint states")
     assert listener.get_clock().now().nanoseconds == stamps[-1]
 
 
@@ -103,7 +103,7 @@ def test_loop_starts_again_at_the_end(ros, run):
     rp = _replay(ctx, ex, nodes, path, wait=False, rate=50.0, loop=True,
                  topics=["/drill/joint_states"])
     rp.start()
-    spin_until(ex, lambda: rp.published["/drill/joint_states"] > 2 * len(res.time_s),
+    spin_until_or_fail(ex, lambda: rp.published["/drill/joint_states"] > 2 * len(res.time_s),
                what="a second pass")
     assert rp.loops >= 2 and not rp.finished
 

@@ -43,7 +43,7 @@ def test_bad_commands_are_rejected_or_clamped_counted_and_the_run_goes_on(env, c
     expected = reference_rows(Plant(CASE, "distributed", 1e-3),
                               [CASE.gear_ratio * t for t in torques], sim.steps_per_tick)
     np.testing.assert_array_equal(np.array(stepper.states), expected)
-    env.spin_until(lambda: len(stepper.diagnostics) >= 2, "the diagnostics at t = 1 s")
+    env.spin_until_or_fail(lambda: len(stepper.diagnostics) >= 2, "the diagnostics at t = 1 s")
     diag = diagnostic_values(stepper.diagnostics[-1])
     assert (diag["received"], diag["rejected"], diag["clamped"]) == ("100", "4", "3")
     assert diag["level"] == b"\x01" and diag["message"] == "bad commands or timeouts"
@@ -66,7 +66,7 @@ def test_realtime_bad_commands_keep_the_last_valid_one_and_ticking_goes_on(env):
         assert sim.gate.motor_torque_nm == held, sent
     assert sim.gate.counts() == {"received": 6, "rejected": 3, "clamped": 1}
     tick = sim.tick
-    env.spin_until(lambda: sim.tick >= tick + 5, "realtime ticks after the bad commands")
+    env.spin_until_or_fail(lambda: sim.tick >= tick + 5, "realtime ticks after the bad commands")
     assert sim.timeouts == 0 and sim.failure is None
 
 
@@ -79,12 +79,12 @@ def test_realtime_command_timeout_policy(env, capfd, policy):
     stepper.start()
     stepper.send_and_wait(command_nm)
     assert sim.timeouts == 0 and sim.gate.motor_torque_nm == command_nm
-    env.spin_until(lambda: sim.timeouts == 1, f"the {timeout_s} s command timeout")
+    env.spin_until_or_fail(lambda: sim.timeouts == 1, f"the {timeout_s} s command timeout")
     held_nm = command_nm if policy == "hold" else 0.0
     assert sim.gate.motor_torque_nm == held_nm
     # from here on the plant must evolve under the policy's torque, step for step
     tick0, plant0 = sim.tick, copy.deepcopy(sim.plant)
-    env.spin_until(lambda: sim.tick >= tick0 + 10, "ten ticks after the timeout")
+    env.spin_until_or_fail(lambda: sim.tick >= tick0 + 10, "ten ticks after the timeout")
     assert sim.timeouts == 1                    # said once, not on every tick
     plant0.step(CASE.gear_ratio * held_nm, (sim.tick - tick0) * sim.steps_per_tick)
     np.testing.assert_array_equal(plant0.state, sim.plant.state)
@@ -114,7 +114,7 @@ def test_realtime_rejected_commands_do_not_hold_off_the_timeout(env, capfd):
             sent[0] += 1
         return sim.timeouts == 1
 
-    env.spin_until(nan_until_timeout, f"the {timeout_s} s timeout under a stream of NaN")
+    env.spin_until_or_fail(nan_until_timeout, f"the {timeout_s} s timeout under a stream of NaN")
     assert sim.gate.rejected >= 2 and sim.gate.motor_torque_nm == 0.0
     assert "applying zero motor torque" in capfd.readouterr().err
 

@@ -61,14 +61,14 @@ class Feeder:
     def answer(self, msg) -> float:
         n = len(self.commands)
         self.pub.publish(msg)
-        self.env.spin_until(lambda: len(self.commands) > n, "the controller's answer")
+        self.env.spin_until_or_fail(lambda: len(self.commands) > n, "the controller's answer")
         assert len(self.commands) == n + 1
         return self.commands[-1]
 
     def ignored(self, msg) -> None:
         bad = self.ctl.bad_states
         self.pub.publish(msg)
-        self.env.spin_until(lambda: self.ctl.bad_states > bad, "the bad state to be counted")
+        self.env.spin_until_or_fail(lambda: self.ctl.bad_states > bad, "the bad state to be counted")
 
 
 @pytest.mark.parametrize("law_name", LAWS)

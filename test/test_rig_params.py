@@ -48,7 +48,7 @@ BAD_CHANGES = [   # (parameter, value, words the reason must contain)
 
 def _set(env, client, name, value):
     future = client.set_parameters([Parameter(name, value=value)])
-    env.spin_until(future.done, f"the set_parameters answer for {name}")
+    env.spin_until_or_fail(future.done, f"the set_parameters answer for {name}")
     (result,) = future.result().results
     return result
 
@@ -58,7 +58,7 @@ def test_bad_changes_are_rejected_with_a_reason_and_a_good_one_takes_effect(env)
     stepper = Stepper(env, sim)
     client = AsyncParameterClient(env.add(Node("rig_test_params", context=env.context)),
                                   sim.get_name())
-    env.spin_until(client.services_are_ready, "the simulator's parameter services")
+    env.spin_until_or_fail(client.services_are_ready, "the simulator's parameter services")
     stepper.start()
     for _ in range(5):
         stepper.step(MOTOR_NM)
@@ -99,7 +99,7 @@ def test_live_timeout_parameters_are_applied(env):
          Parameter("command_timeout_policy", value="zero")])] == [True, True]
     assert (sim.command_timeout_s, sim.timeout_policy) == (0.5, "zero")
     (bad,) = sim.set_parameters([Parameter("command_timeout_s", value=0.0)])
-    assert not bad.successful and "command_timeout_s out of range" in bad.reason
+    assert not bad.successful and "command_timeout_s must be in [0.001, 3600] s" in bad.reason
     assert sim.command_timeout_s == 0.5
 
 

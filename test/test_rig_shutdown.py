@@ -52,7 +52,7 @@ def test_teardown_in_the_middle_of_a_realtime_run_is_clean():
     stepper = Stepper(env, sim)
     stepper.start()
     stepper.send_and_wait(900.0)
-    env.spin_until(lambda: sim.tick >= 3, "a few realtime ticks")
+    env.spin_until_or_fail(lambda: sim.tick >= 3, "a few realtime ticks")
     stepper.publish(950.0)                         # not spun for: still queued at teardown
     context = env.context
     env.close()

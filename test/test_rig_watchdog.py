@@ -22,7 +22,7 @@ def test_a_silent_controller_is_reported_after_the_timeout_and_may_resume(env, c
     for _ in range(3):
         stepper.step(1000.0)
     last_answer_s = time.monotonic()
-    env.spin_until(sim.stop_future.done, "the watchdog")
+    env.spin_until_or_fail(sim.stop_future.done, "the watchdog")
     assert time.monotonic() - last_answer_s >= TIMEOUT_S      # not before the timeout
     assert sim.stalled and sim.tick == 3 and len(stepper.states) == 4   # no step taken
     assert sim.failure == sim.stop_future.result()
@@ -30,7 +30,7 @@ def test_a_silent_controller_is_reported_after_the_timeout_and_may_resume(env, c
                                   "(t = 0.030 s) within command_timeout_s = 0.25 s")
     assert "/drill/joint_states" in sim.failure
     assert sim.failure in capfd.readouterr().err            # logged as an error, once
-    env.spin_until(lambda: any(diagnostic_values(d)["message"] == "stalled"
+    env.spin_until_or_fail(lambda: any(diagnostic_values(d)["message"] == "stalled"
                                for d in stepper.diagnostics), "the stalled diagnostics")
     assert diagnostic_values(stepper.diagnostics[-1])["timeouts"] == "1"
     # the controller comes back: the step it owed is taken and the run goes on
@@ -38,7 +38,7 @@ def test_a_silent_controller_is_reported_after_the_timeout_and_may_resume(env, c
     assert not sim.stalled and sim.tick == 4
     assert "controller answered step 3 again" in capfd.readouterr().err
     # ... and a second silence is reported again (completing the done future again is fine)
-    env.spin_until(lambda: sim.stalled, "the second stall")
+    env.spin_until_or_fail(lambda: sim.stalled, "the second stall")
     assert sim.stalled and sim.timeouts == 2 and "answered step 4 " in sim.failure
 
 
@@ -82,4 +82,4 @@ def test_the_answer_window_opens_when_the_state_is_sent(env):
 
     sim._publish_state = publish_and_note
     sim.start()
-    assert len(sent_ns) == 1 and sim._last_event_ns >= sent_ns[0]
+    assert len(sent_ns) == 1 and sim.pacing.last_event_ns >= sent_ns[0]

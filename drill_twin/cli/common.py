@@ -19,11 +19,13 @@ class BadInput(Exception):
 
 @contextmanager
 def bad_input_from(*exc_types):
-    """Turn the core's ValueError-style exceptions into :class:`BadInput`."""
+    """Turn the core's ValueError-style exceptions into :class:`BadInput`; a run parameter's
+    error (:class:`~drill_twin.run.schema.ParamError`) is prefixed with its option."""
     try:
         yield
     except exc_types as exc:
-        raise BadInput(str(exc)) from None
+        flag = getattr(exc, "flag", None)
+        raise BadInput(f"{flag}: {exc}" if flag else str(exc)) from None
 
 
 def output_path(path: str | os.PathLike | None, overwrite: bool = True) -> Path | None:

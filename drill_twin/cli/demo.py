@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from drill_twin.cli.common import HelpFormatter, Progress, output_dir
+from drill_twin.run.exits import EXIT_FAILED, EXIT_OK
 
 DEMO = dict(case="case2", model="distributed", controller="pi", setpoint_rpm=50.0,
             duration_s=60.0, clock="lockstep")
@@ -38,15 +39,14 @@ def run(args) -> int:
     out = output_dir(args.out)
     mcap = out / "run.mcap"
     cfg = RigConfig(**DEMO, record=str(mcap), overwrite=True)
-    cfg.check()
     try:
         res = run_rig(cfg, progress=Progress("rig", enabled=not args.quiet))
     except RigError as exc:
         print(f"drill-twin demo: the rig failed: {exc}", file=sys.stderr)
-        return 1
+        return EXIT_FAILED
     print("\n".join(res.lines()))
     print(f"wrote {mcap}")
     report_dir = output_dir(Path(out, "report"))
     md = write_report(mcap, report_dir, progress=Progress("report", enabled=not args.quiet))
     print(f"wrote {md} and its figures in {report_dir}")
-    return 0
+    return EXIT_OK

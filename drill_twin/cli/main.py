@@ -11,8 +11,9 @@ import argparse
 import importlib
 import sys
 
+from drill_twin.run.exits import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK
+
 SUBCOMMANDS = ("simulate", "demo", "rig", "replay", "report", "sweep", "map", "paper")
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -33,7 +34,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args) or 0)
+        return int(args.func(args) or EXIT_OK)
     except BadInput as exc:
         print(f"drill-twin {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

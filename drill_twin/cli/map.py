@@ -5,10 +5,10 @@ from __future__ import annotations
 import argparse
 
 from drill_twin.cli.common import BadInput, HelpFormatter, Progress, bad_input_from
-from drill_twin.cli.sweep import (SweepFailed, add_grid_options, check_outputs,
+from drill_twin.cli.options import add_options, check_options
+from drill_twin.cli.sweep import (GRID_OPTIONS, SweepFailed, add_grid_options, check_outputs,
                                   reported_failures, run_settings, scheduler_from)
-
-LAW_CHOICES = ("pi", "soft_torque", "ztorque", "open_loop")
+from drill_twin.run.exits import EXIT_FAILED, EXIT_OK
 
 
 def add_parser(sub) -> None:
@@ -22,16 +22,13 @@ def add_parser(sub) -> None:
                     "operating window). Cells run in parallel over all cores, or on a Dask "
                     "cluster.",
         formatter_class=HelpFormatter)
-    p.add_argument("--case", default="case2", help="shipped case (case1, case2, case3) or a "
-                   "path to a case YAML file")
-    p.add_argument("--model", default="distributed", choices=("distributed", "lumped"),
-                   help="drill-string model")
+    add_options(p, ("case", "model"))
     p.add_argument("--wob-range", default="40000:120000:2000", metavar="START:STOP:STEP",
                    help="weight on bit W_ob [N], STOP included")
     p.add_argument("--rpm-range", default="20:200:5", metavar="START:STOP:STEP",
                    help="surface speed set-point [rpm], STOP included")
-    p.add_argument("--controller", default="pi", choices=LAW_CHOICES,
-                   help="speed control law (drill_twin.control)")
+    add_options(p, ("controller",), {"controller": {"help": "speed control law "
+                                                            "(drill_twin.control)"}})
     p.add_argument("--gain", action="append", default=[], metavar="NAME=VALUE",
                    help="override a controller gain, e.g. kp_nm_s_rad=3000 (SI; repeatable)")
     add_grid_options(p)
@@ -59,6 +56,7 @@ def run(args) -> int:
     from drill_twin.sweep.stick_map import map_cells, run_map
 
     csv, png = check_outputs(args)
+    check_options(args, GRID_OPTIONS)
     gains = parse_gains(args.gain)
     with bad_input_from(CaseError, DtError, RangeError, ValueError):
         case = load_case(args.case)
@@ -78,7 +76,7 @@ def run(args) -> int:
                           overrides=gains, out=csv, resume=args.resume, workers=args.workers,
                           scheduler=client, progress=Progress("map", enabled=not args.quiet))
     except SweepFailed:
-        return 1
+        return EXIT_FAILED
     counts = res.counts()
     print(f"cells: {counts['smooth']} smooth, {counts['stick_slip']} stick-slip, "
           f"{counts['stopped']} stopped")
@@ -88,4 +86,4 @@ def run(args) -> int:
 
         plot_map(res, png)
         print(f"wrote {png}")
-    return 0
+    return EXIT_OK

@@ -6,6 +6,7 @@ import argparse
 import time
 
 from drill_twin.cli.common import HelpFormatter, Progress, bad_input_from, output_dir
+from drill_twin.run.exits import EXIT_OK
 
 
 def add_parser(sub) -> None:
@@ -77,4 +78,4 @@ def run(args) -> int:
     path = write_report(studies, config, out)
     print(f"wrote {path} and {len(list(out.glob('*.png')))} figures "
           f"({time.monotonic() - start:.1f} s)")
-    return 0
+    return EXIT_OK

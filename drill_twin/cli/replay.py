@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from drill_twin.cli.common import BadInput, HelpFormatter, Progress
+from drill_twin.run.exits import EXIT_OK
 
 
 def add_parser(sub) -> None:
@@ -95,7 +96,7 @@ def run(args) -> int:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return EXIT_OK
 
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from drill_twin.cli.common import BadInput, HelpFormatter, Progress, output_dir
+from drill_twin.run.exits import EXIT_OK
 
 
 def add_parser(sub) -> None:
@@ -51,7 +52,7 @@ def run(args) -> int:
     except ReportError as exc:
         raise BadInput(str(exc)) from None
     print(f"wrote {md} and its figures in {out}")
-    return 0
+    return EXIT_OK
 
 
 if __name__ == "__main__":

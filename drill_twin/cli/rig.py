@@ -6,8 +6,13 @@ import argparse
 import sys
 
 from drill_twin.cli.common import BadInput, HelpFormatter, Progress, bad_input_from, output_path
+from drill_twin.cli.options import add_options, option_values
+from drill_twin.run.exits import EXIT_FAILED, EXIT_OK
 
-LAW_NAMES = ("open_loop", "pi", "soft_torque", "ztorque")
+# the run rows of drill_twin.run.schema this command sets (RigConfig fields of those names)
+RUN_OPTIONS = ("case", "model", "controller", "speed_setpoint_rpm", "duration_s",
+               "clock_mode", "publish_rate_hz", "dt_s", "command_timeout_s",
+               "command_timeout_policy", "executor")
 GAIN_OPTIONS = (("kp", "kp_nm_s_rad", "N m s/rad", "proportional gain, table side"),
                 ("ki", "ki_nm_rad", "N m/rad", "integral gain, table side"),
                 ("impedance", "impedance_nm_s_rad", "N m s/rad", "ztorque: torque scaling xi"),
@@ -24,34 +29,16 @@ def add_parser(sub) -> None:
                     "/drill/joint_states, /drill/motor_torque_cmd, /clock (lockstep). "
                     "Gains default to values derived from the case (see the README).",
         formatter_class=HelpFormatter)
-    p.add_argument("--case", default="case2", help="shipped case (case1, case2, case3) or a "
-                   "case YAML path (the nodes read it as their parameter file)")
-    p.add_argument("--model", default="distributed", choices=("lumped", "distributed"),
-                   help="drill-string model")
-    p.add_argument("--controller", default="pi", choices=LAW_NAMES, help="control law")
-    p.add_argument("--setpoint-rpm", type=float, default=50.0, metavar="RPM",
-                   help="table speed set-point [rpm]")
+    add_options(p, RUN_OPTIONS[:4], ros_names=True)
     p.add_argument("--table-torque", type=float, default=None, metavar="N_M",
                    help="open_loop: table torque [N m] (default: the steady torque for the "
                    "set-point)")
     for flag, _name, unit, text in GAIN_OPTIONS:
         p.add_argument(f"--{flag}", type=float, default=None, metavar="X",
                        help=f"{text} [{unit}] (default: derived from the case)")
-    p.add_argument("--duration", type=float, default=60.0, metavar="S",
-                   help="simulated time [s]")
-    p.add_argument("--clock", default="lockstep", choices=("lockstep", "realtime"),
-                   help="lockstep: the simulator owns time (deterministic, as fast as "
-                   "possible); realtime: wall-clock timer")
-    p.add_argument("--rate", type=float, default=100.0, metavar="HZ",
-                   help="state publish and control rate [Hz]")
-    p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="physics time step [s]")
-    p.add_argument("--command-timeout", type=float, default=2.0, metavar="S",
-                   help="command timeout [s]: the timeout policy (realtime) or the lockstep "
-                   "watchdog")
-    p.add_argument("--timeout-policy", default="hold", choices=("hold", "zero"),
-                   help="realtime: on command timeout hold the last command or apply zero")
-    p.add_argument("--executor", default=None, choices=("events", "single"),
-                   help="rclpy executor (default: events, chosen on benchmark numbers)")
+    add_options(p, RUN_OPTIONS[4:], {"duration_s": {
+        "help": "simulated time [s], a whole number of control periods; ROS parameter "
+                "duration_s"}}, ros_names=True)
     p.add_argument("--processes", action="store_true",
                    help="start each node as its own OS process")
     p.add_argument("--record", metavar="MCAP", default=None,
@@ -68,12 +55,9 @@ def config_from_args(args):
 
     gains = {name: getattr(args, flag.replace("-", "_")) for flag, name, _u, _t in GAIN_OPTIONS
              if getattr(args, flag.replace("-", "_")) is not None}
-    return RigConfig(case=args.case, model=args.model, controller=args.controller,
-                     setpoint_rpm=args.setpoint_rpm, duration_s=args.duration, clock=args.clock,
-                     dt_s=args.dt, publish_rate_hz=args.rate, table_torque_nm=args.table_torque,
-                     gains=gains, command_timeout_s=args.command_timeout,
-                     command_timeout_policy=args.timeout_policy, executor=args.executor,
-                     processes=args.processes, record=args.record, overwrite=args.overwrite)
+    return RigConfig(**option_values(args, RUN_OPTIONS), table_torque_nm=args.table_torque,
+                     gains=gains, processes=args.processes, record=args.record,
+                     overwrite=args.overwrite)
 
 
 def run(args) -> int:
@@ -90,14 +74,14 @@ def run(args) -> int:
         raise BadInput(f"--transient must be in [0, --duration), got {args.transient:g}")
     progress = Progress("rig", enabled=not args.quiet)
     try:
-        res = run_rig(cfg, progress=progress)
+        res = run_rig(cfg, progress=progress, check=False)
     except RigError as exc:
         print(f"drill-twin rig: failed: {exc}", file=sys.stderr)
-        return 1
+        return EXIT_FAILED
     lines = res.lines()
     if args.transient is not None:
         lines = lines[:-len(res.summary().lines())] + res.summary(args.transient).lines()
     print("\n".join(lines))
     if cfg.record:
         print(f"wrote {cfg.record}")
-    return 0
+    return EXIT_OK

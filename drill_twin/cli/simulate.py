@@ -6,6 +6,10 @@ import argparse
 import math
 
 from drill_twin.cli.common import BadInput, HelpFormatter, Progress, bad_input_from, output_path
+from drill_twin.cli.options import add_options, check_options
+from drill_twin.run.exits import EXIT_OK
+
+RUN_OPTIONS = ("case", "model", "duration_s", "dt_s")   # rows of drill_twin.run.schema
 
 LONG_RUN_STEPS = 2_000_000   # show a progress bar beyond this many steps
 
@@ -31,13 +35,7 @@ def add_parser(sub) -> None:
 
 def add_run_options(p) -> None:
     """Options shared by the commands that run the plant."""
-    p.add_argument("--case", default="case2", help="shipped case (case1, case2, case3) or a "
-                   "path to a case YAML file")
-    p.add_argument("--model", default="distributed", choices=("lumped", "distributed"),
-                   help="drill-string model")
-    p.add_argument("--duration", type=float, default=60.0, metavar="S",
-                   help="simulated time [s]")
-    p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="physics time step [s]")
+    add_options(p, RUN_OPTIONS, {"duration_s": {"help": "simulated time [s]"}})
     p.add_argument("--output-dt", type=float, default=None, metavar="S",
                    help="keep one sample per this interval [s] (default: every step)")
     p.add_argument("--transient", type=float, default=None, metavar="S",
@@ -52,6 +50,7 @@ def run(args) -> int:
     csv = output_path(args.out)
     png = output_path(args.plot)
     mcap = output_path(args.mcap, overwrite=args.overwrite)
+    check_options(args, RUN_OPTIONS)
     with bad_input_from(CaseError, DtError, ValueError):
         case = load_case(args.case)
         dt = check_dt(case, args.model, args.dt)
@@ -76,4 +75,4 @@ def run(args) -> int:
             raise BadInput("MCAP output needs the recorder module (not installed)") from None
         write_result_mcap(res, mcap)
         print(f"wrote {mcap}")
-    return 0
+    return EXIT_OK

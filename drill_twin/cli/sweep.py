@@ -7,8 +7,11 @@ import sys
 from contextlib import contextmanager
 
 from drill_twin.cli.common import BadInput, HelpFormatter, Progress, bad_input_from, output_path
+from drill_twin.cli.options import add_options, check_options
+from drill_twin.run.exits import EXIT_FAILED, EXIT_OK
+from drill_twin.run.schema import MODELS
 
-MODEL_CHOICES = ("distributed", "lumped", "both")
+GRID_OPTIONS = ("case", "duration_s", "dt_s")      # rows of drill_twin.run.schema checked
 
 
 def add_parser(sub) -> None:
@@ -24,10 +27,8 @@ def add_parser(sub) -> None:
                     "speed: ...' (the level just above the highest torque at which the string "
                     "stops). Levels run in parallel over all cores, or on a Dask cluster.",
         formatter_class=HelpFormatter)
-    p.add_argument("--case", default="case2", help="shipped case (case1, case2, case3) or a "
-                   "path to a case YAML file")
-    p.add_argument("--model", default="distributed", choices=MODEL_CHOICES,
-                   help="drill-string model; 'both' runs the two")
+    add_options(p, ("case", "model"), {"model": {
+        "choices": MODELS + ("both",), "help": "drill-string model; 'both' runs every one"}})
     p.add_argument("--torque-range", default="7000:16000:50", metavar="START:STOP:STEP",
                    help="rotary-table torque levels T_rt [N m], STOP included")
     add_grid_options(p)
@@ -36,12 +37,12 @@ def add_parser(sub) -> None:
 
 def add_grid_options(p) -> None:
     """Options the sweep and the map share."""
-    p.add_argument("--duration", type=float, default=100.0, metavar="S",
-                   help="simulated time of each run from rest [s]")
+    add_options(p, ("duration_s",), {"duration_s": {
+        "default": 100.0, "help": "simulated time of each run from rest [s]"}})
     p.add_argument("--transient", type=float, default=None, metavar="S",
                    help="steady state is judged over t >= S [s] (default: the second half "
                         "of each run)")
-    p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="physics time step [s]")
+    add_options(p, ("dt_s",))
     p.add_argument("--output-dt", type=float, default=1e-2, metavar="S",
                    help="sample interval the steady-state metrics see [s]")
     p.add_argument("--out", required=True, metavar="CSV", help="result CSV, one row per cell "
@@ -120,7 +121,8 @@ def run(args) -> int:
     from drill_twin.sweep import RangeError, TableError, parse_range, run_sweep
 
     csv, png = check_outputs(args)
-    models = ("distributed", "lumped") if args.model == "both" else (args.model,)
+    check_options(args, GRID_OPTIONS)
+    models = MODELS if args.model == "both" else (args.model,)
     with bad_input_from(CaseError, DtError, RangeError):
         case = load_case(args.case)
         torques = parse_range(args.torque_range, "--torque-range", "N m")
@@ -138,7 +140,7 @@ def run(args) -> int:
                             workers=args.workers, scheduler=client,
                             progress=Progress("sweep", enabled=not args.quiet))
     except SweepFailed:
-        return 1
+        return EXIT_FAILED
     print("\n".join(res.lines()))
     print(f"wrote {csv}")
     if png:
@@ -146,4 +148,4 @@ def run(args) -> int:
 
         plot_sweep(res, png)
         print(f"wrote {png}")
-    return 0
+    return EXIT_OK

@@ -16,14 +16,16 @@ from drill_twin.rig.config import CLOCKS, RigConfig, RigError, RigResult
 __all__ = ["CLOCKS", "RigConfig", "RigError", "RigResult", "run_rig"]
 
 
-def run_rig(config: RigConfig, progress=None) -> RigResult:
+def run_rig(config: RigConfig, progress=None, check: bool = True) -> RigResult:
     """Validate ``config``, run the rig and return what it saw (:class:`RigResult`).
 
-    ``progress(fraction)`` is called as the run goes. Raises ValueError/CaseError/DtError for
-    a bad config (before anything starts), :class:`RigError` if the run fails, and
+    ``progress(fraction)`` is called as the run goes. Raises ValueError (ParamError,
+    CaseError, DtError) for a bad config, before anything starts (``check=False``: the caller
+    has just called ``config.check()``), :class:`RigError` if the run fails, and
     KeyboardInterrupt after a clean teardown on Ctrl-C.
     """
-    config.check()
+    if check:
+        config.check()
     if config.processes:
         from drill_twin.rig.processes import run_processes
 

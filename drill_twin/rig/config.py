@@ -1,15 +1,21 @@
 """What a rig run is (:class:`RigConfig`), what it returns (:class:`RigResult`), and the
-node parameters a config turns into. No rclpy here."""
+node parameters a config turns into. No rclpy here.
+
+The run fields take their defaults from :mod:`drill_twin.run.schema` and are checked with its
+rows and rules, the same checks the nodes apply, so a config the rig accepts is one the nodes
+accept, and a bad value is refused in the nodes' words before any node starts.
+"""
 
 from __future__ import annotations
 
-import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
 
-CLOCKS = ("lockstep", "realtime")
+from drill_twin.run import schema
+from drill_twin.run.schema import CLOCK_MODES as CLOCKS
+from drill_twin.run.schema import run_default
 
 
 class RigError(RuntimeError):
@@ -26,19 +32,19 @@ class RigConfig:
     ``record``: MCAP output path (needs :mod:`drill_twin.ros.recorder_node`).
     """
 
-    case: str = "case2"
-    model: str = "distributed"
-    controller: str = "pi"
-    setpoint_rpm: float = 50.0
-    duration_s: float = 60.0
-    clock: str = "lockstep"
-    dt_s: float = 1e-3
-    publish_rate_hz: float = 100.0
+    case: str = run_default("case")
+    model: str = run_default("model")
+    controller: str = run_default("controller")
+    setpoint_rpm: float = run_default("speed_setpoint_rpm")
+    duration_s: float = run_default("duration_s")
+    clock: str = run_default("clock_mode")
+    dt_s: float = run_default("dt_s")
+    publish_rate_hz: float = run_default("publish_rate_hz")
     table_torque_nm: float | None = None
     gains: dict = field(default_factory=dict)
-    command_timeout_s: float = 2.0
-    command_timeout_policy: str = "hold"
-    executor: str | None = None
+    command_timeout_s: float = run_default("command_timeout_s")
+    command_timeout_policy: str = run_default("command_timeout_policy")
+    executor: str = run_default("executor")
     processes: bool = False
     record: str | None = None
     overwrite: bool = False
@@ -47,44 +53,34 @@ class RigConfig:
     @property
     def expected_states(self) -> int:
         """States the simulator publishes: t = 0 and one per control period."""
-        return int(round(self.duration_s * self.publish_rate_hz)) + 1
+        return schema.ticks(self.duration_s, self.publish_rate_hz) + 1
+
+    def run_values(self) -> dict:
+        """The schema rows this config carries, {parameter name: value}."""
+        mine = {f.name for f in fields(self)}
+        return {p.name: getattr(self, p.attr) for p in schema.PARAMS if p.attr in mine}
 
     def check(self):
         """Validate everything a node would reject, before any node starts; returns the Case.
 
-        Raises :class:`~drill_twin.case.CaseError`, :class:`~drill_twin.physics.DtError` or
+        Raises :class:`~drill_twin.run.schema.ParamError`,
+        :class:`~drill_twin.case.CaseError`, :class:`~drill_twin.physics.DtError` or
         ValueError with a one-line reason.
         """
         from drill_twin.case import load_case
-        from drill_twin.control import make_controller
         from drill_twin.physics import check_dt
-        from drill_twin.ros.spin import EXECUTORS
 
+        schema.check_values(self.run_values())
+        if self.duration_s <= 0:
+            raise schema.ParamError("duration_s", "duration_s must be > 0 s for a rig run "
+                                    f"(0 means no end, for a lone simulator node), got "
+                                    f"{self.duration_s!r}")
         case = load_case(self.case)
-        if self.model not in ("distributed", "lumped"):
-            raise ValueError(f"model must be distributed or lumped, got {self.model!r}")
-        if self.clock not in CLOCKS:
-            raise ValueError(f"clock must be one of {', '.join(CLOCKS)}, got {self.clock!r}")
-        if self.executor is not None and self.executor not in EXECUTORS:
-            raise ValueError(f"executor must be one of {', '.join(EXECUTORS)}")
         check_dt(case, self.model, self.dt_s)
-        for name, value, lo in (("duration_s", self.duration_s, 0.0),
-                                ("publish_rate_hz", self.publish_rate_hz, 0.0),
-                                ("command_timeout_s", self.command_timeout_s, 0.0)):
-            if not (math.isfinite(value) and value > lo):
-                raise ValueError(f"{name} must be a positive number, got {value!r}")
-        steps = round(1.0 / (self.publish_rate_hz * self.dt_s))
-        if steps < 1 or abs(steps * self.dt_s * self.publish_rate_hz - 1.0) > 1e-9:
-            raise ValueError(f"1/publish_rate_hz = {1 / self.publish_rate_hz:g} s must be a "
-                             f"whole number of dt = {self.dt_s:g} s steps")
-        ticks = self.duration_s * self.publish_rate_hz
-        if abs(ticks - round(ticks)) > 1e-6:
-            raise ValueError(f"duration {self.duration_s:g} s must be a whole number of "
-                             f"control periods (1/{self.publish_rate_hz:g} s)")
-        if self.command_timeout_policy not in ("hold", "zero"):
-            raise ValueError("command_timeout_policy must be hold or zero")
-        make_controller(self.controller, case, setpoint_rpm=self.setpoint_rpm,
-                        table_torque_nm=self.table_torque_nm, **self.gains)
+        schema.steps_per_tick(self.dt_s, self.publish_rate_hz)
+        schema.dt_ns(self.dt_s)
+        schema.ticks(self.duration_s, self.publish_rate_hz)
+        self.offline_controller(case)
         if self.record is not None and Path(self.record).exists() and not self.overwrite:
             raise ValueError(f"output file {self.record} exists; pass --overwrite to replace it")
         return case
@@ -97,19 +93,19 @@ class RigConfig:
                                table_torque_nm=self.table_torque_nm, **self.gains)
 
     # --- node parameters ---
+    def _node_values(self, node: str) -> dict:
+        values = self.run_values()
+        return {p.name: p.kind(values[p.name]) for p in schema.node_params(node)
+                if p.name in values}
+
     def simulator_parameters(self, wait_for_subscribers: int = 1,
                              wait_for_clock_subscribers: int = 0, autostart: bool = True) -> dict:
-        return {"case": str(self.case), "model": self.model, "dt_s": float(self.dt_s),
-                "publish_rate_hz": float(self.publish_rate_hz), "clock_mode": self.clock,
-                "duration_s": float(self.duration_s),
-                "command_timeout_s": float(self.command_timeout_s),
-                "command_timeout_policy": self.command_timeout_policy,
-                "autostart": bool(autostart), "wait_for_subscribers": int(wait_for_subscribers),
+        return {**self._node_values(schema.SIMULATOR), "autostart": bool(autostart),
+                "wait_for_subscribers": int(wait_for_subscribers),
                 "wait_for_clock_subscribers": int(wait_for_clock_subscribers)}
 
     def controller_parameters(self, min_command_subscribers: int = 1) -> dict:
-        params = {"case": str(self.case), "controller": self.controller,
-                  "speed_setpoint_rpm": float(self.setpoint_rpm),
+        params = {**self._node_values(schema.CONTROLLER),
                   "control_period_s": 1.0 / float(self.publish_rate_hz),
                   "use_sim_time": self.clock == "lockstep",
                   "min_command_subscribers": int(min_command_subscribers)}

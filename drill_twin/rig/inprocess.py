@@ -72,7 +72,8 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
     from drill_twin.ros.simulator_node import SimulatorNode
     from rclpy.signals import SignalHandlerOptions
 
-    from drill_twin.ros.spin import DEFAULT_EXECUTOR, StopSignals, make_executor, spin_until
+    from drill_twin.ros.spin import (DEFAULT_EXECUTOR, StopSignals, make_executor, spin_for,
+                                   spin_until_complete)
 
     context = rclpy.Context()
     rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
@@ -105,13 +106,13 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
             lambda f: monitor.done.done() or monitor.done.set_result("stalled"))
         start = time.monotonic()
         sim.start()
-        spin_until(executor, monitor.done, stop=signals)
+        spin_until_complete(executor, monitor.done, stop=signals)
         signals.raise_if_stopped()
         wall = time.monotonic() - start
         if sim.failure:
             raise RigError(sim.failure)
         if recorder is not None:
-            spin_until(executor, rclpy.task.Future(), DRAIN_S)
+            spin_for(executor, DRAIN_S)
         counts = {**sim.gate.counts(), "timeouts": sim.timeouts, "bad_states": ctl.bad_states}
         return RigResult.from_monitor(cfg, monitor, wall, counts)
     except ExternalShutdownException:

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from drill_twin.rig.config import RigConfig, RigError, RigResult
 from drill_twin.ros.parent import child_environment
-from drill_twin.ros.spin import spin_until
+from drill_twin.ros.spin import spin_for, spin_until_complete
 
 STOP_TIMEOUT_S = 15.0
 
@@ -141,7 +141,7 @@ def _spin_until_done(executor, monitor, children, cfg, Future, signals) -> None:
     stall_s = cfg.command_timeout_s + cfg.match_timeout_s
     last_n, last_change = -1, time.monotonic()
     while not monitor.done.done():
-        spin_until(executor, monitor.done, 0.25, stop=signals)
+        spin_until_complete(executor, monitor.done, 0.25, stop=signals)
         signals.raise_if_stopped()
         for child in children:
             code = child.proc.poll()
@@ -155,7 +155,7 @@ def _spin_until_done(executor, monitor, children, cfg, Future, signals) -> None:
             raise RigError(f"no new state for {stall_s:g} s after {n} states; logs:\n"
                            + "\n".join(c.tail() for c in children))
     if cfg.record:   # the recorder is a separate reader: give it the tail of the run
-        spin_until(executor, Future(), 0.3)
+        spin_for(executor, 0.3)
 
 
 def _stop_all(children, executor) -> list:

@@ -22,12 +22,14 @@ from rcl_interfaces.msg import SetParametersResult
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
+from drill_twin.case import CaseError
 from drill_twin.control import LAWS, make_controller
 from drill_twin.control.laws import GAIN_UNITS, RAD_S_PER_RPM
 from drill_twin.ros import messages as m
 from drill_twin.ros import qos, topics
-from drill_twin.ros.params import (changed_case, declare_case_parameters, float_descriptor,
-                                   int_descriptor, str_descriptor)
+from drill_twin.ros.params import (changed_case, check_run_changes, declare_case_parameters,
+                                   declare_run_parameters, float_descriptor)
+from drill_twin.run import schema
 
 SETPOINT = "speed_setpoint_rpm"
 
@@ -38,30 +40,20 @@ class ControllerNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__(topics.CONTROLLER_NODE, **node_kwargs)
         self.case = declare_case_parameters(self)
-        name = self.declare_parameter("controller", "pi", str_descriptor(
-            f"control law: {' | '.join(LAWS)}", read_only=True)).value
-        if name not in LAWS:
-            raise ValueError(f"parameter controller must be one of {', '.join(LAWS)}, "
-                             f"got {name!r}")
-        setpoint = self.declare_parameter(SETPOINT, 0.0, float_descriptor(
-            "table speed set-point [rpm]", -1000.0, 1000.0)).value
+        p = declare_run_parameters(self, schema.CONTROLLER)
+        name, setpoint = p["controller"], p[SETPOINT]
         defaults = make_controller(name, self.case, setpoint_rpm=setpoint).gains()
         gains = {}
         for gain in LAWS[name].gain_names:
             gains[gain] = self.declare_parameter(gain, defaults[gain], float_descriptor(
                 f"{name} gain [{GAIN_UNITS[gain]}] (default derived from the case)")).value
         self.law = make_controller(name, self.case, setpoint_rpm=setpoint, **gains)
-        self.control_period_s = self.declare_parameter("control_period_s", 0.01, float_descriptor(
-            "update interval for the first state (later: stamp differences) [s]", 1e-6,
-            10.0)).value
-        self.min_command_subscribers = self.declare_parameter(
-            "min_command_subscribers", 1, int_descriptor(
-                "hold answers until /drill/motor_torque_cmd has this many subscribers", 0, 100,
-                read_only=True)).value
+        self.control_period_s = p["control_period_s"]
+        self.min_command_subscribers = p["min_command_subscribers"]
         self.updates = self.bad_states = 0
         self.last_command_nm: float | None = None
         self._last_stamp_ns: int | None = None
-        self._pending: list[float] = []
+        self._staged_case = None          # validated by the on-set callback, applied after it
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._cmd = Float64()
         self.command_pub = self.create_publisher(
@@ -95,18 +87,21 @@ class ControllerNode(Node):
 
     def _send(self, motor_torque_nm: float) -> None:
         self.last_command_nm = motor_torque_nm
-        if self._pending or self.command_pub.get_subscription_count() < self.min_command_subscribers:
-            self._pending.append(motor_torque_nm)     # sent in order once matched
-            return
         self._cmd.data = motor_torque_nm
         self.command_pub.publish(self._cmd)
 
     def _join_states(self) -> None:
-        """Subscribe to the states only once the command publisher sees
-        ``min_command_subscribers`` readers. A simulator that waits for this subscription
-        (its ``wait_for_subscribers``) then never starts its answer window while the answers
-        are still held for a late reader (a 2 s lockstep stall at step 0 with --processes).
-        Polled as well: matched events alone can be missed across processes."""
+        """Subscribe to the states once the command publisher sees
+        ``min_command_subscribers`` readers.
+
+        A reliable, volatile command reaches only the readers matched when it is sent, so the
+        first answer must wait for every reader the run needs (simulator, monitor, recorder);
+        holding the state subscription back does that without queueing answers, and a
+        simulator that starts once this subscription is matched (its
+        ``wait_for_subscribers``) opens its answer window only when answers can go out. The
+        minimum gates the start only: later commands go out whoever still reads them, so a
+        recorder that stops does not stall the rig. Polled as well as on matched events,
+        which can be missed across processes."""
         if self.state_sub is None and \
                 self.command_pub.get_subscription_count() >= self.min_command_subscribers:
             self.state_sub = self.create_subscription(JointState, topics.JOINT_STATES,
@@ -115,11 +110,6 @@ class ControllerNode(Node):
 
     def _on_matched(self, _info) -> None:
         self._join_states()
-        if self._pending and self.command_pub.get_subscription_count() >= self.min_command_subscribers:
-            pending, self._pending = self._pending, []
-            for value in pending:
-                self._cmd.data = value
-                self.command_pub.publish(self._cmd)
 
     def _bad_state(self, reason: str) -> None:
         self.bad_states += 1
@@ -129,19 +119,26 @@ class ControllerNode(Node):
 
     # --- live parameters ---
     def _validate_parameters(self, params) -> SetParametersResult:
-        new, reason = changed_case(self.case, params)
+        reason = check_run_changes(params)
+        new = None
+        if not reason:
+            try:
+                new = changed_case(self.case, params)
+            except CaseError as exc:
+                reason = str(exc)
         gains = {p.name: p.value for p in params if p.name in self.law.gain_names}
         if not reason and gains:
             try:
                 make_controller(self.law.name, self.case, **{**self.law.gains(), **gains})
             except (ValueError, TypeError) as exc:
                 reason = str(exc)
+        self._staged_case = None if reason else new
         if reason:
             self.get_logger().warning(f"parameter change rejected: {reason}")
         return SetParametersResult(successful=not reason, reason=reason)
 
     def _apply_parameters(self, params) -> None:
-        new, _ = changed_case(self.case, params)
+        new, self._staged_case = self._staged_case, None
         if new is not None:
             self.case = self.law.case = new
         gains = {p.name: p.value for p in params if p.name in self.law.gain_names}

@@ -1,6 +1,16 @@
-"""Node parameters from the case YAML: declaration with descriptors, and live validation.
+"""Node parameters: the run rows of :mod:`drill_twin.run.schema` and the case YAML keys,
+declared with descriptors, and their live validation.
 
-A node declares ``case`` (a shipped name or a YAML path) and then every key of
+Run parameters (``dt_s``, ``publish_rate_hz``, ``controller``, ...): a node declares the rows
+of :data:`drill_twin.run.schema.PARAMS` that list it (:func:`declare_run_parameters`) and
+checks them, at start and on a live change, with the rows' own :meth:`Param.check`, so it
+refuses a bad value with the same message as :class:`~drill_twin.rig.RigConfig` and the CLI.
+Their descriptors carry the unit in the description and the range or choices as
+``additional_constraints`` text, not as a ``floating_point_range``: rclpy checks such a range
+before the node's callback and refuses in its own words ("out of range Min: ..."), which the
+CLI could not repeat. A read-only row is ``read_only`` (rclpy refuses a live change).
+
+Case keys: a node declares ``case`` (a shipped name or a YAML path) and then every key of
 :data:`drill_twin.case.CASE_KEYS`, with the chosen case's values as defaults. A
 ``--params-file config/case2_2000m.yaml`` (the same file :func:`~drill_twin.case.load_case`
 reads) sets them all; its ``/**`` entry reaches every node. Descriptors carry the unit and the
@@ -13,14 +23,17 @@ from __future__ import annotations
 
 import sys
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-from rcl_interfaces.msg import ParameterType
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rclpy.exceptions import ParameterException
 
 from drill_twin.case import CASE_KEYS, Case, CaseError, load_case
 from drill_twin.case.loader import validate_parameters
+from drill_twin.run.schema import BY_NAME, Param, ParamError, node_params
 
 CASE_KEY_NAMES = frozenset(k.name for k in CASE_KEYS)
 _BIG = sys.float_info.max
+_ROS_TYPES = {float: ParameterType.PARAMETER_DOUBLE, int: ParameterType.PARAMETER_INTEGER,
+              str: ParameterType.PARAMETER_STRING, bool: ParameterType.PARAMETER_BOOL}
 
 
 def float_descriptor(description: str, lo: float = -_BIG, hi: float = _BIG,
@@ -30,26 +43,57 @@ def float_descriptor(description: str, lo: float = -_BIG, hi: float = _BIG,
                                    FloatingPointRange(from_value=lo, to_value=hi, step=0.0)])
 
 
-def int_descriptor(description: str, lo: int, hi: int, read_only: bool = False):
-    return ParameterDescriptor(type=ParameterType.PARAMETER_INTEGER, description=description,
-                               read_only=read_only,
-                               integer_range=[IntegerRange(from_value=lo, to_value=hi, step=1)])
-
-
 def str_descriptor(description: str, read_only: bool = False) -> ParameterDescriptor:
     return ParameterDescriptor(type=ParameterType.PARAMETER_STRING, description=description,
                                read_only=read_only)
 
 
-def declare_case_parameters(node, default_case: str = "case2") -> Case:
+def run_descriptor(row: Param) -> ParameterDescriptor:
+    """The ROS descriptor of a run row: type, description with unit, constraint as text."""
+    return ParameterDescriptor(type=_ROS_TYPES[row.kind], description=row.help(),
+                               additional_constraints=row.constraint(),
+                               read_only=not row.live)
+
+
+def declare_run_parameters(node, node_key: str) -> dict:
+    """Declare the run rows of ``node_key`` (``"simulator"``, ``"controller"``) on ``node``;
+    return their checked values, {name: value}. Raises :class:`ParamError`."""
+    return {row.name: declare_run_parameter(node, row.name) for row in node_params(node_key)}
+
+
+def declare_run_parameter(node, name: str):
+    """Declare run row ``name`` (unless ``node`` has already) and return its checked value.
+
+    Raises :class:`ParamError` with the row's message (a wrong ROS type: rclpy's words).
+    """
+    row = BY_NAME[name]
+    if node.has_parameter(name):
+        return row.check(node.get_parameter(name).value)
+    try:
+        value = node.declare_parameter(name, row.default, run_descriptor(row)).value
+    except ParameterException as exc:     # an override of another ROS type
+        raise ParamError(name, f"parameter {name!r}: {exc}") from None
+    return row.check(value)
+
+
+def check_run_changes(parameters) -> str:
+    """Why the first run row among a list of rclpy Parameters is refused, or ""."""
+    for p in parameters:
+        row = BY_NAME.get(p.name)
+        if row is not None:
+            try:
+                row.check(p.value)
+            except ParamError as exc:
+                return str(exc)
+    return ""
+
+
+def declare_case_parameters(node) -> Case:
     """Declare ``case`` and every case key on ``node``; return the validated Case.
 
     Raises :class:`CaseError` (naming the key) if the file or an override is invalid.
     """
-    name = node.declare_parameter(
-        "case", default_case,
-        str_descriptor("shipped case (case1, case2, case3) or a case YAML path; gives the "
-                       "defaults of the case keys", read_only=True)).value
+    name = declare_run_parameter(node, "case")
     base = load_case(name).to_dict()
     values = {}
     for key in CASE_KEYS:
@@ -66,17 +110,8 @@ def declare_case_parameters(node, default_case: str = "case2") -> Case:
     return Case(**validate_parameters(values, source=f"node {node.get_name()}"))
 
 
-def case_changes(parameters) -> dict:
-    """The case keys among a list of rclpy Parameters, as {name: value}."""
-    return {p.name: p.value for p in parameters if p.name in CASE_KEY_NAMES}
-
-
-def changed_case(case: Case, parameters) -> tuple[Case | None, str]:
-    """(new case, "") if the case keys in ``parameters`` make a valid case; (None, reason)."""
-    changes = case_changes(parameters)
-    if not changes:
-        return case, ""
-    try:
-        return case.with_changes(**changes), ""
-    except CaseError as exc:
-        return None, str(exc)
+def changed_case(case: Case, parameters) -> Case | None:
+    """``case`` with the case keys among a list of rclpy Parameters applied, or None if there
+    are none. Raises :class:`CaseError` (the rejection reason) if they make no valid case."""
+    changes = {p.name: p.value for p in parameters if p.name in CASE_KEY_NAMES}
+    return case.with_changes(**changes) if changes else None

@@ -229,56 +229,38 @@ class RecorderNode(Node):
         return super().destroy_node()
 
 
-def main(args=None) -> int:
-    """``recorder_node``: record until SIGINT/SIGTERM, then finish the file and print counts."""
-    import argparse
-    import signal
-
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.experimental import EventsExecutor
-    from rclpy.signals import SignalHandlerOptions
-    from rclpy.utilities import remove_ros_args
-
-    from drill_twin.ros.parent import stop_with_parent
-
-    stop_with_parent()
-    argv = list(sys.argv if args is None else args)
-    parser = argparse.ArgumentParser(prog="recorder_node", description=__doc__.split("\n")[0])
+def _options(parser) -> None:
     parser.add_argument("--output", "-o", help="MCAP file to write (or the output_path "
                         "parameter)")
     parser.add_argument("--overwrite", action="store_true", help="replace an existing file")
     parser.add_argument("--topics", nargs="+", metavar="TOPIC", help="topics to record, each "
                         f"/name or /name:pkg/msg/Type (default: {' '.join(DEFAULT_TOPICS)})")
-    parser.add_argument("--executor", choices=("events", "single"), default="events",
-                        help="rclpy executor (events: rclpy.experimental.EventsExecutor)")
-    opts = parser.parse_args(remove_ros_args(args=argv)[1:])
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    stop = []
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.append(True))
-    try:
-        node = RecorderNode(output_path=opts.output, topics=opts.topics,
-                            overwrite=opts.overwrite)
-    except (OutputPathError, ValueError) as exc:
-        print(f"recorder_node: error: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    executor = EventsExecutor() if opts.executor == "events" else SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        while not stop and not node.failed:
-            executor.spin_once(timeout_sec=0.1)
-    finally:
-        counts = node.close()
-        print("\n".join(counts.lines()), flush=True)
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
+
+
+def _build(opts, **node_kwargs) -> RecorderNode:
+    return RecorderNode(output_path=opts.output, topics=opts.topics, overwrite=opts.overwrite,
+                        **node_kwargs)
+
+
+def _finish(node: RecorderNode, code: int) -> int:
+    """Finish the file, print what was received and written; a write failure exits 1."""
+    from drill_twin.run.exits import EXIT_FAILED
+
+    counts = node.close()
+    print("\n".join(counts.lines()), flush=True)
     if node.failed:
         print(f"recorder_node: error: {node.failed}", file=sys.stderr)
-        return 1
-    return 0
+        return EXIT_FAILED
+    return code
+
+
+def main(args=None) -> int:
+    """``recorder_node``: record until SIGINT/SIGTERM (exit 0), then finish the file and print
+    the counts; a write failure (disk full) exits 1, a bad output path 2."""
+    from drill_twin.ros.spin import run_node
+
+    return run_node(RecorderNode, args, prog="recorder_node", description=__doc__,
+                    options=_options, build=_build, finish=_finish, parameter_help=False)
 
 
 if __name__ == "__main__":

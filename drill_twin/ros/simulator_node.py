@@ -2,7 +2,9 @@
 
 Publishes ``/drill/joint_states`` (and ``/clock`` in lockstep, ``/diagnostics`` each second of
 sim time), subscribes ``/drill/motor_torque_cmd``; the table gets ``n * T_m``. The physics is
-:class:`drill_twin.physics.Plant`; this node only converts messages and keeps time.
+:class:`drill_twin.physics.Plant`, the command checks :class:`~drill_twin.ros.command_gate.
+CommandGate`, when to advance :class:`~drill_twin.ros.pacing.Pacing`, the parameters the rows
+of :mod:`drill_twin.run.schema`; this node declares, converts messages and publishes.
 
 Clocks (``clock_mode``):
 
@@ -31,15 +33,15 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 
+from drill_twin.case import CaseError
 from drill_twin.physics import DtError, Plant, check_dt
 from drill_twin.ros import messages as m
 from drill_twin.ros import qos, topics
 from drill_twin.ros.command_gate import CommandGate
-from drill_twin.ros.params import (changed_case, declare_case_parameters, float_descriptor,
-                                   int_descriptor, str_descriptor)
-
-CLOCK_MODES, TIMEOUT_POLICIES, MODELS = ("lockstep", "realtime"), ("hold", "zero"), \
-    ("distributed", "lumped")
+from drill_twin.ros.pacing import Event, Pacing
+from drill_twin.ros.params import (changed_case, check_run_changes, declare_case_parameters,
+                                   declare_run_parameters)
+from drill_twin.run import schema
 
 
 class SimulatorNode(Node):
@@ -48,17 +50,25 @@ class SimulatorNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__(topics.SIMULATOR_NODE, **node_kwargs)
         self.case = declare_case_parameters(self)
-        self._declare()
+        p = declare_run_parameters(self, schema.SIMULATOR)
+        self.model, self.dt_s, self.rate_hz = p["model"], p["dt_s"], p["publish_rate_hz"]
+        self.clock_mode, self.duration_s = p["clock_mode"], p["duration_s"]
+        self.autostart = p["autostart"]
+        self.wait_for_subscribers = p["wait_for_subscribers"]
+        self.wait_for_clock_subscribers = p["wait_for_clock_subscribers"]
+        check_dt(self.case, self.model, self.dt_s)
+        self.steps_per_tick = schema.steps_per_tick(self.dt_s, self.rate_hz)
+        self.dt_ns = schema.dt_ns(self.dt_s)
+        self.lockstep = self.clock_mode == "lockstep"
+        self.pacing = Pacing(self.lockstep, p["command_timeout_s"], p["command_timeout_policy"],
+                             schema.ticks(self.duration_s, self.rate_hz)
+                             if self.duration_s > 0 else -1)
         self.plant = Plant(self.case, self.model, self.dt_s)
         self.plant.load_kernels()         # here, not in the first step (~0.3 s)
         self.gate = CommandGate(self.case.max_motor_torque_nm)
-        self.tick = 0                     # index k of the last published state
-        self.started = self.finished = self.stalled = False
         self.failure: str | None = None
-        self.timeouts = 0
-        self._timed_out, self._awaiting = False, False
+        self._staged_case = None          # validated by the on-set callback, applied after it
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)   # timers and log throttling
-        self._last_event_ns = 0           # time.monotonic_ns() of the last state sent / command
         self._msg, self._clock_msg = m.new_joint_state(), ClockMsg()   # reused per publish
         self._diagnostics_every = max(1, round(self.rate_hz))
         self.tick_wall_ns = None          # set by enable_timing() (benchmarks)
@@ -70,7 +80,7 @@ class SimulatorNode(Node):
             event_callbacks=PublisherEventCallbacks(matched=self._on_matched)) \
             if self.lockstep else None
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS,
-                                               qos.diagnostics_qos())
+                                                     qos.diagnostics_qos())
         self.command_sub = self.create_subscription(
             Float64, topics.MOTOR_TORQUE_CMD, self._on_command, qos.command_qos(),
             event_callbacks=SubscriptionEventCallbacks(matched=self._on_matched))
@@ -85,68 +95,32 @@ class SimulatorNode(Node):
             f"{self.rate_hz:g} Hz ({self.steps_per_tick} steps per tick), {self.clock_mode} "
             f"clock, command timeout {self.command_timeout_s:g} s ({self.timeout_policy})")
 
-    # --- parameters ---
-    def _declare(self) -> None:
-        def get(name, default, desc):
-            return self.declare_parameter(name, default, desc).value
+    # --- what the pacing knows, for the rig, tests and diagnostics ---
+    tick = property(lambda self: self.pacing.tick)          # index k of the last state sent
+    started = property(lambda self: self.pacing.started)
+    finished = property(lambda self: self.pacing.finished)
+    stalled = property(lambda self: self.pacing.stalled)
+    timeouts = property(lambda self: self.pacing.timeouts)
+    command_timeout_s = property(lambda self: self.pacing.command_timeout_s)
+    timeout_policy = property(lambda self: self.pacing.timeout_policy)
 
-        self.model = get("model", "distributed", str_descriptor(
-            "drill-string model: distributed | lumped", read_only=True))
-        self.dt_s = get("dt_s", 1e-3, float_descriptor("physics time step [s]", 1e-6, 0.1,
-                                                        read_only=True))
-        self.rate_hz = get("publish_rate_hz", 100.0, float_descriptor(
-            "state publish (and control) rate [Hz]", 0.1, 10000.0, read_only=True))
-        self.clock_mode = get("clock_mode", "lockstep", str_descriptor(
-            "lockstep (sim owns time, /clock) | realtime (wall-clock timer)", read_only=True))
-        self.command_timeout_s = get("command_timeout_s", 2.0, float_descriptor(
-            "no command for this long: timeout policy (realtime) or stall (lockstep) [s]",
-            1e-3, 3600.0))
-        self.timeout_policy = get("command_timeout_policy", "hold", str_descriptor(
-            "on command timeout (realtime): hold the last command | zero torque"))
-        self.duration_s = get("duration_s", 0.0, float_descriptor(
-            "stop advancing at this sim time, 0 = never [s]", 0.0, 1e9, read_only=True))
-        self.autostart = get("autostart", True, None)
-        self.wait_for_subscribers = get("wait_for_subscribers", 1, int_descriptor(
-            "autostart once /drill/joint_states has this many subscribers", 0, 100, True))
-        self.wait_for_clock_subscribers = get("wait_for_clock_subscribers", 0, int_descriptor(
-            "lockstep autostart also waits for this many /clock subscribers", 0, 100, True))
-        for name, value, choices in (("model", self.model, MODELS),
-                                     ("clock_mode", self.clock_mode, CLOCK_MODES),
-                                     ("command_timeout_policy", self.timeout_policy,
-                                      TIMEOUT_POLICIES)):
-            if value not in choices:
-                raise ValueError(f"parameter {name} must be one of {', '.join(choices)}, "
-                                 f"got {value!r}")
-        check_dt(self.case, self.model, self.dt_s)
-        steps = round(1.0 / (self.rate_hz * self.dt_s))
-        if steps < 1 or abs(steps * self.dt_s * self.rate_hz - 1.0) > 1e-9:
-            raise ValueError(f"1/publish_rate_hz = {1 / self.rate_hz:g} s must be a whole "
-                             f"number of dt_s = {self.dt_s:g} s steps")
-        self.steps_per_tick = steps
-        self.dt_ns = round(self.dt_s * 1e9)
-        if abs(self.dt_ns * 1e-9 - self.dt_s) > 1e-15:
-            raise ValueError(f"dt_s = {self.dt_s!r} s must be a whole number of nanoseconds")
-        self.lockstep = self.clock_mode == "lockstep"
-        self.max_ticks = round(self.duration_s * self.rate_hz) if self.duration_s > 0 else -1
-
+    # --- live parameters ---
     def _validate_parameters(self, params) -> SetParametersResult:
-        new, reason = changed_case(self.case, params)
-        if new is not None and new is not self.case:
-            try:
+        reason = check_run_changes(params)
+        try:
+            new = None if reason else changed_case(self.case, params)
+            if new is not None:
                 check_dt(new, self.model, self.dt_s)
-            except DtError as exc:
-                new, reason = None, str(exc)
-        for p in params:
-            if p.name == "command_timeout_policy" and p.value not in TIMEOUT_POLICIES:
-                reason = f"command_timeout_policy must be one of {', '.join(TIMEOUT_POLICIES)}"
+        except (CaseError, DtError) as exc:
+            new, reason = None, str(exc)
+        self._staged_case = new
         if reason:
             self.get_logger().warning(f"parameter change rejected: {reason}")
-            return SetParametersResult(successful=False, reason=reason)
-        return SetParametersResult(successful=True)
+        return SetParametersResult(successful=not reason, reason=reason)
 
     def _apply_parameters(self, params) -> None:
-        new, _ = changed_case(self.case, params)
-        if new is not None and new is not self.case:
+        new, self._staged_case = self._staged_case, None
+        if new is not None:
             self.plant.set_case(new)
             self.case = new
             self.gate.max_motor_torque_nm = new.max_motor_torque_nm
@@ -154,9 +128,9 @@ class SimulatorNode(Node):
                 f"{p.name}={p.value}" for p in params if p.name in new.to_dict())))
         for p in params:
             if p.name == "command_timeout_s":
-                self.command_timeout_s = p.value
+                self.pacing.command_timeout_s = p.value
             elif p.name == "command_timeout_policy":
-                self.timeout_policy = p.value
+                self.pacing.timeout_policy = p.value
 
     # --- start ---
     def _on_matched(self, _info) -> None:
@@ -177,16 +151,13 @@ class SimulatorNode(Node):
         """Publish the state at t = 0 and begin (lockstep: wait for its answer)."""
         if self.started:
             return
-        self.started = True
         self._publish_state()     # first: the answer window opens once the state is out
-        self._last_event_ns = time.monotonic_ns()
-        if self.lockstep:
-            self._awaiting = self.max_ticks != 0
-        else:
+        self.pacing.start(time.monotonic_ns())
+        if not self.lockstep:
             self._ticker = self.create_timer(1.0 / self.rate_hz, self._on_tick,
                                              clock=self._steady)
 
-    # --- commands and stepping ---
+    # --- commands, ticks and the watchdog: Pacing decides, the node acts ---
     def _on_command(self, msg: Float64) -> None:
         verdict = self.gate.accept(msg.data)
         if verdict != "ok":
@@ -195,38 +166,59 @@ class SimulatorNode(Node):
                 f"({self.gate.rejected} rejected, {self.gate.clamped} clamped so far); "
                 f"{'kept the last valid one' if verdict == 'rejected' else 'limited to +-max'}",
                 throttle_duration_sec=1.0, throttle_time_source_type=self._steady)
-        if verdict == "rejected" and not self.lockstep:
-            return      # realtime: a controller that sends only NaN is not heard from
-        self._last_event_ns = time.monotonic_ns()
-        if self._timed_out:
-            self._timed_out = False
-            self.get_logger().info("commands resumed")
-        if self.lockstep and self._awaiting:
-            if self.stalled:
-                self.stalled = False
-                self.get_logger().info(f"controller answered step {self.tick} again")
-            self._advance()
-
-    def _advance(self) -> None:
-        self.plant.step(self.case.gear_ratio * self.gate.motor_torque_nm, self.steps_per_tick)
-        self.tick += 1
-        self._publish_state()
-        if self.tick == self.max_ticks:
-            self._finish()
+        self._act(self.pacing.command(verdict != "rejected", time.monotonic_ns()))
 
     def _on_tick(self) -> None:
         if self.tick_wall_ns is not None and self.tick < len(self.tick_wall_ns):
             self.tick_wall_ns[self.tick] = time.monotonic_ns()
-        self._check_command_timeout()
-        self._advance()
+        self._act(self.pacing.timer_tick(time.monotonic_ns()))
 
-    def _finish(self) -> None:
-        self.finished, self._awaiting = True, False
-        if self._ticker is not None:
-            self._ticker.cancel()
-        self.get_logger().info(f"finished at t = {self.plant.time_s:.3f} s "
-                               f"({self.tick} steps of {1 / self.rate_hz:g} s)")
+    def _on_watchdog(self) -> None:
+        if self.autostart and not self.started and self.ready():
+            self.start()       # matched events alone can be missed across processes
+        self._act(self.pacing.watchdog(time.monotonic_ns()))
 
+    def _act(self, events) -> None:
+        for event in events:
+            if event is Event.ADVANCE:
+                self.plant.step(self.case.gear_ratio * self.gate.motor_torque_nm,
+                                self.steps_per_tick)
+                self._publish_state()
+            elif event is Event.FINISHED:
+                if self._ticker is not None:
+                    self._ticker.cancel()
+                self.get_logger().info(f"finished at t = {self.plant.time_s:.3f} s "
+                                       f"({self.tick} steps of {1 / self.rate_hz:g} s)")
+            elif event is Event.RESUMED:
+                self.get_logger().info("commands resumed")
+            elif event is Event.ANSWERED_AGAIN:
+                self.get_logger().info(
+                    f"controller answered step {self.pacing.stalled_tick} again")
+            elif event in (Event.TIMEOUT_HOLD, Event.TIMEOUT_ZERO):
+                self._on_timeout(event)
+            elif event is Event.STALLED:
+                self._on_stall()
+
+    def _on_timeout(self, event) -> None:
+        if event is Event.TIMEOUT_ZERO:
+            self.gate.zero()
+            action = "applying zero motor torque"
+        else:
+            action = f"holding the last command ({self.gate.motor_torque_nm:.1f} N m)"
+        self.get_logger().warning(f"no motor torque command for {self.pacing.idle_s:.2f} s "
+                                  f"(command_timeout_s = {self.command_timeout_s:g}): {action}")
+
+    def _on_stall(self) -> None:
+        self.failure = (
+            f"lockstep stalled: no motor torque command answered step {self.tick} "
+            f"(t = {self.plant.time_s:.3f} s) within command_timeout_s = "
+            f"{self.command_timeout_s:g} s; is the controller running and subscribed to "
+            f"{topics.JOINT_STATES}?")
+        self.get_logger().error(self.failure)
+        self.stop_future.set_result(self.failure)
+        self._publish_diagnostics(self.plant.steps * self.dt_ns)
+
+    # --- publishing ---
     def _publish_state(self) -> None:
         t_ns = self.plant.steps * self.dt_ns
         if self.clock_pub is not None:
@@ -248,39 +240,6 @@ class SimulatorNode(Node):
             "stalled" if self.stalled else ("bad commands or timeouts" if warn else "ok"),
             {**c, "timeouts": self.timeouts, "clock_mode": self.clock_mode,
              "sim_time_s": f"{t_ns * 1e-9:.3f}", "bit_stuck": self.plant.bit_stuck}))
-
-    # --- timeouts ---
-    def _check_command_timeout(self) -> None:
-        idle_s = (time.monotonic_ns() - self._last_event_ns) * 1e-9
-        if self._timed_out or idle_s <= self.command_timeout_s:
-            return
-        self._timed_out = True
-        self.timeouts += 1
-        if self.timeout_policy == "zero":
-            self.gate.zero()
-            action = "applying zero motor torque"
-        else:
-            action = f"holding the last command ({self.gate.motor_torque_nm:.1f} N m)"
-        self.get_logger().warning(f"no motor torque command for {idle_s:.2f} s "
-                                  f"(command_timeout_s = {self.command_timeout_s:g}): {action}")
-
-    def _on_watchdog(self) -> None:
-        if self.autostart and not self.started and self.ready():
-            self.start()       # matched events alone can be missed across processes
-        if not (self.lockstep and self._awaiting) or self.stalled:
-            return
-        idle_s = (time.monotonic_ns() - self._last_event_ns) * 1e-9
-        if idle_s > self.command_timeout_s:
-            self.stalled = True
-            self.timeouts += 1
-            self.failure = (
-                f"lockstep stalled: no motor torque command answered step {self.tick} "
-                f"(t = {self.plant.time_s:.3f} s) within command_timeout_s = "
-                f"{self.command_timeout_s:g} s; is the controller running and subscribed to "
-                f"{topics.JOINT_STATES}?")
-            self.get_logger().error(self.failure)
-            self.stop_future.set_result(self.failure)
-            self._publish_diagnostics(self.plant.steps * self.dt_ns)
 
     # --- benchmarks ---
     def enable_timing(self, max_ticks: int) -> None:

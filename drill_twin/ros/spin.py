@@ -1,8 +1,9 @@
-"""Executors and the one ``main()`` body every node's console script shares.
+"""Executors and the one ``main()`` body every node's console script shares (:func:`run_node`).
 
 ``make_executor(kind, context)``: ``"events"`` is :class:`rclpy.experimental.EventsExecutor`,
-``"single"`` the :class:`rclpy.executors.SingleThreadedExecutor`. The default is chosen on the
-numbers of ``benchmarks/bench_rig.py`` (see the README).
+``"single"`` the :class:`rclpy.executors.SingleThreadedExecutor`. The default (the
+``executor`` row of :mod:`drill_twin.run.schema`) is chosen on the numbers of
+``benchmarks/bench_rig.py`` (see the README).
 """
 
 from __future__ import annotations
@@ -12,8 +13,10 @@ import signal
 import sys
 import threading
 
-EXECUTORS = ("events", "single")
-DEFAULT_EXECUTOR = "events"
+from drill_twin.run.exits import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
+from drill_twin.run.schema import EXECUTORS, param
+
+DEFAULT_EXECUTOR = param("executor").default
 SLICE_S = 0.2
 
 
@@ -45,7 +48,7 @@ def _with_real_stderr(factory, context):
 
 class StopSignals:
     """``with StopSignals() as stop:`` turns SIGINT and SIGTERM into ``stop.signum``, which
-    :func:`spin_until` polls, instead of a KeyboardInterrupt raised inside whatever callback
+    :func:`spin_until_complete` polls, instead of a KeyboardInterrupt raised inside whatever callback
     happens to run (the executor would log it as FATAL and the callback would stop half-way).
     Outside the main thread it installs nothing and never fires."""
 
@@ -74,10 +77,10 @@ class StopSignals:
             raise KeyboardInterrupt(signal.Signals(self.signum).name)
 
 
-def spin_until(executor, future, timeout_s: float | None = None,
-               stop: StopSignals | None = None) -> bool:
-    """Spin until ``future`` is done (True), ``timeout_s`` passed or ``stop`` caught a signal
-    (False).
+def spin_until_complete(executor, future, timeout_s: float | None = None,
+                        stop: StopSignals | None = None) -> bool:
+    """Spin until ``future`` is done (True), or ``timeout_s`` passed or ``stop`` caught a
+    signal (False); never raises on the time running out.
 
     Spins in short slices: the experimental EventsExecutor does not return from an unbounded
     spin on SIGINT (it busy-waits on the shut-down context), and a caught signal is noticed
@@ -96,11 +99,26 @@ def spin_until(executor, future, timeout_s: float | None = None,
     return True
 
 
-def run_node(node_class, args=None, prog: str | None = None, description: str | None = None,
-             **node_kwargs) -> int:
-    """Init rclpy, build the node, spin until Ctrl-C/SIGTERM (0) or its ``stop_future`` (1).
+def spin_for(executor, duration_s: float) -> None:
+    """Spin ``executor`` for ``duration_s`` of wall time (a drain, not a wait for something)."""
+    from rclpy.task import Future
 
-    A bad parameter or case file is reported on one line and exits 2.
+    spin_until_complete(executor, Future(), duration_s)
+
+
+def run_node(node_class, args=None, prog: str | None = None, description: str | None = None,
+             options=None, build=None, finish=None, parameter_help: bool = True,
+             **node_kwargs) -> int:
+    """The console script of a node: init rclpy, build the node, spin until Ctrl-C/SIGTERM
+    (exit 0) or the node's ``stop_future`` (exit 1), tear down; Ctrl-C and SIGTERM are
+    caught (:class:`StopSignals`), the handlers restored afterwards.
+
+    A bad parameter, case file or option is reported on one line and exits 2. Hooks for a
+    node that needs more (the recorder): ``options(parser)`` adds the script's own argparse
+    options; ``build(opts, **node_kwargs)`` makes the node from them (default:
+    ``node_class(**node_kwargs)``); ``finish(node, code)`` runs after spinning, before the
+    node is destroyed (close files, print counts) and returns the exit code.
+    ``parameter_help``: ``--help`` lists the node's ROS parameters (built once, quietly).
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException
@@ -108,42 +126,45 @@ def run_node(node_class, args=None, prog: str | None = None, description: str | 
     from rclpy.task import Future
     from rclpy.utilities import remove_ros_args
 
-    from drill_twin.case import CaseError
-    from drill_twin.physics import DtError
-    from drill_twin.ros.node_help import parameter_help
+    from drill_twin.ros.node_help import parameter_help as help_text
     from drill_twin.ros.parent import stop_with_parent
 
     stop_with_parent()
+    prog = prog or node_class.__name__
     argv = sys.argv if args is None else args
     wants_help = any(a in ("-h", "--help") for a in remove_ros_args(args=argv)[1:])
     parser = argparse.ArgumentParser(
-        prog=prog or node_class.__name__, description=description or node_class.__doc__,
+        prog=prog, description=description or node_class.__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog=parameter_help(node_class) if wants_help else None)
-    parser.add_argument("--executor", choices=EXECUTORS, default=DEFAULT_EXECUTOR,
-                        help="rclpy executor")
+        epilog=help_text(node_class) if wants_help and parameter_help else None)
+    row = param("executor")
+    parser.add_argument(row.flag, choices=row.choices, default=row.default, help=row.help())
+    if options is not None:
+        options(parser)
     opts = parser.parse_args(remove_ros_args(args=argv)[1:])
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node = executor = None
-    code = 0
+    code = EXIT_OK
     try:
         try:
-            node = node_class(**node_kwargs)
-        except (CaseError, DtError, ValueError) as exc:
-            print(f"{node_class.__name__}: error: {exc}", file=sys.stderr)
-            return 2
+            node = build(opts, **node_kwargs) if build else node_class(**node_kwargs)
+        except ValueError as exc:        # CaseError, DtError, ParamError, OutputPathError
+            print(f"{prog}: error: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
         executor = make_executor(opts.executor)
         executor.add_node(node)
         stop = getattr(node, "stop_future", None) or Future()
         with StopSignals() as signals:
-            spin_until(executor, stop, stop=signals)
-        code = 1 if stop.done() else 0
+            spin_until_complete(executor, stop, stop=signals)
+        code = EXIT_FAILED if stop.done() else EXIT_OK
     except (KeyboardInterrupt, ExternalShutdownException):
-        code = 0
+        code = EXIT_OK
     finally:
         if executor is not None:
             executor.shutdown()
         if node is not None:
+            if finish is not None:
+                code = finish(node, code)
             node.destroy_node()
         if rclpy.ok():
             rclpy.shutdown()

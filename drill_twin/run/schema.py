@@ -1,0 +1,253 @@
+"""The run and node parameters: one table, like :mod:`drill_twin.case.schema` for the case keys.
+
+Every parameter of a run or a node that is not a case key is one :class:`Param` row of
+:data:`PARAMS`: name (with its unit, as ROS parameter and in Python), type, default, unit,
+range or choices, description, CLI flag, the nodes that declare it, and whether it may
+change while the node runs. Three readers, no copies:
+
+* the nodes declare their rows as ROS parameters
+  (:func:`drill_twin.ros.params.declare_run_parameters`) and check live changes with
+  :meth:`Param.check`;
+* :class:`drill_twin.rig.RigConfig` takes its defaults from :func:`run_default` and checks a
+  run with :func:`check_values` and the rules between rows;
+* the CLI builds its options from the rows' flags (:mod:`drill_twin.cli.options`).
+
+One rule, one function, one message: a row's own type, range and choices in
+:meth:`Param.check`; the rules between rows in :func:`steps_per_tick`, :func:`dt_ns` and
+:func:`ticks`. So a node and ``drill-twin rig`` refuse the same bad value with the same
+words (``test/test_run_schema_messages.py``).
+
+How to add a row: append a ``Param`` to :data:`PARAMS`. Give ``nodes`` to have those nodes
+declare it (read it in the node from the dict :func:`declare_run_parameters` returns; set
+``live=True`` only if the node applies a change at once), ``flag`` to offer it on the CLI
+(add its name to the command's :func:`drill_twin.cli.options.add_options` call), and a
+:class:`~drill_twin.rig.RigConfig` field of the same name (or ``field``) defaulting to
+``run_default(name)`` to carry it through a rig run. A parameter without a value by default
+(``default=None``) cannot be a ROS parameter; ``test/test_run_schema.py`` checks the table.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import os
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+from drill_twin.control import LAWS
+from drill_twin.physics.plant import DEFAULT_DT_S, MODELS
+
+SIMULATOR, CONTROLLER = "simulator", "controller"      # the nodes' keys in ``Param.nodes``
+CLOCK_MODES = ("lockstep", "realtime")
+TIMEOUT_POLICIES = ("hold", "zero")
+EXECUTORS = ("events", "single")
+DEFAULT_RATE_HZ = 100.0
+
+_SAME = object()              # run_default: the same as the node's default
+
+
+class ParamError(ValueError):
+    """A run or node parameter is invalid. The message is one line that names it; ``name``
+    is the parameter, ``flag`` its CLI option (or None)."""
+
+    def __init__(self, name: str, message: str):
+        super().__init__(message)
+        self.name = name
+        row = BY_NAME.get(name)
+        self.flag = row.flag if row is not None else None
+
+
+@dataclass(frozen=True)
+class Param:
+    """One run or node parameter.
+
+    ``default`` is what a node declares; ``run_default`` what a rig run and the CLI use when
+    it differs (a lone simulator runs without end, a rig run must end). ``minimum`` /
+    ``maximum`` bound a number (``exclusive_min``: strictly above), ``choices`` a string.
+    ``field``: the :class:`~drill_twin.rig.RigConfig` attribute when it is not ``name``.
+    """
+
+    name: str
+    kind: type                    # float, int, str or bool
+    default: Any
+    unit: str
+    description: str
+    minimum: float | None = None
+    maximum: float | None = None
+    exclusive_min: bool = False
+    choices: tuple = ()
+    flag: str | None = None
+    nodes: tuple = ()
+    live: bool = False
+    run_default: Any = _SAME
+    field: str | None = None
+
+    @property
+    def rig_default(self) -> Any:
+        return self.default if self.run_default is _SAME else self.run_default
+
+    @property
+    def attr(self) -> str:
+        """The name in :class:`~drill_twin.rig.RigConfig` (and the CLI's run values)."""
+        return self.field or self.name
+
+    @property
+    def unit_text(self) -> str:
+        return "" if self.unit in ("", "-") else f" {self.unit}"
+
+    def constraint(self, with_unit: bool = True) -> str:
+        """What a value must be, in words: ``in [0.001, 3600] s``, ``one of hold, zero``."""
+        if self.choices:
+            return f"one of {', '.join(self.choices)}"
+        lo, hi, unit = self.minimum, self.maximum, self.unit_text if with_unit else ""
+        if lo is not None and hi is not None:
+            return f"in {'(' if self.exclusive_min else '['}{lo:g}, {hi:g}]{unit}"
+        if lo is not None:
+            return f"{'>' if self.exclusive_min else '>='} {lo:g}{unit}"
+        if hi is not None:
+            return f"<= {hi:g}{unit}"
+        return {float: "a finite number", int: "an integer", bool: "true or false",
+                str: "a string"}[self.kind]
+
+    def help(self) -> str:
+        """The description with its unit (ROS descriptors; the CLI adds the constraint)."""
+        return f"{self.description} [{self.unit}]" if self.unit_text else self.description
+
+    def check(self, value: Any) -> Any:
+        """``value`` if it fits this row (an int is taken for a float, a path for a string);
+        else ParamError with the one message of this rule."""
+        if value is None and self.default is None:
+            return None
+        if self.kind is str and isinstance(value, os.PathLike):
+            value = os.fspath(value)
+        if not _is_kind(value, self.kind):
+            article = {float: "a number", int: "an integer", bool: "true or false",
+                       str: "a string"}[self.kind]
+            unit = f" [{self.unit}]" if self.unit_text else ""
+            raise ParamError(self.name, f"{self.name} must be {article}{unit}, got "
+                                        f"{type(value).__name__} {value!r}")
+        if self.kind is str:
+            if self.choices and value not in self.choices:
+                raise ParamError(self.name, f"{self.name} must be {self.constraint()}, "
+                                            f"got {value!r}")
+            return value
+        if self.kind is bool:
+            return value
+        value = self.kind(value)
+        if not self._in_range(value):
+            raise ParamError(self.name, f"{self.name} must be {self.constraint()}, got "
+                                        f"{value!r}")
+        return value
+
+    def _in_range(self, value) -> bool:
+        if not math.isfinite(value):
+            return False
+        if self.minimum is not None and (value <= self.minimum if self.exclusive_min
+                                         else value < self.minimum):
+            return False
+        return self.maximum is None or value <= self.maximum
+
+
+def _is_kind(value, kind) -> bool:
+    if kind is bool or isinstance(value, bool):
+        return kind is bool and isinstance(value, bool)
+    if kind is float:
+        return isinstance(value, numbers.Real)
+    if kind is int:
+        return isinstance(value, numbers.Integral)
+    return isinstance(value, kind)
+
+
+PARAMS: tuple[Param, ...] = (
+    Param("case", str, "case2", "-", "shipped case (case1, case2, case3) or a case YAML "
+          "path; it gives the case keys' values", flag="--case", nodes=(SIMULATOR, CONTROLLER)),
+    Param("model", str, "distributed", "-", "drill-string model", choices=MODELS,
+          flag="--model", nodes=(SIMULATOR,)),
+    Param("dt_s", float, DEFAULT_DT_S, "s", "physics time step (at most the case's limit, "
+          "drill_twin.physics.max_dt_s)", minimum=1e-6, flag="--dt", nodes=(SIMULATOR,)),
+    Param("publish_rate_hz", float, DEFAULT_RATE_HZ, "Hz", "state publish and control rate "
+          "(1/rate a whole number of dt_s steps)", minimum=0.1, maximum=10000.0,
+          flag="--rate", nodes=(SIMULATOR,)),
+    Param("clock_mode", str, "lockstep", "-", "lockstep: the simulator owns time and "
+          "publishes /clock (deterministic, as fast as possible); realtime: a wall-clock "
+          "timer", choices=CLOCK_MODES, flag="--clock", field="clock", nodes=(SIMULATOR,)),
+    Param("duration_s", float, 0.0, "s", "simulated time (the simulator node alone: 0 = no "
+          "end)", minimum=0.0, maximum=1e9,
+          flag="--duration", run_default=60.0, nodes=(SIMULATOR,)),
+    Param("command_timeout_s", float, 2.0, "s", "no motor torque command for this long: "
+          "the timeout policy (realtime) or a stall (the lockstep watchdog)", minimum=1e-3,
+          maximum=3600.0, flag="--command-timeout", live=True, nodes=(SIMULATOR,)),
+    Param("command_timeout_policy", str, "hold", "-", "realtime, on a command timeout: "
+          "hold the last command or apply zero torque", choices=TIMEOUT_POLICIES,
+          flag="--timeout-policy", live=True, nodes=(SIMULATOR,)),
+    Param("autostart", bool, True, "-", "start by itself once the endpoints below are "
+          "matched (false: the rig calls start())", nodes=(SIMULATOR,)),
+    Param("wait_for_subscribers", int, 1, "-", "autostart once /drill/joint_states has this "
+          "many subscribers", minimum=0, maximum=100, nodes=(SIMULATOR,)),
+    Param("wait_for_clock_subscribers", int, 0, "-", "lockstep autostart also waits for this "
+          "many /clock subscribers", minimum=0, maximum=100, nodes=(SIMULATOR,)),
+    Param("controller", str, "pi", "-", "control law", choices=tuple(LAWS),
+          flag="--controller", nodes=(CONTROLLER,)),
+    Param("speed_setpoint_rpm", float, 0.0, "rpm", "table speed set-point", minimum=-1000.0,
+          maximum=1000.0, flag="--setpoint-rpm", field="setpoint_rpm", run_default=50.0,
+          live=True, nodes=(CONTROLLER,)),
+    Param("control_period_s", float, 1.0 / DEFAULT_RATE_HZ, "s", "update interval of the "
+          "first state (later: the stamp differences)", minimum=1e-6, maximum=10.0,
+          nodes=(CONTROLLER,)),
+    Param("min_command_subscribers", int, 1, "-", "join /drill/joint_states once "
+          "/drill/motor_torque_cmd has this many subscribers (gates the start only)",
+          minimum=0, maximum=100, nodes=(CONTROLLER,)),
+    Param("executor", str, "events", "-", "rclpy executor (events: the EventsExecutor, "
+          "chosen on the benchmark numbers; single: the SingleThreadedExecutor)",
+          choices=EXECUTORS, flag="--executor"),
+)
+
+BY_NAME: dict[str, Param] = {p.name: p for p in PARAMS}
+
+
+def param(name: str) -> Param:
+    return BY_NAME[name]
+
+
+def node_params(node: str) -> tuple[Param, ...]:
+    """The rows ``node`` (:data:`SIMULATOR`, :data:`CONTROLLER`) declares, in table order."""
+    return tuple(p for p in PARAMS if node in p.nodes)
+
+
+def run_default(name: str) -> Any:
+    """The default of a rig run and of the CLI (:attr:`Param.rig_default`)."""
+    return BY_NAME[name].rig_default
+
+
+def check_values(values: Mapping[str, Any]) -> dict:
+    """Check every {name: value} against its row, in table order; the checked values."""
+    return {p.name: p.check(values[p.name]) for p in PARAMS if p.name in values}
+
+
+# --- rules between rows: one function, one message each ---
+def steps_per_tick(dt_s: float, publish_rate_hz: float) -> int:
+    """Physics steps per published state; 1/publish_rate_hz must be a whole number of
+    dt_s steps (the node never rounds a rate)."""
+    steps = round(1.0 / (publish_rate_hz * dt_s))
+    if steps < 1 or abs(steps * dt_s * publish_rate_hz - 1.0) > 1e-9:
+        raise ParamError("publish_rate_hz", f"1/publish_rate_hz = {1 / publish_rate_hz:g} s "
+                                            f"must be a whole number of dt_s = {dt_s:g} s steps")
+    return steps
+
+
+def dt_ns(dt_s: float) -> int:
+    """dt_s in whole nanoseconds (the stamps are integer ns, so they never drift)."""
+    ns = round(dt_s * 1e9)
+    if abs(ns * 1e-9 - dt_s) > 1e-15:
+        raise ParamError("dt_s", f"dt_s = {dt_s!r} s must be a whole number of nanoseconds")
+    return ns
+
+
+def ticks(duration_s: float, publish_rate_hz: float) -> int:
+    """Control periods in ``duration_s``, which must be a whole number of them."""
+    n = duration_s * publish_rate_hz
+    if abs(n - round(n)) > 1e-6:
+        raise ParamError("duration_s", f"duration_s = {duration_s:g} s must be a whole number "
+                                       f"of control periods (1/publish_rate_hz = "
+                                       f"{1 / publish_rate_hz:g} s)")
+    return int(round(n))
