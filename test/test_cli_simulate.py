@@ -65,6 +65,7 @@ def test_help_gives_units(capsys):
     (["--case", "nowhere/case.yaml"], "not found"),
     (["--dt", "0.5"], "too large"),
     (["--dt", "0"], "dt_s"),
+    (["--model", "quick"], "--model: model must be one of distributed, lumped, got 'quick'"),
     (["--duration", "-1"], "duration_s"),
     (["--duration", "1.0005"], "whole number"),
     (["--output-dt", "0.0015"], "output_dt_s"),
@@ -91,7 +92,7 @@ def test_bad_case_file_exits_2(tmp_path, capsys):
     assert "did you mean 'pipe_length_m'" in _one_line_error(capsys)
 
 
-@pytest.mark.parametrize("option", ["--model", "--table-torque", "--duration"])
+@pytest.mark.parametrize("option", ["--table-torque", "--duration"])
 def test_bad_option_value_is_an_argparse_error(capsys, option):
     with pytest.raises(SystemExit) as info:
         main(["simulate", "--table-torque", "9250", option, "quick"])

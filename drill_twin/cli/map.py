@@ -56,7 +56,7 @@ def run(args) -> int:
     from drill_twin.sweep.stick_map import map_cells, run_map
 
     csv, png = check_outputs(args)
-    check_options(args, GRID_OPTIONS)
+    check_options(args, GRID_OPTIONS + ("model", "controller"))
     gains = parse_gains(args.gain)
     with bad_input_from(CaseError, DtError, RangeError, ValueError):
         case = load_case(args.case)

@@ -1,6 +1,8 @@
 """CLI options built from the rows of :mod:`drill_twin.run.schema`: the flag, its type, unit,
 constraint and default come from the table, so ``--help`` and the checks cannot drift from
-what the nodes declare."""
+what the nodes declare. The values are checked by the rows (:func:`check_options`, or
+:meth:`RigConfig.check`), not by argparse ``choices``, so a bad one is refused in the nodes'
+words."""
 
 from __future__ import annotations
 
@@ -29,8 +31,8 @@ def add_options(parser, names, overrides: dict | None = None, ros_names: bool = 
         if row.kind is bool:
             kw["action"] = "store_true" if not row.rig_default else \
                 argparse.BooleanOptionalAction
-        elif row.choices:
-            kw["choices"] = row.choices
+        elif row.choices:      # checked by the row, not argparse: the nodes' message
+            kw["metavar"] = "{" + ",".join(row.choices) + "}"
         else:
             kw["type"] = row.kind
             kw["metavar"] = (row.unit.upper().replace(" ", "_").replace("/", "_")

@@ -72,9 +72,9 @@ class RigConfig:
 
         schema.check_values(self.run_values())
         if self.duration_s <= 0:
-            raise schema.ParamError("duration_s", "duration_s must be > 0 s for a rig run "
-                                    f"(0 means no end, for a lone simulator node), got "
-                                    f"{self.duration_s!r}")
+            raise schema.ParamError("duration_s must be > 0 s for a rig run (0 means no end, "
+                                    f"for a lone simulator node), got {self.duration_s!r}",
+                                    "duration_s")
         case = load_case(self.case)
         check_dt(case, self.model, self.dt_s)
         schema.steps_per_tick(self.dt_s, self.publish_rate_hz)

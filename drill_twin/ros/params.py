@@ -72,7 +72,7 @@ def declare_run_parameter(node, name: str):
     try:
         value = node.declare_parameter(name, row.default, run_descriptor(row)).value
     except ParameterException as exc:     # an override of another ROS type
-        raise ParamError(name, f"parameter {name!r}: {exc}") from None
+        raise ParamError(f"parameter {name!r}: {exc}", name) from None
     return row.check(value)
 
 

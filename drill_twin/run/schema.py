@@ -48,9 +48,10 @@ _SAME = object()              # run_default: the same as the node's default
 
 class ParamError(ValueError):
     """A run or node parameter is invalid. The message is one line that names it; ``name``
-    is the parameter, ``flag`` its CLI option (or None)."""
+    is the parameter and ``flag`` its CLI option when one row's own rule failed (None for a
+    rule between rows, whose message names them all)."""
 
-    def __init__(self, name: str, message: str):
+    def __init__(self, message: str, name: str | None = None):
         super().__init__(message)
         self.name = name
         row = BY_NAME.get(name)
@@ -124,19 +125,19 @@ class Param:
             article = {float: "a number", int: "an integer", bool: "true or false",
                        str: "a string"}[self.kind]
             unit = f" [{self.unit}]" if self.unit_text else ""
-            raise ParamError(self.name, f"{self.name} must be {article}{unit}, got "
-                                        f"{type(value).__name__} {value!r}")
+            raise ParamError(f"{self.name} must be {article}{unit}, got "
+                             f"{type(value).__name__} {value!r}", self.name)
         if self.kind is str:
             if self.choices and value not in self.choices:
-                raise ParamError(self.name, f"{self.name} must be {self.constraint()}, "
-                                            f"got {value!r}")
+                raise ParamError(f"{self.name} must be {self.constraint()}, got {value!r}",
+                                 self.name)
             return value
         if self.kind is bool:
             return value
         value = self.kind(value)
         if not self._in_range(value):
-            raise ParamError(self.name, f"{self.name} must be {self.constraint()}, got "
-                                        f"{value!r}")
+            raise ParamError(f"{self.name} must be {self.constraint()}, got {value!r}",
+                             self.name)
         return value
 
     def _in_range(self, value) -> bool:
@@ -230,8 +231,8 @@ def steps_per_tick(dt_s: float, publish_rate_hz: float) -> int:
     dt_s steps (the node never rounds a rate)."""
     steps = round(1.0 / (publish_rate_hz * dt_s))
     if steps < 1 or abs(steps * dt_s * publish_rate_hz - 1.0) > 1e-9:
-        raise ParamError("publish_rate_hz", f"1/publish_rate_hz = {1 / publish_rate_hz:g} s "
-                                            f"must be a whole number of dt_s = {dt_s:g} s steps")
+        raise ParamError(f"1/publish_rate_hz = {1 / publish_rate_hz:g} s must be a whole "
+                         f"number of dt_s = {dt_s:g} s steps")
     return steps
 
 
@@ -239,7 +240,7 @@ def dt_ns(dt_s: float) -> int:
     """dt_s in whole nanoseconds (the stamps are integer ns, so they never drift)."""
     ns = round(dt_s * 1e9)
     if abs(ns * 1e-9 - dt_s) > 1e-15:
-        raise ParamError("dt_s", f"dt_s = {dt_s!r} s must be a whole number of nanoseconds")
+        raise ParamError(f"dt_s = {dt_s!r} s must be a whole number of nanoseconds", "dt_s")
     return ns
 
 
@@ -247,7 +248,6 @@ def ticks(duration_s: float, publish_rate_hz: float) -> int:
     """Control periods in ``duration_s``, which must be a whole number of them."""
     n = duration_s * publish_rate_hz
     if abs(n - round(n)) > 1e-6:
-        raise ParamError("duration_s", f"duration_s = {duration_s:g} s must be a whole number "
-                                       f"of control periods (1/publish_rate_hz = "
-                                       f"{1 / publish_rate_hz:g} s)")
+        raise ParamError(f"duration_s = {duration_s:g} s must be a whole number of control "
+                         f"periods (1/publish_rate_hz = {1 / publish_rate_hz:g} s)")
     return int(round(n))
