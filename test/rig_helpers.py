@@ -156,6 +156,41 @@ class Stepper:
         self.env.spin_until_or_fail(lambda: self.sim.gate.received > received, "the command to arrive")
 
 
+def hand_made_state(stamp_ns, speed, torque, names=topics.JOINT_NAMES) -> JointState:
+    """A JointState with the given stamp [ns], table speed [rad/s] and surface torque [N m]."""
+    msg = m.new_joint_state()
+    m.fill_joint_state(msg, stamp_ns, 0.1, 0.05, speed, 0.5 * speed, torque, 0.9 * torque)
+    msg.name = list(names)
+    return msg
+
+
+class Feeder:
+    """A test node that feeds the controller JointStates and records its commands."""
+
+    def __init__(self, env, ctl):
+        self.env, self.ctl = env, ctl
+        self.node = env.add(Node("rig_test_feeder", context=env.context))
+        self.commands: list[float] = []
+        self.node.create_subscription(Float64, topics.MOTOR_TORQUE_CMD,
+                                      lambda msg: self.commands.append(msg.data),
+                                      qos.command_qos())
+        self.pub = self.node.create_publisher(JointState, topics.JOINT_STATES, qos.state_qos())
+        env.wait_matched((self.pub, 1), (ctl.command_pub, 1))
+
+    def answer(self, msg) -> float:
+        n = len(self.commands)
+        self.pub.publish(msg)
+        self.env.spin_until_or_fail(lambda: len(self.commands) > n, "the controller's answer")
+        assert len(self.commands) == n + 1
+        return self.commands[-1]
+
+    def ignored(self, msg) -> None:
+        bad = self.ctl.bad_states
+        self.pub.publish(msg)
+        self.env.spin_until_or_fail(lambda: self.ctl.bad_states > bad,
+                                    "the bad state to be counted")
+
+
 def diagnostic_values(msg: DiagnosticArray) -> dict:
     status = msg.status[0]
     return {"level": status.level, "message": status.message,

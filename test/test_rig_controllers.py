@@ -10,18 +10,13 @@ import math
 
 import numpy as np
 import pytest
-from rclpy.node import Node
 from rclpy.parameter import Parameter
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64
 
 from drill_twin.case import load_case
 from drill_twin.control import make_controller
 from drill_twin.control.laws import RAD_S_PER_RPM
-from drill_twin.ros import messages as m
-from drill_twin.ros import qos, topics
 from drill_twin.ros.controller_node import ControllerNode
-from rig_helpers import overrides
+from rig_helpers import Feeder, hand_made_state, overrides
 
 CASE = load_case("case2")
 SETPOINT_RPM, NEW_SETPOINT_RPM = 50.0, 37.0
@@ -40,35 +35,7 @@ def _inputs():
     return [(int(s), float(w), float(t)) for s, w, t in zip(stamps, speed, torque)]
 
 
-def _state(stamp_ns, speed, torque, names=topics.JOINT_NAMES):
-    msg = m.new_joint_state()
-    m.fill_joint_state(msg, stamp_ns, 0.1, 0.05, speed, 0.5 * speed, torque, 0.9 * torque)
-    msg.name = list(names)
-    return msg
-
-
-class Feeder:
-    def __init__(self, env, ctl):
-        self.env, self.ctl = env, ctl
-        self.node = env.add(Node("rig_test_feeder", context=env.context))
-        self.commands: list[float] = []
-        self.node.create_subscription(Float64, topics.MOTOR_TORQUE_CMD,
-                                      lambda msg: self.commands.append(msg.data),
-                                      qos.command_qos())
-        self.pub = self.node.create_publisher(JointState, topics.JOINT_STATES, qos.state_qos())
-        env.wait_matched((self.pub, 1), (ctl.command_pub, 1))
-
-    def answer(self, msg) -> float:
-        n = len(self.commands)
-        self.pub.publish(msg)
-        self.env.spin_until_or_fail(lambda: len(self.commands) > n, "the controller's answer")
-        assert len(self.commands) == n + 1
-        return self.commands[-1]
-
-    def ignored(self, msg) -> None:
-        bad = self.ctl.bad_states
-        self.pub.publish(msg)
-        self.env.spin_until_or_fail(lambda: self.ctl.bad_states > bad, "the bad state to be counted")
+_state = hand_made_state
 
 
 @pytest.mark.parametrize("law_name", LAWS)

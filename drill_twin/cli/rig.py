@@ -63,7 +63,7 @@ def config_from_args(args):
 def run(args) -> int:
     from drill_twin.case import CaseError
     from drill_twin.physics import DtError
-    from drill_twin.rig import RigError, run_rig
+    from drill_twin.rig import RecordingStopped, RigError, run_rig
 
     cfg = config_from_args(args)
     if cfg.record is not None:
@@ -75,13 +75,21 @@ def run(args) -> int:
     progress = Progress("rig", enabled=not args.quiet)
     try:
         res = run_rig(cfg, progress=progress, check=False)
+    except RecordingStopped as exc:      # the run is whole: show it, then say what is missing
+        _print_summary(exc.result, args.transient)
+        print(f"drill-twin rig: failed: {exc}", file=sys.stderr)
+        return EXIT_FAILED
     except RigError as exc:
         print(f"drill-twin rig: failed: {exc}", file=sys.stderr)
         return EXIT_FAILED
-    lines = res.lines()
-    if args.transient is not None:
-        lines = lines[:-len(res.summary().lines())] + res.summary(args.transient).lines()
-    print("\n".join(lines))
+    _print_summary(res, args.transient)
     if cfg.record:
         print(f"wrote {cfg.record}")
     return EXIT_OK
+
+
+def _print_summary(res, transient_s) -> None:
+    lines = res.lines()
+    if transient_s is not None:
+        lines = lines[:-len(res.summary().lines())] + res.summary(transient_s).lines()
+    print("\n".join(lines), flush=True)

@@ -11,9 +11,9 @@ its own OS process via its console script module and ``--ros-args --params-file 
 
 from __future__ import annotations
 
-from drill_twin.rig.config import CLOCKS, RigConfig, RigError, RigResult
+from drill_twin.rig.config import CLOCKS, RecordingStopped, RigConfig, RigError, RigResult
 
-__all__ = ["CLOCKS", "RigConfig", "RigError", "RigResult", "run_rig"]
+__all__ = ["CLOCKS", "RecordingStopped", "RigConfig", "RigError", "RigResult", "run_rig"]
 
 
 def run_rig(config: RigConfig, progress=None, check: bool = True) -> RigResult:
@@ -22,7 +22,9 @@ def run_rig(config: RigConfig, progress=None, check: bool = True) -> RigResult:
     ``progress(fraction)`` is called as the run goes. Raises ValueError (ParamError,
     CaseError, DtError) for a bad config, before anything starts (``check=False``: the caller
     has just called ``config.check()``), :class:`RigError` if the run fails, and
-    KeyboardInterrupt after a clean teardown on Ctrl-C.
+    KeyboardInterrupt after a clean teardown on Ctrl-C. A recorder that stops before the
+    end does not stop the run: it goes on to the end, then :class:`RecordingStopped` (a
+    RigError) carries the result and says when and why the recording stopped.
     """
     if check:
         config.check()

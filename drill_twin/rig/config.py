@@ -23,6 +23,16 @@ class RigError(RuntimeError):
     a node process that died). The message says which and why."""
 
 
+class RecordingStopped(RigError):
+    """The run finished but its recording did not: the recorder stopped (a write failure
+    such as a full disk, or its process died) at sim time ``time_s``. ``result`` is the
+    whole run, as the rig saw it; the file keeps what was written up to then."""
+
+    def __init__(self, result, time_s: float, reason: str):
+        super().__init__(f"recording stopped at t = {time_s:.2f} s: {reason}")
+        self.result, self.time_s, self.reason = result, time_s, reason
+
+
 @dataclass
 class RigConfig:
     """One rig run. SI units; the set-point is in rpm because users think in rpm.

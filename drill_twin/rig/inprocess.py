@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import time
 
-from drill_twin.rig.config import RigConfig, RigError, RigResult
+from drill_twin.rig.config import RecordingStopped, RigConfig, RigError, RigResult
 
 DRAIN_S = 0.3      # after the last state: let the recorder take what is still queued
 
@@ -63,6 +63,8 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
 
     ``node_hook(sim, ctl, monitor, executor)`` (tests, benchmarks) is called once the nodes
     exist, before the start. Ctrl-C propagates as KeyboardInterrupt after a clean teardown.
+    A recorder that fails (disk full) stops recording and the run goes on to the end; then
+    :class:`RecordingStopped` says when and why.
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException
@@ -73,11 +75,12 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
     from rclpy.signals import SignalHandlerOptions
 
     from drill_twin.ros.spin import (DEFAULT_EXECUTOR, StopSignals, make_executor, spin_for,
-                                   spin_until_complete)
+                                     spin_until_complete)
 
     context = rclpy.Context()
     rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
-    nodes, executor = [], None
+    nodes, executor, recorder = [], None, None
+    stopped_at_s: list[float] = []          # sim time when the recorder stopped, if it did
     lockstep = cfg.clock == "lockstep"
     signals = StopSignals().__enter__()       # Ctrl-C / SIGTERM: finish cleanly, then raise
     try:
@@ -95,6 +98,9 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
         monitor = MonitorNode(cfg.expected_states, wait_for_commands=lockstep,
                               progress=progress, context=context)
         nodes.append(monitor)
+        if recorder is not None:
+            recorder.stop_future.add_done_callback(
+                lambda _f: stopped_at_s.append(monitor.sim_time_s))
         executor = make_executor(cfg.executor or DEFAULT_EXECUTOR, context)
         for node in nodes:
             executor.add_node(node)
@@ -114,14 +120,19 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
         if recorder is not None:
             spin_for(executor, DRAIN_S)
         counts = {**sim.gate.counts(), "timeouts": sim.timeouts, "bad_states": ctl.bad_states}
-        return RigResult.from_monitor(cfg, monitor, wall, counts)
+        result = RigResult.from_monitor(cfg, monitor, wall, counts)
     except ExternalShutdownException:
         raise KeyboardInterrupt from None
     finally:
         try:
-            _teardown(context, executor, nodes)
+            _teardown(context, executor, nodes)     # closes the recorder: its last chunk
         finally:
             signals.__exit__()       # after the teardown: a second Ctrl-C cannot cut it short
+    if recorder is not None and recorder.failed:
+        end_s = float(result.time_s[-1]) if len(result.time_s) else 0.0
+        raise RecordingStopped(result, stopped_at_s[0] if stopped_at_s else end_s,
+                               recorder.failed)
+    return result
 
 
 def _checks(sim, ctl, rec_topics: set, lockstep: bool) -> list:

@@ -3,10 +3,12 @@
 Each node is started through its console-script module (``python -m
 drill_twin.ros.simulator_node --ros-args --params-file <case YAML> -p key:=value ...``). The
 simulator autostarts once its state and clock publishers see every reader (controller,
-monitor, recorder), and the controller holds its answers until its command publisher sees
-the simulator, the monitor and the recorder, so nothing is lost at the start. At the end the
-rig sends SIGINT to the controller and the simulator, then to the recorder (which finishes
-its file), and waits for each.
+monitor, recorder), and the controller joins the states only once its command publisher
+sees the simulator, the monitor and the recorder, so nothing is lost at the start. At the
+end the rig sends SIGINT to the controller and the simulator, then to the recorder (which
+finishes its file), and waits for each. A recorder that exits early (a full disk, a crash)
+does not stop the run: it goes on to the end, then :class:`RecordingStopped` says when and
+why; a simulator or controller that exits early fails the run.
 """
 
 from __future__ import annotations
@@ -19,11 +21,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from drill_twin.rig.config import RigConfig, RigError, RigResult
+from drill_twin.rig.config import RecordingStopped, RigConfig, RigError, RigResult
 from drill_twin.ros.parent import child_environment
 from drill_twin.ros.spin import spin_for, spin_until_complete
 
 STOP_TIMEOUT_S = 15.0
+GOOD_EXITS = (0, -signal.SIGINT, 130)     # a node script stopped by the rig's SIGINT
 
 
 def _ros_value(value) -> str:
@@ -66,6 +69,17 @@ class _Child:
         self._log_file.close()
         return self.proc.wait()
 
+    def failure(self, code: int) -> str:
+        """Why this node script stopped: its own ``error:`` line, or how it exited."""
+        lines = self.log.read_text(errors="replace").splitlines()
+        said = [line.split(" error: ", 1)[1] for line in lines if " error: " in line
+                and line.startswith(f"{self.name}_node:")]
+        if said:
+            return said[-1]
+        if code < 0:
+            return f"the {self.name} process was killed by {signal.Signals(-code).name}"
+        return f"the {self.name} process exited with code {code}"
+
     def tail(self, lines: int = 8) -> str:
         self._log_file.flush()
         text = self.log.read_text(errors="replace").strip().splitlines()
@@ -77,7 +91,6 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
-    from rclpy.task import Future
 
     from drill_twin.case import case_path
     from drill_twin.ros.monitor_node import MonitorNode
@@ -90,7 +103,6 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
     context = rclpy.Context()
     rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
     monitor = executor = None
-    ok = False
     signals = StopSignals().__enter__()       # Ctrl-C / SIGTERM: stop the children, exit 130
     try:
         if cfg.record:
@@ -111,13 +123,12 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
             "drill_twin.ros.controller_node", ctl_params, case_file, cfg.executor), log_dir))
         children.append(_Child("simulator", node_command(
             "drill_twin.ros.simulator_node", sim_params, case_file, cfg.executor), log_dir))
-        _spin_until_done(executor, monitor, children, cfg, Future, signals)
-        ok = True
-        return RigResult.from_monitor(cfg, monitor, monitor.span_s, _counts(monitor))
+        recorder_stop_s = _spin_until_done(executor, monitor, children, cfg, signals)
+        result = RigResult.from_monitor(cfg, monitor, monitor.span_s, _counts(monitor))
     except ExternalShutdownException:
         raise KeyboardInterrupt from None
     finally:
-        codes = _stop_all(children, executor)
+        codes = _stop_all(children)
         signals.__exit__()           # after the children stopped: a second Ctrl-C cannot cut it
         if executor is not None:
             executor.shutdown()
@@ -125,40 +136,59 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
             monitor.destroy_node()
         if context.ok():
             rclpy.shutdown(context=context)
-        bad = {c.name: code for c, code in zip(children, codes) if code not in (0, -2, 130)}
-        if ok and bad:
-            raise RigError(f"node process(es) exited badly: {bad}; logs in {log_dir}")
-        if ok and not bad:
-            for c in children:
-                c.log.unlink(missing_ok=True)
-            os.rmdir(log_dir)
+    return _verdict(result, children, codes, recorder_stop_s, log_dir)
 
 
-def _spin_until_done(executor, monitor, children, cfg, Future, signals) -> None:
-    """Spin the monitor until it saw the whole run; RigError if a child dies or all stalls,
+def _verdict(result, children, codes, recorder_stop_s, log_dir) -> RigResult:
+    """After a whole run: the result, RigError if a node exited badly, RecordingStopped if
+    the recorder stopped early or could not finish its file (the logs are kept then)."""
+    bad = {c.name: code for c, code in zip(children, codes)
+           if c.name != "recorder" and code not in GOOD_EXITS}
+    if bad:
+        raise RigError(f"node process(es) exited badly: {bad}; logs in {log_dir}")
+    for child, code in zip(children, codes):
+        if child.name == "recorder" and (recorder_stop_s is not None or code not in GOOD_EXITS):
+            end_s = float(result.time_s[-1]) if len(result.time_s) else 0.0
+            raise RecordingStopped(result, end_s if recorder_stop_s is None else recorder_stop_s,
+                                   f"{child.failure(code)}; logs in {log_dir}")
+    for c in children:
+        c.log.unlink(missing_ok=True)
+    os.rmdir(log_dir)
+    return result
+
+
+def _spin_until_done(executor, monitor, children, cfg, signals) -> float | None:
+    """Spin the monitor until it saw the whole run; the sim time [s] at which the recorder
+    exited, if it did. RigError if the simulator or the controller exits or all stalls,
     KeyboardInterrupt on a caught signal (checked first: a terminal's Ctrl-C also reaches
     the children, which then exit)."""
     stall_s = cfg.command_timeout_s + cfg.match_timeout_s
     last_n, last_change = -1, time.monotonic()
+    recorder_stop_s = None
     while not monitor.done.done():
         spin_until_complete(executor, monitor.done, 0.25, stop=signals)
         signals.raise_if_stopped()
         for child in children:
             code = child.proc.poll()
-            if code is not None:
+            if code is None:
+                continue
+            if child.name != "recorder":
                 raise RigError(f"the {child.name} process exited with code {code} before the "
                                f"run finished:\n{child.tail()}")
+            if recorder_stop_s is None:      # the run goes on without it
+                recorder_stop_s = monitor.sim_time_s
         n = len(monitor.stamps_ns)
         if n != last_n:
             last_n, last_change = n, time.monotonic()
         elif time.monotonic() - last_change > stall_s:
             raise RigError(f"no new state for {stall_s:g} s after {n} states; logs:\n"
                            + "\n".join(c.tail() for c in children))
-    if cfg.record:   # the recorder is a separate reader: give it the tail of the run
+    if cfg.record and recorder_stop_s is None:  # a separate reader: give it the run's tail
         spin_for(executor, 0.3)
+    return recorder_stop_s
 
 
-def _stop_all(children, executor) -> list:
+def _stop_all(children) -> list:
     """Stop the controller and simulator, then the recorder (last, so it sees everything)."""
     order = [c for c in children if c.name != "recorder"] + \
         [c for c in children if c.name == "recorder"]

@@ -80,6 +80,11 @@ class MonitorNode(Node):
             self.diagnostics[status.name] = {kv.key: kv.value for kv in status.values}
 
     @property
+    def sim_time_s(self) -> float:
+        """Stamp of the newest state received [s] (0 before the first)."""
+        return self.stamps_ns[-1] / 1e9 if self.stamps_ns else 0.0
+
+    @property
     def span_s(self) -> float:
         """Wall time from the first to the last state received [s]."""
         return 0.0 if self.first_state_s is None else self.last_state_s - self.first_state_s
