@@ -30,3 +30,34 @@ def test_node_help_lists_parameters_with_units(module, own):
         assert key.name in lines, key.name
         if key.kind is not str:
             assert f"[{key.unit}]" in lines[key.name], lines[key.name]
+
+
+class PublicParameterApi:
+    """A real node seen only through rclpy's public parameter API (no ``_parameters``)."""
+
+    def __init__(self, context):
+        from rcl_interfaces.msg import ParameterDescriptor
+        from rclpy.node import Node
+
+        self._node = Node("help_probe", context=context)
+        self._node.declare_parameter("speed_rpm", 3.0, ParameterDescriptor(
+            description="a speed [rpm]", additional_constraints="in [0, 10] rpm"))
+
+    def list_parameters(self, prefixes, depth):
+        return self._node.list_parameters(prefixes, depth)
+
+    def describe_parameters(self, names):
+        return self._node.describe_parameters(names)
+
+    def get_parameter(self, name):
+        return self._node.get_parameter(name)
+
+    def destroy_node(self):
+        self._node.destroy_node()
+
+
+def test_parameter_help_needs_only_the_public_parameter_api():
+    from drill_twin.ros.node_help import parameter_help
+
+    text = parameter_help(PublicParameterApi)
+    assert "  speed_rpm = 3: a speed [rpm] (in [0, 10] rpm)" in text.splitlines()

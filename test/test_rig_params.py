@@ -117,3 +117,30 @@ def test_bad_start_up_parameters_are_refused_with_a_reason(env, changes, error, 
         SimulatorNode(context=env.context,
                       parameter_overrides=overrides(simulator_params(**changes)))
     assert words in str(info.value)
+
+
+@pytest.mark.parametrize("node", ["simulator", "controller"])
+def test_a_live_case_change_builds_the_new_case_once(env, monkeypatch, node):
+    from drill_twin.case import Case
+    from drill_twin.ros.controller_node import ControllerNode
+
+    built = []
+    real = Case.with_changes
+
+    def counting(self, **changes):
+        built.append(changes)
+        return real(self, **changes)
+
+    monkeypatch.setattr(Case, "with_changes", counting)
+    if node == "simulator":
+        n, other = make_simulator(env), ("command_timeout_s", 1.5)
+    else:
+        n = env.add(ControllerNode(context=env.context,
+                                   parameter_overrides=overrides({"case": "case2"})))
+        other = ("speed_setpoint_rpm", 40.0)
+    (result,) = n.set_parameters([Parameter("weight_on_bit_n", value=70000.0)])
+    assert result.successful and built == [{"weight_on_bit_n": 70000.0}]   # validated once
+    assert n.case.weight_on_bit_n == 70000.0
+    case, built[:] = n.case, []
+    (result,) = n.set_parameters([Parameter(other[0], value=other[1])])
+    assert result.successful and built == [] and n.case is case        # no case key: no case

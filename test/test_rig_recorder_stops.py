@@ -124,3 +124,42 @@ def test_processes_a_full_disk_stops_the_recording_not_the_rig(tiny_tmpfs):
     assert 0.0 < stop.time_s <= 20.0
     assert "No space left on device" in stop.reason and "recording stopped" in stop.reason
     assert describe(tiny_tmpfs / "run.mcap").intact_bytes > 0
+
+
+def test_the_processes_verdict_after_a_whole_run(tmp_path):
+    """After the run and the teardown: the result, a RigError for a node that exited badly,
+    RecordingStopped for a recorder that could not finish its file (logs kept for both)."""
+    import numpy as np
+
+    from drill_twin.rig import RigError
+    from drill_twin.rig.processes import _Child, _verdict
+
+    class Child:
+        failure = _Child.failure
+
+        def __init__(self, log_dir, name, text=""):
+            self.name, self.log = name, log_dir / f"{name}.log"
+            self.log.write_text(text)
+
+    class Result:
+        time_s = np.array([0.0, 0.01, 0.02])
+
+    def children(log_dir, recorder_text=""):
+        log_dir.mkdir()
+        return [Child(log_dir, "recorder", recorder_text), Child(log_dir, "controller"),
+                Child(log_dir, "simulator")]
+
+    res, ok = Result(), tmp_path / "ok"
+    assert _verdict(res, children(ok), [0, -2, 130], None, ok) is res
+    assert not ok.exists()                                   # clean: the logs are gone
+    bad = tmp_path / "bad"
+    with pytest.raises(RigError, match=r"exited badly: \{'simulator': 1\}") as info:
+        _verdict(res, children(bad), [0, 0, 1], None, bad)
+    assert not isinstance(info.value, RecordingStopped) and (bad / "simulator.log").exists()
+    full = tmp_path / "full"
+    said = "recorder_node: error: write to x.mcap failed (No space left on device)"
+    with pytest.raises(RecordingStopped, match=r"^recording stopped at t = 0.02 s: write to "
+                                               r"x.mcap failed \(No space left on device\); "
+                                               r"logs in ") as info:
+        _verdict(res, children(full, f"[INFO] starting\n{said}\n"), [1, 0, 0], None, full)
+    assert info.value.result is res and (full / "recorder.log").exists()

@@ -22,7 +22,7 @@ def _range_text(desc) -> str:
             return f" (range {lo:g} to {hi:g})"
         if abs(lo) < 1e300:
             return f" (>= {lo:g})"
-    return ""
+    return f" ({desc.additional_constraints})" if desc.additional_constraints else ""
 
 
 def _quietly(node_class, context):
@@ -45,6 +45,7 @@ def _quietly(node_class, context):
 def parameter_help(node_class) -> str:
     """The parameter table of ``node_class`` as an argparse epilog."""
     import rclpy
+    from rcl_interfaces.srv import ListParameters
     from rclpy.signals import SignalHandlerOptions
 
     context = rclpy.Context()
@@ -52,7 +53,8 @@ def parameter_help(node_class) -> str:
     node = None
     try:
         node = _quietly(node_class, context)
-        names = sorted(n for n in node._parameters if n != "use_sim_time")
+        listed = node.list_parameters([], ListParameters.Request.DEPTH_RECURSIVE).names
+        names = sorted(n for n in listed if n != "use_sim_time")
         lines = [USAGE, "", "ROS parameters (name = default: description):"]
         for name, desc in zip(names, node.describe_parameters(names)):
             value = _value_text(node.get_parameter(name).value)
