@@ -2,8 +2,9 @@
 
 * :mod:`~drill_twin.recording.writer`: the pure writing core (ros2 profile, chunk policy,
   salvage on disk full), no ROS import;
-* :mod:`~drill_twin.recording.msgdefs`, :mod:`~drill_twin.recording.qos`: the rosbag2
-  conventions for message definitions and QoS metadata;
+* :mod:`~drill_twin.recording.msgdefs`, :mod:`~drill_twin.recording.offered_qos`: the
+  rosbag2 conventions for message definitions and for the QoS publishers offered
+  (``offered_qos_profiles``; the rig's own QoS profiles are :mod:`drill_twin.ros.qos`);
 * :mod:`~drill_twin.recording.cdr`: vectorised CDR for JointState, Float64 and Clock;
 * :mod:`~drill_twin.recording.reader`: streaming reading that tolerates a cut-off file;
 * :mod:`~drill_twin.recording.offline`: ``write_result_mcap`` for offline runs.

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from drill_twin.recording import cdr
-from drill_twin.recording.qos import contract_qos
+from drill_twin.recording.offered_qos import contract_qos
 from drill_twin.recording.writer import RecordingWriter
 
 JOINT_NAMES = ("rotary_table", "bit")

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import yaml
 
-from drill_twin.recording.qos import load_profiles
+from drill_twin.recording.offered_qos import load_profiles
 
 MAGIC = b"\x89MCAP0\r\n"
 OP_FOOTER = 0x02

@@ -29,7 +29,7 @@ import yaml
 from drill_twin import __version__
 from drill_twin.recording import msgdefs
 from drill_twin.recording.output import OutputPathError, SafeOutput
-from drill_twin.recording.qos import dump_profiles, profile_dict
+from drill_twin.recording.offered_qos import dump_profiles, profile_dict
 
 ROSBAG2_VERSION = 9
 DEFAULT_CHUNK_BYTES = 1 << 20

@@ -1,9 +1,9 @@
 """QoS profiles of the rig's topics: reliable, keep-last, volatile (README, topic contract).
 
-Depths: the state, command and /clock histories hold 1 s at 1 kHz, so that a slower reliable
-reader (the recorder) is not overrun by keep-last: with a depth of 10, a recorder lagging
-behind a 1 kHz command stream lost about 0.5 % of the commands (benchmarks/bench_recorder.py
-keeps that run as its baseline). /diagnostics is 1 Hz.
+Depths: a reliable keep-last writer still drops its oldest sample for a reader that lags by
+more than the depth, so the state, command and /clock histories hold 1 s at 1 kHz, longer
+than a reader such as the recorder pauses (benchmarks/bench_recorder.py measures the loss at
+depth 10 as its baseline). /diagnostics is 1 Hz and needs no more than 10.
 """
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy

@@ -27,7 +27,7 @@ from rclpy.task import Future
 from drill_twin.recording import msgdefs
 from drill_twin.recording.cdr import leading_stamp_ns
 from drill_twin.recording.output import OutputPathError
-from drill_twin.recording.qos import adapt_to_offers
+from drill_twin.recording.offered_qos import adapt_to_offers
 from drill_twin.recording.writer import (DEFAULT_CHUNK_BYTES, DEFAULT_CHUNK_INTERVAL_S, Counts,
                                          RecordingWriter)
 from drill_twin.ros.topics import RIG_TOPICS

@@ -16,7 +16,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.task import Future
 
 from drill_twin.recording import cdr, msgdefs
-from drill_twin.recording.qos import adapt_to_offers
+from drill_twin.recording.offered_qos import adapt_to_offers
 from drill_twin.recording.reader import describe, iter_messages
 from drill_twin.ros.recorder_node import message_class
 

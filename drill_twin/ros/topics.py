@@ -15,7 +15,6 @@ CLOCK = "/clock"
 DIAGNOSTICS = "/diagnostics"
 
 JOINT_NAMES = ("rotary_table", "bit")
-EFFORT_NAMES = ("surface_torque_nm", "bit_torque_nm")
 
 #: (topic, message type as "pkg/msg/Name") of everything the rig publishes
 RIG_TOPICS = (

@@ -1,4 +1,5 @@
-"""QoS profiles in rosbag2's YAML form (bag metadata version 9, ROS 2 Jazzy).
+"""The QoS publishers offered, in rosbag2's YAML form (bag metadata version 9, ROS 2 Jazzy),
+and the subscription request that matches them (the rig's own profiles: drill_twin.ros.qos).
 
 MCAP channels of the ``ros2`` profile carry ``offered_qos_profiles``: a YAML list with one
 map per publisher that offered the topic, as rosbag2_storage ``serialize_rclcpp_qos_vector``
@@ -13,7 +14,6 @@ import yaml
 
 INFINITE_NS = 2**63 - 1          # RMW_DURATION_INFINITE
 NS_PER_S = 1_000_000_000
-POLICY_NAMES = ("history", "reliability", "durability", "liveliness")
 
 
 def duration_dict(ns: int) -> dict:
