@@ -15,6 +15,8 @@ def tick_stats(ticks_ns: np.ndarray, created_ns: int, rate_hz: float) -> dict:
     tick more than a period late makes the timer skip the slots already past. This replays
     that rule to find each tick's slot.
     """
+    if len(ticks_ns) < 2:
+        raise ValueError(f"tick statistics need at least 2 ticks, got {len(ticks_ns)}")
     period = int(round(1e9 / rate_hz))
     lateness = np.empty(len(ticks_ns), dtype=np.int64)
     slot, missed = created_ns + period, 0

@@ -178,7 +178,7 @@ def main(argv=()) -> int:
                         help="real-time run length with the default executor (issue: 60; "
                         "0 skips the real-time part)")
     parser.add_argument("--side-s", type=float, default=min(20.0, default_s), metavar="S",
-                        help="real-time run length of the other executor")
+                        help="real-time run length of the other executor (0 skips it)")
     parser.add_argument("--lockstep-s", type=float, default=60.0, metavar="S",
                         help="simulated length of each lockstep run")
     parser.add_argument("--runs", type=int, default=5, help="lockstep runs per executor")
@@ -187,16 +187,16 @@ def main(argv=()) -> int:
 
     print(f"machine: {_machine()}")
     order = sorted(EXECUTORS, key=lambda e: e != DEFAULT_EXECUTOR)
-    if args.realtime_s > 0:
+    floor_s, realtime = realtime_runs(args.realtime_s, args.side_s, DEFAULT_EXECUTOR)
+    if realtime:
         print("real time, 1 kHz, case 2 D-L, PI at 50 rpm (late: a tick starting > T/2 after "
               "its slot on the timer's grid, T = 1 ms):")
-        floor = _sleep_loop(min(args.side_s, args.realtime_s))
+        floor = _sleep_loop(floor_s)
         print(f"  machine floor, plain Python sleep loop ({floor['ticks'] / RATE_HZ:g} s): "
               f"{floor['rate_hz']:.1f} Hz ({floor['missed_slots']} slots missed), late > T/2 "
               f"{100 * floor['late_half']:.3f} %, jitter p99 {floor['jitter_p99_us']:.0f} us, "
               f"longest interval {floor['interval_max_ms']:.1f} ms")
-    for executor in order if args.realtime_s > 0 else ():
-        run_s = args.realtime_s if executor == DEFAULT_EXECUTOR else args.side_s
+    for executor, run_s in realtime:
         print(f" {executor} executor, {run_s:g} s:")
         bare = bare_realtime(run_s, executor)
         _print_realtime("bare timer + echo", bare)
@@ -226,6 +226,18 @@ def main(argv=()) -> int:
           f"{statistics.median(cold):.0f} steps/s reported (runs "
           f"{', '.join(f'{c:.0f}' for c in cold)})")
     return 0
+
+
+def realtime_runs(realtime_s: float, side_s: float, default: str):
+    """(floor length [s], [(executor, run length [s]), ...]) of the real-time part: the
+    default executor for ``realtime_s``, the other for ``side_s`` (0 skips a run; 0 for
+    ``realtime_s`` skips the part), the sleep-loop floor as long as the shortest run."""
+    if realtime_s <= 0:
+        return 0.0, []
+    runs = [(e, realtime_s if e == default else side_s)
+            for e in sorted(EXECUTORS, key=lambda e: e != default)]
+    runs = [(e, s) for e, s in runs if s > 0]
+    return min(s for _, s in runs), runs
 
 
 def bare_pingpong(executor: str) -> float:
