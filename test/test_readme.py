@@ -32,3 +32,17 @@ def test_topic_contract_table_matches_the_code():
                                                                                     "bit")
     assert f"keep-last {qos.STATE_DEPTH}," in README
     assert f"keep-last {qos.COMMAND_DEPTH}," in README
+
+
+def test_run_parameter_table_matches_the_schema():
+    from drill_twin.run.schema import PARAMS
+
+    table = [line for line in README.splitlines() if line.startswith("| `")]
+    for p in PARAMS:
+        if not p.nodes:
+            continue                               # script options (--executor)
+        rows = [line for line in table if f"`{p.name}`" in line.split(" | ")[0]]
+        assert len(rows) == 1, p.name
+        if p.flag:
+            assert rows[0].endswith(f"| `{p.flag}` |"), rows[0]
+        assert ("| yes |" in rows[0]) == p.live, rows[0]
