@@ -21,12 +21,12 @@ import sys
 import time
 
 from drill_twin.case import load_case
+from drill_twin.paper.experiment import PAPER_MODELS
 from drill_twin.sweep import RunSettings, default_workers, parse_range, run_sweep
 from drill_twin.sweep.stick_map import run_map
 
 REPEATS = int(os.environ.get("BENCH_REPEATS", "3"))
 CASES = ("case1", "case2", "case3")
-MODELS = ("distributed", "lumped")
 TORQUES = "7000:16000:50"
 WOBS, RPMS = "40000:120000:2000", "20:200:5"
 SETTINGS = RunSettings(duration_s=100.0)
@@ -45,7 +45,7 @@ def _median_time(fn, repeats=REPEATS):
 def full_sweep():
     torques = parse_range(TORQUES)
     for name in CASES:
-        run_sweep(load_case(name), MODELS, torques, SETTINGS)
+        run_sweep(load_case(name), PAPER_MODELS, torques, SETTINGS)
 
 
 def full_map():
@@ -61,7 +61,7 @@ def baseline_sweep_per_run(stride=15):
     n, t0 = 0, time.perf_counter()
     for name in CASES:
         case = load_case(name)
-        for m in MODELS:
+        for m in PAPER_MODELS:
             for t in torques:
                 simulate(case, m, t, duration_s=SETTINGS.duration_s).summary()
                 n += 1
@@ -127,7 +127,7 @@ def main():
     print(f"cores: {default_workers()}, repeats: {REPEATS}")
     for k, v in where_time_goes().items():
         print(f"  {k}: {v}")
-    n_sweep = len(CASES) * len(MODELS) * len(parse_range(TORQUES))
+    n_sweep = len(CASES) * len(PAPER_MODELS) * len(parse_range(TORQUES))
     per_run, n_base = baseline_sweep_per_run()
     med, times = _median_time(full_sweep)
     _report("full paper sweep", n_sweep, med, times, per_run, n_base)

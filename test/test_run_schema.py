@@ -99,3 +99,9 @@ def test_dt_ns_and_ticks():
     with pytest.raises(ParamError, match=r"duration_s = 0.015 s must be a whole number of "
                                          r"control periods \(1/publish_rate_hz = 0.01 s\)"):
         schema.ticks(0.015, 100.0)
+
+
+def test_the_papers_models_are_models_of_the_code():
+    from drill_twin.paper.experiment import PAPER_MODELS
+
+    assert set(PAPER_MODELS) <= set(MODELS)

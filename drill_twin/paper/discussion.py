@@ -7,7 +7,7 @@ cases whose critical torques are more than ``TORQUE_OFF`` from the paper's).
 from __future__ import annotations
 
 from drill_twin.paper import balance, claims
-from drill_twin.paper.experiment import MODELS
+from drill_twin.paper.experiment import PAPER_MODELS
 from drill_twin.paper.reference import CLAIM_NAMES, CRITICAL, MINIMUM
 
 TORQUE_OFF = 0.05
@@ -25,17 +25,17 @@ def torques(studies) -> list[str]:
     off, speed_err, wob, whatif_speed, whatif_wobs = [], [], [], [], set()
     for name, s in studies.items():
         errs = []
-        for m in MODELS:
+        for m in PAPER_MODELS:
             b, p = s.sweep.critical(m), CRITICAL[(name, m)]
             if b.found:
                 errs.append(abs(b.torque_nm / p.torque_nm - 1))
                 speed_err.append(abs(b.speed_rpm / p.speed_rpm - 1))
         if errs and max(errs) > TORQUE_OFF:
             off.append(name)
-            wob += [balance.check(s.case, CRITICAL[(name, m)]).implied_wob_n for m in MODELS]
+            wob += [balance.check(s.case, CRITICAL[(name, m)]).implied_wob_n for m in PAPER_MODELS]
             if s.whatif is not None:
                 whatif_wobs.add(f"{s.whatif_wob_n / 1e3:.0f} kN")
-                for m in MODELS:
+                for m in PAPER_MODELS:
                     c = s.whatif.critical(m)
                     if c.found:
                         whatif_speed.append(c.speed_rpm / CRITICAL[(name, m)].speed_rpm - 1)
@@ -61,7 +61,7 @@ def torques(studies) -> list[str]:
 def minimum(studies, config) -> list[str]:
     errs, long_errs = [], []
     for name, s in studies.items():
-        for m in MODELS:
+        for m in PAPER_MODELS:
             p = MINIMUM[(name, m)]
             b = s.sweep.minimum(m)
             if b.found:
@@ -81,7 +81,7 @@ def minimum(studies, config) -> list[str]:
     whatif = []
     for name, s in studies.items():
         if s.whatif is not None:
-            for m in MODELS:
+            for m in PAPER_MODELS:
                 n = s.whatif.minimum(m)
                 if n.found:
                     whatif.append((name, abs(n.torque_nm / MINIMUM[(name, m)].torque_nm - 1)))
@@ -115,7 +115,7 @@ def duration(studies, config) -> list[str]:
         return []
     moved = []
     for name, s in studies.items():
-        for m in MODELS:
+        for m in PAPER_MODELS:
             a, b = s.sweep.critical(m), s.long_sweep.critical(m)
             if a.found and b.found and abs(a.speed_rpm - b.speed_rpm) > 0.5:
                 moved.append(f"{name} {'D-L' if m == 'distributed' else m} "

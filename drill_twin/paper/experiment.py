@@ -27,7 +27,7 @@ from drill_twin.paper.reference import CASE3_50RPM_TORQUE_NM, CASES, CRITICAL
 from drill_twin.sweep import RunSettings, parse_range, run_cell, run_sweep
 from drill_twin.sweep.cells import Cell
 
-MODELS = ("distributed", "lumped")
+PAPER_MODELS = ("distributed", "lumped")   # the paper's two, in its order (of physics.MODELS)
 TARGET_RPM = 50.0
 
 
@@ -118,7 +118,7 @@ class CaseStudy:
     def point_torques(self) -> dict:
         """(label, model) -> table torque [N m] of the critical, minimum and 50 rpm points."""
         out = {}
-        for m in MODELS:
+        for m in PAPER_MODELS:
             for label, b in (("critical", self.sweep.critical(m)),
                              ("minimum", self.sweep.minimum(m))):
                 if b.found:
@@ -209,7 +209,7 @@ def _lifetimes(study: CaseStudy, config: PaperConfig, workers, scheduler) -> Non
     if study.long_sweep is None or config.lifetime_levels <= 0:
         return
     tasks, where = [], []
-    for m in MODELS:
+    for m in PAPER_MODELS:
         pairs = [(a, b) for a, b in zip(study.sweep.rows[m], study.long_sweep.rows[m])
                  if a["regime"] != b["regime"]]
         pick = np.unique(np.linspace(0, len(pairs) - 1, config.lifetime_levels).round()
@@ -221,7 +221,7 @@ def _lifetimes(study: CaseStudy, config: PaperConfig, workers, scheduler) -> Non
     got = {}
     run_tasks(last_stuck_and_slipping_s, tasks, lambda i, r: got.__setitem__(i, r), workers=workers,
               scheduler=scheduler)
-    study.lifetimes = {m: [] for m in MODELS}
+    study.lifetimes = {m: [] for m in PAPER_MODELS}
     for i, (task, (m, r1, r2)) in enumerate(zip(tasks, where)):
         study.lifetimes[m].append(Lifetime(task[2], r1, r2, *got[i], task[3]))
 
@@ -239,20 +239,20 @@ def run_case(name: str, config: PaperConfig, workers=None, scheduler=None,
     """Every run of one case, both models."""
     case = load_case(name)
     torques = parse_range(config.torque_range, "torque range", "N m")
-    sweep = run_sweep(case, MODELS, torques, config.settings, workers=workers,
+    sweep = run_sweep(case, PAPER_MODELS, torques, config.settings, workers=workers,
                       scheduler=scheduler, progress=progress)
     long_sweep = None
     if config.long_settings is not None:
-        long_sweep = run_sweep(case, MODELS, torques, config.long_settings, workers=workers,
+        long_sweep = run_sweep(case, PAPER_MODELS, torques, config.long_settings, workers=workers,
                                scheduler=scheduler)
     fifty = {m: torque_for_speed(case, m, sweep.rows[m], config.settings,
-                                 steps=config.bisection_steps) for m in MODELS}
+                                 steps=config.bisection_steps) for m in PAPER_MODELS}
     cross50 = {m: _point(case, m, fifty[o].torque_nm, config.settings)
-               for m, o in zip(MODELS, reversed(MODELS))}
+               for m, o in zip(PAPER_MODELS, reversed(PAPER_MODELS))}
     study = CaseStudy(name, case, sweep, long_sweep, fifty, cross50)
     if name == "case3":       # the paper's own 50 rpm torque, both models (Fig 22)
         study.extra["paper_torque_50rpm"] = {
-            m: _point(case, m, CASE3_50RPM_TORQUE_NM, config.settings) for m in MODELS}
+            m: _point(case, m, CASE3_50RPM_TORQUE_NM, config.settings) for m in PAPER_MODELS}
     _whatif(study, config, workers, scheduler)
     _lifetimes(study, config, workers, scheduler)
     study.histories = {key: history(case, key[1], t, config)
@@ -265,12 +265,12 @@ def _whatif(study: CaseStudy, config: PaperConfig, workers, scheduler) -> None:
     if config.whatif_torque_range is None:
         return
     case = study.case
-    wobs = [implied_wob_n(case, CRITICAL[(study.name, m)]) for m in MODELS]
+    wobs = [implied_wob_n(case, CRITICAL[(study.name, m)]) for m in PAPER_MODELS]
     wob = round(float(np.mean(wobs)), -3)       # to 1 kN: a what-if, not a fit
     if abs(wob / case.weight_on_bit_n - 1.0) < config.whatif_min_change:
         return
     changed = case.with_changes(weight_on_bit_n=wob)
     torques = parse_range(config.whatif_torque_range, "what-if torque range", "N m")
     study.whatif_wob_n = wob
-    study.whatif = run_sweep(changed, MODELS, torques, config.settings, workers=workers,
+    study.whatif = run_sweep(changed, PAPER_MODELS, torques, config.settings, workers=workers,
                              scheduler=scheduler)

@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from drill_twin.metrics.stick_slip import RPM_PER_RAD_S
-from drill_twin.paper.experiment import MODELS
+from drill_twin.paper.experiment import PAPER_MODELS
 from drill_twin.paper.reference import DEPTH_M
 from drill_twin.sweep.plots import DPI, MODEL_LABELS, plot_sweep, pyplot
 
@@ -29,7 +29,7 @@ def _title(study, what):
 
 def speed_figure(study, label: str, path: Path) -> Path | None:
     """Table and bit speed histories of both models at their own ``label`` point."""
-    runs = [(m, study.histories.get((label, m))) for m in MODELS]
+    runs = [(m, study.histories.get((label, m))) for m in PAPER_MODELS]
     runs = [(m, r) for m, r in runs if r is not None]
     if not runs:
         return None
@@ -59,7 +59,7 @@ def torque_figure(study, path: Path) -> Path:
     plt = pyplot()
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4.2))
     start = study.sweep.settings.window_start_s
-    for m in MODELS:
+    for m in PAPER_MODELS:
         r = study.histories[("50 rpm", m)]
         name = f"{MODEL_LABELS[m]}, T_rt = {r.table_torque_nm[0]:.0f} N m"
         ax1.plot(r.time_s, r.bit_torque_nm, color=COLORS[m], lw=0.7, label=name)

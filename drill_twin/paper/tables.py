@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from drill_twin.paper import balance
-from drill_twin.paper.experiment import MODELS
+from drill_twin.paper.experiment import PAPER_MODELS
 from drill_twin.paper.reference import CRITICAL, DEPTH_M, MINIMUM
 from drill_twin.sweep.plots import MODEL_LABELS
 
@@ -33,7 +33,7 @@ def boundary_table(studies, what: str, long_label: str) -> str:
     ref = CRITICAL if what == "critical" else MINIMUM
     rows = []
     for name, s in studies.items():
-        for m in MODELS:
+        for m in PAPER_MODELS:
             p = ref[(name, m)]
             b = getattr(s.sweep, what)(m)
             lb = getattr(s.long_sweep, what)(m) if s.long_sweep is not None else None
@@ -47,7 +47,7 @@ def boundary_table(studies, what: str, long_label: str) -> str:
 def fifty_table(studies) -> str:
     rows = []
     for name, s in studies.items():
-        for m in MODELS:
+        for m in PAPER_MODELS:
             p, x = s.fifty[m], s.cross50[m]
             peaks = s.cycle_peaks(m)
             span = f"{peaks.min():.0f}-{peaks.max():.0f} rpm ({peaks.size})" if peaks.size \
@@ -64,7 +64,7 @@ def fifty_table(studies) -> str:
 def balance_table(studies) -> str:
     rows = []
     for name, s in studies.items():
-        for m in MODELS:
+        for m in PAPER_MODELS:
             p = CRITICAL[(name, m)]
             c = balance.check(s.case, p)
             rows.append([*_label(name, m), f"{p.speed_rpm:.0f} rpm", f"{p.torque_nm:.0f}",
@@ -80,7 +80,7 @@ def whatif_table(studies) -> str | None:
     for name, s in studies.items():
         if s.whatif is None:
             continue
-        for m in MODELS:
+        for m in PAPER_MODELS:
             pc, pm = CRITICAL[(name, m)], MINIMUM[(name, m)]
             c, n = s.whatif.critical(m), s.whatif.minimum(m)
             rows.append([*_label(name, m), f"{s.whatif_wob_n / 1e3:.0f} kN",
@@ -97,7 +97,7 @@ def whatif_table(studies) -> str | None:
 def lifetime_table(studies, head_label, long_label) -> str | None:
     rows = []
     for name, s in studies.items():
-        for m in MODELS:
+        for m in PAPER_MODELS:
             n_diff = sum(a["regime"] != b["regime"] for a, b in
                          zip(s.sweep.rows[m], s.long_sweep.rows[m])) if s.long_sweep else 0
             lives = s.lifetimes.get(m, [])

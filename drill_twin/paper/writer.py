@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from drill_twin.paper import balance, claims, discussion, tables
-from drill_twin.paper.experiment import MODELS
+from drill_twin.paper.experiment import PAPER_MODELS
 from drill_twin.paper.figures import case_figures
 from drill_twin.paper.reference import CLAIM_NAMES, CRITICAL, SOURCE
 
@@ -25,7 +25,7 @@ def _summary(studies, config) -> list[str]:
     out = []
     speed_err, torque_err = [], {}
     for name, s in studies.items():
-        for m in MODELS:
+        for m in PAPER_MODELS:
             b, p = s.sweep.critical(m), CRITICAL[(name, m)]
             if b.found:
                 speed_err.append(abs(b.speed_rpm / p.speed_rpm - 1))
@@ -40,7 +40,7 @@ def _summary(studies, config) -> list[str]:
         out.append(f"- {name}: our table torques at the critical points are "
                    f"{', '.join(f'{100 * e:+.1f} %' for e in errs)} (D-L, lumped) against the "
                    f"paper's.")
-    wobs = {name: [balance.check(s.case, CRITICAL[(name, m)]).implied_wob_n for m in MODELS]
+    wobs = {name: [balance.check(s.case, CRITICAL[(name, m)]).implied_wob_n for m in PAPER_MODELS]
             for name, s in studies.items()}
     out.append("- The smooth-rotation torque balance puts the paper's own (speed, torque) pairs "
                "at W_ob = " + ", ".join(f"{min(w) / 1e3:.1f}-{max(w) / 1e3:.1f} kN ({n})"
