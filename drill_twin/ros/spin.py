@@ -49,8 +49,8 @@ def _with_real_stderr(factory, context):
 class StopSignals:
     """``with StopSignals() as stop:`` turns SIGINT and SIGTERM into ``stop.signum``, which
     :func:`spin_until_complete` polls, instead of a KeyboardInterrupt raised inside whatever
-    callback happens to run (the executor would log it as FATAL and the callback would stop half-way).
-    Outside the main thread it installs nothing and never fires."""
+    callback happens to run (the executor would log it as FATAL and the callback would stop
+    half-way). Outside the main thread it installs nothing and never fires."""
 
     SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
