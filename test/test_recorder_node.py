@@ -131,3 +131,28 @@ def test_an_existing_output_fails_at_start_and_leaves_the_context_usable(ros, tm
     assert rec.get_name() == "drill_recorder"
     rec.close()
     assert describe(taken).complete
+
+
+def test_recorder_script_runs_through_run_node(tmp_path, monkeypatch, capsys):
+    """``recorder_node.main`` in this process (pytest's stderr has no file descriptor, which
+    the EventsExecutor needs: run_node hands it the real one), its writer failing after the
+    start: it stops by itself, finishes the file, prints the counts and the error, exits 1,
+    and leaves the SIGINT/SIGTERM handlers as it found them."""
+    import signal
+
+    from drill_twin.recording.writer import RecordingWriter
+    from drill_twin.ros import recorder_node
+
+    def failing_tick(self, now_s=None):
+        self.failed = f"write to {self.path} failed (injected); recording stopped"
+
+    monkeypatch.setattr(RecordingWriter, "tick", failing_tick)
+    handlers = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    path = tmp_path / "run.mcap"
+    code = recorder_node.main(["recorder_node", "--output", str(path), "--executor", "events"])
+    out, err = capsys.readouterr()
+    assert code == 1
+    assert "total: received 0, written 0" in out
+    assert f"recorder_node: error: write to {path} failed (injected)" in err
+    assert {sig: signal.getsignal(sig) for sig in handlers} == handlers
+    assert describe(path).intact_bytes > 0
