@@ -20,7 +20,7 @@ def test_the_table_is_consistent():
         assert p.kind in (float, int, str, bool), p.name
         assert p.description and p.unit, p.name
         assert p.nodes == () or p.default is not None, f"{p.name}: a ROS parameter needs a value"
-        assert set(p.nodes) <= {schema.SIMULATOR, schema.CONTROLLER}, p.name
+        assert set(p.nodes) <= set(schema.NODES), p.name
         if p.default is not None:
             assert p.check(p.default) == p.default, p.name       # the defaults pass their rows
         if p.rig_default is not None:
@@ -89,6 +89,12 @@ def test_steps_per_tick(dt_s, rate_hz, steps):
 def test_a_rate_that_is_not_a_whole_number_of_steps_is_refused_not_rounded(dt_s, rate_hz):
     with pytest.raises(ParamError, match=r"must be a whole number of dt_s = .* s steps"):
         schema.steps_per_tick(dt_s, rate_hz)
+
+
+def test_timing_applies_the_three_rules():
+    assert schema.timing(1e-3, 100.0, 60.0) == (10, 1_000_000, 6000)
+    with pytest.raises(ParamError, match="whole number of dt_s"):
+        schema.timing(1e-3, 300.0, 0.015)               # the steps rule comes first
 
 
 def test_dt_ns_and_ticks():

@@ -23,6 +23,7 @@ from rig_helpers import make_simulator, overrides, simulator_params
 
 # (parameter, bad value, the message every reader must give)
 SIMULATOR_CASES = [
+    ("case", "case9", "unknown case 'case9'; shipped cases are: case1, "),
     ("model", "quantum", "model must be one of distributed, lumped, got 'quantum'"),
     ("dt_s", 1e-7, "dt_s must be >= 1e-06 s, got 1e-07"),
     ("dt_s", 3e-3, "1/publish_rate_hz = 0.01 s must be a whole number of dt_s = 0.003 s steps"),
@@ -48,7 +49,8 @@ CONTROLLER_CASES = [
      "speed_setpoint_rpm must be in [-1000, 1000] rpm, got 2000.0"),
 ]
 CASES = SIMULATOR_CASES + CONTROLLER_CASES
-ROW_RULES = {"1/publish_rate_hz", "dt_s=", "duration_s = "}   # rules between rows: no prefix
+# rules between rows and the case loader's errors: no option prefix
+ROW_RULES = {"1/publish_rate_hz", "dt_s=", "duration_s = ", "unknown case"}
 
 
 def _ids(cases):

@@ -80,16 +80,15 @@ class RigConfig:
         from drill_twin.case import load_case
         from drill_twin.physics import check_dt
 
-        schema.check_values(self.run_values())
+        values = self.run_values()               # in the nodes' order: the case first
+        case = load_case(schema.check_values({"case": values.pop("case")})["case"])
+        schema.check_values(values)
         if self.duration_s <= 0:
             raise schema.ParamError("duration_s must be > 0 s for a rig run (0 means no end, "
                                     f"for a lone simulator node), got {self.duration_s!r}",
                                     "duration_s")
-        case = load_case(self.case)
         check_dt(case, self.model, self.dt_s)
-        schema.steps_per_tick(self.dt_s, self.publish_rate_hz)
-        schema.dt_ns(self.dt_s)
-        schema.ticks(self.duration_s, self.publish_rate_hz)
+        schema.timing(self.dt_s, self.publish_rate_hz, self.duration_s)
         self.offline_controller(case)
         if self.record is not None and Path(self.record).exists() and not self.overwrite:
             raise ValueError(f"output file {self.record} exists; pass --overwrite to replace it")

@@ -57,12 +57,11 @@ class SimulatorNode(Node):
         self.wait_for_subscribers = p["wait_for_subscribers"]
         self.wait_for_clock_subscribers = p["wait_for_clock_subscribers"]
         check_dt(self.case, self.model, self.dt_s)
-        self.steps_per_tick = schema.steps_per_tick(self.dt_s, self.rate_hz)
-        self.dt_ns = schema.dt_ns(self.dt_s)
+        self.steps_per_tick, self.dt_ns, ticks = schema.timing(self.dt_s, self.rate_hz,
+                                                               self.duration_s)
         self.lockstep = self.clock_mode == "lockstep"
         self.pacing = Pacing(self.lockstep, p["command_timeout_s"], p["command_timeout_policy"],
-                             schema.ticks(self.duration_s, self.rate_hz)
-                             if self.duration_s > 0 else -1)
+                             ticks if self.duration_s > 0 else -1)
         self.plant = Plant(self.case, self.model, self.dt_s)
         self.plant.load_kernels()         # here, not in the first step (~0.3 s)
         self.gate = CommandGate(self.case.max_motor_torque_nm)

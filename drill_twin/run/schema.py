@@ -32,12 +32,13 @@ import math
 import numbers
 import os
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any, Mapping, NamedTuple
 
 from drill_twin.control import LAWS
 from drill_twin.physics.plant import DEFAULT_DT_S, MODELS
 
 SIMULATOR, CONTROLLER = "simulator", "controller"      # the nodes' keys in ``Param.nodes``
+NODES = (SIMULATOR, CONTROLLER)
 CLOCK_MODES = ("lockstep", "realtime")
 TIMEOUT_POLICIES = ("hold", "zero")
 EXECUTORS = ("events", "single")
@@ -226,6 +227,20 @@ def check_values(values: Mapping[str, Any]) -> dict:
 
 
 # --- rules between rows: one function, one message each ---
+class Timing(NamedTuple):
+    steps_per_tick: int      # physics steps per published state
+    dt_ns: int               # the step in whole nanoseconds
+    ticks: int               # control periods in duration_s (0: duration_s is 0)
+
+
+def timing(dt_s: float, publish_rate_hz: float, duration_s: float) -> Timing:
+    """The rules between dt_s, publish_rate_hz and duration_s, in the order every reader
+    applies them (the node and RigConfig alike)."""
+    return Timing(steps_per_tick(dt_s, publish_rate_hz), dt_ns(dt_s),
+                  ticks(duration_s, publish_rate_hz))
+
+
+
 def steps_per_tick(dt_s: float, publish_rate_hz: float) -> int:
     """Physics steps per published state; 1/publish_rate_hz must be a whole number of
     dt_s steps (the node never rounds a rate)."""
