@@ -196,7 +196,9 @@ def test_exactly_one_input(case2):
 
 
 def test_unknown_model(case2):
-    with pytest.raises(ValueError, match="lumped, distributed"):
+    from drill_twin.physics import MODELS as ALL_MODELS
+
+    with pytest.raises(ValueError, match=f"model must be one of {', '.join(ALL_MODELS)}"):
         simulate(case2, model="hybrid", table_torque_nm=9250.0, duration_s=1.0)
 
 
