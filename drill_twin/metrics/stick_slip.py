@@ -1,4 +1,4 @@
-"""Stick-slip metrics as the field reports them (MODEL_NOTES §5), from sampled series.
+"""Stick-slip metrics as the field reports them (docs/model.md, The experiment), from samples.
 
 * severity ``(w_b,max - w_b,min) / (2 mean w_b)`` over the window;
 * stick fraction: share of samples with ``|w_b| <= stick_band_rad_s``;
@@ -16,7 +16,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-RPM_PER_RAD_S = 60.0 / (2.0 * np.pi)
+from drill_twin.units import RPM_PER_RAD_S
 REGIMES = ("smooth", "stick_slip", "stopped")
 STOPPED_RAD_S = 0.1 / RPM_PER_RAD_S        # 0.1 rpm mean table speed
 DEFAULT_STICK_BAND_RAD_S = 1e-3            # our plants hold a stuck bit at exactly 0

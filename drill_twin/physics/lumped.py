@@ -1,21 +1,24 @@
-"""The lumped two-inertia drill-string model (Eqs 1-4, MODEL_NOTES §2).
+"""The lumped two-inertia drill-string model (Eqs 1-4; docs/model.md, Lumped model).
 
     J_ms dw_rt/dt = T_rt - C_ms w_rt - K_dp phi - C_dp (w_rt - w_b)
     J_ds dw_b/dt  = K_dp phi + C_dp (w_rt - w_b) - C_eb w_b - T_fb
     dphi/dt       = w_rt - w_b
 
 One fixed step is Heun's method (explicit trapezoid, 2nd order) with the friction mode frozen
-over the step and explicit stick detection at its end (MODEL_NOTES §3).
+over the step and explicit stick detection at its end (docs/model.md, Friction).
 """
 
 import numpy as np
 
-from drill_twin.physics._jit import njit
+from drill_twin.compiled import njit
 from drill_twin.physics.friction import bit_acceleration, slip_direction, sticks_at_crossing
+from drill_twin.physics.layout import StateLayout
 
 # state vector layout
 W_RT, W_B, TWIST, TH_RT, TH_B, STUCK = range(6)
 N_STATE = 6
+LAYOUT = StateLayout(table_speed_rad_s=W_RT, bit_speed_rad_s=W_B, table_angle_rad=TH_RT,
+                     bit_angle_rad=TH_B, bit_stuck=STUCK)
 # parameter vector layout
 J_MS, J_DS, K_DP, C_MS, C_DP, C_EB, T_SB, T_CB, GAMMA = range(9)
 
@@ -28,6 +31,11 @@ def lumped_parameters(case) -> np.ndarray:
         case.static_friction_torque_nm, case.coulomb_friction_torque_nm,
         case.friction_decay_s_rad,
     ], dtype=np.float64)
+
+
+def history_bytes(case, dt_s: float) -> float:
+    """The lumped model keeps no wave history (a 2 x 1 placeholder array)."""
+    return 16.0
 
 
 def lumped_initial_state() -> np.ndarray:

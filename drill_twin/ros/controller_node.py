@@ -24,12 +24,13 @@ from std_msgs.msg import Float64
 
 from drill_twin.case import CaseError
 from drill_twin.control import LAWS, make_controller
-from drill_twin.control.laws import GAIN_UNITS, RAD_S_PER_RPM
+from drill_twin.control.laws import GAIN_UNITS
 from drill_twin.ros import messages as m
 from drill_twin.ros import qos, topics
 from drill_twin.ros.params import (changed_case, check_run_changes, declare_case_parameters,
                                    declare_run_parameters, float_descriptor)
 from drill_twin.run import schema
+from drill_twin.units import RAD_S_PER_RPM
 
 SETPOINT = "speed_setpoint_rpm"
 
