@@ -11,6 +11,7 @@ from drill_twin.cli.options import add_options, check_options
 from drill_twin.run.exits import EXIT_OK
 
 RUN_OPTIONS = ("case", "model", "duration_s", "dt_s")   # rows of drill_twin.run.schema
+CHECKED = ("case", "model", "dt_s")     # the duration: the memory budget, not the node's cap
 
 LONG_RUN_STEPS = 2_000_000   # show a progress bar beyond this many steps
 
@@ -51,7 +52,7 @@ def run(args) -> int:
     csv = output_path(args.out)
     png = output_path(args.plot)
     mcap = output_path(args.mcap, overwrite=args.overwrite)
-    check_options(args, RUN_OPTIONS)
+    check_options(args, CHECKED)
     with bad_input_from(CaseError, DtError, ValueError), \
             memory_advice("use a larger --output-dt or a shorter --duration"):
         case = load_case(args.case)

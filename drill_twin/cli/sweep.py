@@ -12,7 +12,8 @@ from drill_twin.cli.options import add_options, check_options
 from drill_twin.run.exits import EXIT_FAILED, EXIT_OK
 from drill_twin.run.schema import MODELS
 
-GRID_OPTIONS = ("case", "duration_s", "dt_s")      # rows of drill_twin.run.schema checked
+# rows of drill_twin.run.schema checked (the duration: by the memory budget, not the node's cap)
+GRID_OPTIONS = ("case", "dt_s")
 
 
 def add_parser(sub) -> None:
