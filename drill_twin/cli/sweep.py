@@ -10,7 +10,7 @@ from drill_twin.cli.common import (BadInput, HelpFormatter, Progress, bad_input_
                                    memory_advice, output_path)
 from drill_twin.cli.options import add_options, check_options
 from drill_twin.run.exits import EXIT_FAILED, EXIT_OK
-from drill_twin.run.schema import MODELS
+from drill_twin.physics.plant import MODELS
 
 # rows of drill_twin.run.schema checked (the duration: by the memory budget, not the node's cap)
 GRID_OPTIONS = ("case", "dt_s")

@@ -14,16 +14,27 @@ change while the node runs. Three readers, no copies:
 
 One rule, one function, one message: a row's own type, range and choices in
 :meth:`Param.check`; the rules between rows in :func:`steps_per_tick`, :func:`dt_ns` and
-:func:`ticks`. So a node and ``drill-twin rig`` refuse the same bad value with the same
-words (``test/test_run_schema_messages.py``).
+:func:`ticks` (all three, in order: :func:`timing`). So a node and ``drill-twin rig`` refuse
+the same bad value with the same words (``test/test_run_schema_messages.py``).
 
-How to add a row: append a ``Param`` to :data:`PARAMS`. Give ``nodes`` to have those nodes
-declare it (read it in the node from the dict :func:`declare_run_parameters` returns; set
-``live=True`` only if the node applies a change at once), ``flag`` to offer it on the CLI
-(add its name to the command's :func:`drill_twin.cli.options.add_options` call), and a
-:class:`~drill_twin.rig.RigConfig` field of the same name (or ``field``) defaulting to
-``run_default(name)`` to carry it through a rig run. A parameter without a value by default
-(``default=None``) cannot be a ROS parameter; ``test/test_run_schema.py`` checks the table.
+How to add a row:
+
+1. Append a ``Param`` to :data:`PARAMS`: ``name`` with its unit (``rt_priority``,
+   ``feedback_topic``), ``kind`` (float, int, str or bool), ``default``, ``unit`` ("-" if
+   none), ``description``, and ``minimum``/``maximum`` or ``choices``.
+2. A node parameter: list the node in ``nodes`` (a key of :data:`NODES`; add a key for a
+   new node) and read the value from the dict the node's
+   :func:`~drill_twin.ros.params.declare_run_parameters` call returns. ``live=True`` only if
+   the node's post-set callback applies a change at once (the on-set check is automatic);
+   otherwise the parameter is read-only. A ROS parameter needs a default (not None).
+3. A CLI option: give ``flag`` (``"--rt-priority"``) and add the name to the command's
+   :func:`drill_twin.cli.options.add_options` call; the values are checked by
+   :meth:`RigConfig.check` (``drill-twin rig``) or :func:`drill_twin.cli.options.check_options`.
+4. Through a rig run: a :class:`~drill_twin.rig.RigConfig` field named ``name`` (or the row's
+   ``field``) with ``= run_default(name)``; ``RigConfig.simulator_parameters()`` /
+   ``controller_parameters()`` then pass it to the nodes that list it, and ``check()``
+   checks it. A rig default that differs from the node's goes in ``run_default``.
+5. The README's parameter table gets its row (``test/test_readme.py`` checks that).
 """
 
 from __future__ import annotations
