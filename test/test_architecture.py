@@ -11,7 +11,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 PURE = ("case", "physics", "control", "metrics", "sweep", "recording", "report", "paper",
-        "run")
+        "run", "scenario", "sensors")
 PURE_MODULES = ("compiled", "trajectory", "units")
 
 PROBE = f"""

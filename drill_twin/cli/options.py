@@ -54,5 +54,6 @@ def check_options(args, names) -> None:
     from drill_twin.cli.common import bad_input_from
     from drill_twin.run.schema import ParamError, check_values, param
 
-    with bad_input_from(ParamError):
-        check_values({name: getattr(args, dest(param(name))) for name in names})
+    given = {name: getattr(args, dest(param(name))) for name in names}
+    with bad_input_from(ParamError):      # None: not given, the command's own default
+        check_values({name: value for name, value in given.items() if value is not None})

@@ -33,6 +33,8 @@ class SimResult(Trajectory):
     model: str
     dt_s: float
     controller: dict | None = None
+    scenario: object | None = None      # drill_twin.scenario.trace.ScenarioTrace of the run
+    sensed: object | None = None        # drill_twin.sensors.SensedRecord: the sensors' samples
 
     @classmethod
     def from_rows(cls, rows: np.ndarray, **metadata) -> "SimResult":
