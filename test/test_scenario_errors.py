@@ -158,7 +158,9 @@ def test_wrong_type():
 
 def test_bad_model_with_suggestion():
     msg = error(BASE.replace("model: distributed", "model: distribted"))
-    assert "model: must be one of lumped, distributed" in msg
+    from drill_twin.physics.plant import MODELS
+
+    assert f"model: must be one of {', '.join(MODELS)}" in msg
     assert "(did you mean 'distributed'?)" in msg
 
 
