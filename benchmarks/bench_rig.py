@@ -195,7 +195,7 @@ def main(argv=()) -> int:
                         help="real-time run length with the default executor (issue: 60; "
                         "0 skips the real-time part)")
     parser.add_argument("--side-s", type=float, default=min(20.0, default_s), metavar="S",
-                        help="real-time run length of the other executor")
+                        help="real-time run length of the other executor (0 skips it)")
     parser.add_argument("--lockstep-s", type=float, default=60.0, metavar="S",
                         help="simulated length of each lockstep run")
     parser.add_argument("--runs", type=int, default=5, help="lockstep runs per executor")
@@ -207,8 +207,9 @@ def main(argv=()) -> int:
 
     print(f"machine: {_machine()}")
     order = sorted(EXECUTORS, key=lambda e: e != DEFAULT_EXECUTOR)
-    if args.realtime_s > 0:
-        _realtime(args, order)
+    floor_s, realtime = realtime_runs(args.realtime_s, args.side_s, DEFAULT_EXECUTOR)
+    if realtime:
+        _realtime(args, realtime, floor_s)
     print(f"lockstep, 100 Hz control, dt 1 ms ({args.lockstep_s:g} s simulated per run, "
           f"{args.runs} runs, each after its bare ping-pong; medians):")
     for executor in order:
@@ -231,13 +232,13 @@ def main(argv=()) -> int:
     return 0
 
 
-def _realtime(args, order) -> None:
+def _realtime(args, runs, base_s: float) -> None:
     """Real time at 1 kHz: the matrix (priority x load) for the default executor, then the
-    other executor at normal priority, quiet."""
+    other executor at normal priority, quiet; ``runs`` and ``base_s`` from
+    :func:`realtime_runs`."""
     from benchmarks._rig_rt import CpuLoad, matrix, print_matrix
 
-    default, side = order[0], order[1:]
-    base_s = min(args.side_s, args.realtime_s)
+    (default, _), side = runs[0], runs[1:]
     print(f"real time, 1 kHz, case 2 D-L, PI at 50 rpm (late: a tick starting > T/2 after "
           f"its slot on the timer's grid, T = 1 ms); {default} executor; rig {args.realtime_s:g}"
           f" s, baselines {base_s:g} s per cell:")
@@ -258,13 +259,25 @@ def _realtime(args, order) -> None:
     _print_realtime("bare timer + echo", bare)
     _print_realtime("rig", rig)
     print(_ratio_line(rig, bare))
-    for executor in side:
-        print(f" {executor} executor, {args.side_s:g} s, quiet, normal priority:")
-        bare = bare_realtime(args.side_s, executor)
+    for executor, side_s in side:
+        print(f" {executor} executor, {side_s:g} s, quiet, normal priority:")
+        bare = bare_realtime(side_s, executor)
         _print_realtime("bare timer + echo", bare)
-        rig = rig_realtime(args.side_s, executor)
+        rig = rig_realtime(side_s, executor)
         _print_realtime("rig", rig)
         print(_ratio_line(rig, bare))
+
+
+def realtime_runs(realtime_s: float, side_s: float, default: str):
+    """(floor length [s], [(executor, run length [s]), ...]) of the real-time part: the
+    default executor for ``realtime_s``, the other for ``side_s`` (0 skips a run; 0 for
+    ``realtime_s`` skips the part), the sleep-loop floor as long as the shortest run."""
+    if realtime_s <= 0:
+        return 0.0, []
+    runs = [(e, realtime_s if e == default else side_s)
+            for e in sorted(EXECUTORS, key=lambda e: e != default)]
+    runs = [(e, s) for e, s in runs if s > 0]
+    return min(s for _, s in runs), runs
 
 
 def bare_pingpong(executor: str) -> float:

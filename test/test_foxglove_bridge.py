@@ -45,7 +45,7 @@ def bridged(env):
     env.wait_matched(*((p, 2) for p in pubs.values()))
     client = FoxgloveClient(bridge.url)
     client.subscribe(ALL)
-    env.spin_until(lambda: all(bridge.subscribers(t) == 1 for t in ALL), "4 subscriptions")
+    env.spin_until_or_fail(lambda: all(bridge.subscribers(t) == 1 for t in ALL), "4 subscriptions")
     yield env, bridge, pubs, client, raw
     client.close()
 
@@ -74,12 +74,12 @@ def test_messages_arrive_as_the_recorded_cdr_bytes_stamped_with_sim_time(bridged
         sent[topics.CLOCK].append((t_ns, clock))
         # topics are independent streams: the command (no stamp of its own) gets the sim
         # time the bridge knows when it arrives, so let the clock arrive first
-        env.spin_until(lambda n=k + 1: bridge.forwarded[topics.CLOCK] == n, f"clock {k}")
+        env.spin_until_or_fail(lambda n=k + 1: bridge.forwarded[topics.CLOCK] == n, f"clock {k}")
         for topic, msg in ((topics.JOINT_STATES, _joint_state(t_ns, 0.1 * k)),
                            (topics.MOTOR_TORQUE_CMD, Float64(data=1000.0 - k))):
             pubs[topic].publish(msg)
             sent[topic].append((t_ns, msg))
-        env.spin_until(lambda n=k + 1: all(bridge.forwarded[t] >= n and len(raw[t]) >= n
+        env.spin_until_or_fail(lambda n=k + 1: all(bridge.forwarded[t] >= n and len(raw[t]) >= n
                                            for t in sent), f"message set {k} at the bridge")
     client.wait_for(lambda: all(len(client.messages.get(t, ())) == 50 for t in sent),
                     "every message at the client")
@@ -99,7 +99,7 @@ def test_messages_arrive_as_the_recorded_cdr_bytes_stamped_with_sim_time(bridged
     assert [commands(p).data for _t, p in client.messages[topics.MOTOR_TORQUE_CMD]] == \
         [msg.data for _t, msg in sent[topics.MOTOR_TORQUE_CMD]]
     # time broadcasts: sim time from /clock, never going backwards, up to the last clock
-    env.spin_until(lambda: client.times and client.times[-1] == sent[topics.CLOCK][-1][0],
+    env.spin_until_or_fail(lambda: client.times and client.times[-1] == sent[topics.CLOCK][-1][0],
                    "the last sim time broadcast")     # the bridge's flush timer sends it
     clock_times = {t for t, _p in sent[topics.CLOCK]}
     assert set(client.times) <= clock_times
@@ -110,10 +110,10 @@ def test_without_clock_the_header_stamps_are_the_time(bridged):
     env, bridge, pubs, client, _raw = bridged
     for k in range(3):
         pubs[topics.JOINT_STATES].publish(_joint_state(5_000_000 * (k + 1), 1.0))
-    env.spin_until(lambda: bridge.forwarded[topics.JOINT_STATES] == 3, "3 states")
+    env.spin_until_or_fail(lambda: bridge.forwarded[topics.JOINT_STATES] == 3, "3 states")
     pubs[topics.MOTOR_TORQUE_CMD].publish(Float64(data=2.0))
-    env.spin_until(lambda: bridge.forwarded[topics.MOTOR_TORQUE_CMD] == 1, "the command")
-    env.spin_until(lambda: client.times and client.times[-1] == 15_000_000, "time 15 ms")
+    env.spin_until_or_fail(lambda: bridge.forwarded[topics.MOTOR_TORQUE_CMD] == 1, "the command")
+    env.spin_until_or_fail(lambda: client.times and client.times[-1] == 15_000_000, "time 15 ms")
     client.wait_for(lambda: len(client.messages.get(topics.MOTOR_TORQUE_CMD, ())) == 1,
                     "the command at the client")
     assert client.messages[topics.MOTOR_TORQUE_CMD][0][0] == 15_000_000   # latest sim time

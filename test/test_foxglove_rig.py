@@ -17,7 +17,7 @@ from drill_twin.rig.inprocess import run_inprocess
 from drill_twin.ros import topics
 from drill_twin.ros.foxglove_bridge import FoxgloveBridge
 from foxglove_client import FoxgloveClient, decoder, tcp_queues
-from rig_helpers import spin_until
+from rig_helpers import spin_until_or_fail
 
 ALL = [t for t, _ in topics.RIG_TOPICS]
 RATE_HZ = 100.0
@@ -46,7 +46,7 @@ def test_a_client_gets_the_whole_lockstep_run_as_the_rig_saw_it():
         bridge = _bridge(executor)
         client = FoxgloveClient(bridge.url)
         client.subscribe(ALL)
-        spin_until(executor, lambda: all(bridge.subscribers(t) == 1 for t in ALL),
+        spin_until_or_fail(executor, lambda: all(bridge.subscribers(t) == 1 for t in ALL),
                    what="the client's subscriptions")
         close = bridge.close
 
@@ -120,7 +120,7 @@ def test_clients_that_stall_or_drop_out_do_not_change_or_slow_the_run():
         stalled.subscribe(ALL)
         quitter = FoxgloveClient(bridge.url, quit_after=(topics.JOINT_STATES, 100))
         quitter.subscribe(ALL)
-        spin_until(executor, lambda: all(bridge.subscribers(t) == 2 for t in ALL),
+        spin_until_or_fail(executor, lambda: all(bridge.subscribers(t) == 2 for t in ALL),
                    what="both clients' subscriptions")
         seen.update(bridge=bridge, stalled=stalled, quitter=quitter)
 

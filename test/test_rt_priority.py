@@ -120,7 +120,7 @@ def test_a_finite_memlock_limit_is_not_locked_with_a_reason(monkeypatch):
 
 @pytest.mark.parametrize("bad", [0, 100, -1, 1.5, "10", True, None])
 def test_bad_priorities_are_refused(bad):
-    with pytest.raises(ValueError, match=r"rt_priority must be an integer in 1\.\.99"):
+    with pytest.raises(ValueError, match=r"^rt_priority must be (an integer|in \[1, 99\])"):
         rt.check_priority(bad)
 
 

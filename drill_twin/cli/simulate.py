@@ -7,7 +7,11 @@ import math
 
 from drill_twin.cli.common import (BadInput, HelpFormatter, Progress, bad_input_from,
                                    memory_advice, output_path)
-from drill_twin.cli.rig import LAW_NAMES
+from drill_twin.cli.options import add_options, check_options
+from drill_twin.run.exits import EXIT_OK
+
+RUN_OPTIONS = ("case", "model", "duration_s", "dt_s")   # rows of drill_twin.run.schema
+CHECKED = ("case", "model", "dt_s", "controller")   # the duration: the memory budget
 LONG_RUN_STEPS = 2_000_000   # show a progress bar beyond this many steps
 
 
@@ -28,8 +32,9 @@ def add_parser(sub) -> None:
     p.add_argument("--scenario", metavar="FILE", help="a scenario YAML file or a shipped one "
                    "(standard/steady_60rpm): its case, model, duration, events and sensors; "
                    "--case, --model, --duration override them")
-    p.add_argument("--controller", choices=LAW_NAMES, help="control law for --scenario "
-                   "(default: the scenario's controller.law)")
+    add_options(p, ("controller",), {"controller": {
+        "default": None, "help": "control law for --scenario (default: the scenario's "
+                                 "controller.law)"}})
     p.add_argument("--out", metavar="CSV", help="write time_s,table_speed_rad_s,"
                    "bit_speed_rad_s,bit_torque_nm to this CSV file")
     p.add_argument("--plot", metavar="PNG", help="write speed and torque plots to this PNG")
@@ -41,17 +46,17 @@ def add_parser(sub) -> None:
 
 def add_run_options(p, scenario_defaults: bool = False) -> None:
     """Options shared by the commands that run the plant. ``scenario_defaults``: case, model
-    and duration default to a scenario's (given later), else to case2, distributed, 60 s."""
-    fallback = " (default: the scenario's, else %s)" if scenario_defaults else ""
-    p.add_argument("--case", default=None if scenario_defaults else "case2",
-                   help="shipped case (case1, case2, case3) or a path to a case YAML file"
-                        + (fallback % "case2"))
-    p.add_argument("--model", default=None if scenario_defaults else "distributed",
-                   choices=("lumped", "distributed"),
-                   help="drill-string model" + (fallback % "distributed"))
-    p.add_argument("--duration", type=float, default=None if scenario_defaults else 60.0,
-                   metavar="S", help="simulated time [s]" + (fallback % "60"))
-    p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="physics time step [s]")
+    and duration default to a scenario's (given later), else to the rows' run defaults."""
+    from drill_twin.run.schema import param
+
+    overrides = {"duration_s": {"help": "simulated time [s]"}}
+    if scenario_defaults:
+        for name in ("case", "model", "duration_s"):
+            row = param(name)
+            text = overrides.get(name, {}).get("help", row.help())
+            overrides[name] = {"default": None, "help": f"{text} (default: the scenario's, "
+                                                        f"else {row.rig_default})"}
+    add_options(p, RUN_OPTIONS, overrides)
     p.add_argument("--output-dt", type=float, default=None, metavar="S",
                    help="keep one sample per this interval [s] (default: every step)")
     p.add_argument("--transient", type=float, default=None, metavar="S",
@@ -71,13 +76,17 @@ def run(args) -> int:
     csv = output_path(args.out)
     png = output_path(args.plot)
     mcap = output_path(args.mcap, overwrite=args.overwrite)
+    check_options(args, CHECKED)
     if args.scenario is not None:
         res = _run_scenario(args)
     else:
+        from drill_twin.run.schema import run_default
+
         with bad_input_from(CaseError, DtError, ValueError), \
                 memory_advice("use a larger --output-dt or a shorter --duration"):
-            case = load_case(args.case or "case2")
-            model, duration = args.model or "distributed", args.duration or 60.0
+            case = load_case(args.case or run_default("case"))
+            model = args.model or run_default("model")
+            duration = run_default("duration_s") if args.duration is None else args.duration
             dt = check_dt(case, model, args.dt)
             long_run = math.isfinite(duration) and duration / dt > LONG_RUN_STEPS
             res = simulate(case, model=model, table_torque_nm=args.table_torque,
@@ -107,7 +116,7 @@ def run(args) -> int:
             raise BadInput("MCAP output needs the recorder module (not installed)") from None
         write_result_mcap(res, mcap)
         print(f"wrote {mcap}")
-    return 0
+    return EXIT_OK
 
 
 def _run_scenario(args):

@@ -23,8 +23,9 @@ from drill_twin.physics.layout import StateLayout
 from drill_twin.physics.remap import remap_waves
 
 LUMPED, DISTRIBUTED = 0, 1
-MODEL_IDS = {"lumped": LUMPED, "distributed": DISTRIBUTED}
-MODELS = tuple(MODEL_IDS)
+MODEL_IDS = {"distributed": DISTRIBUTED, "lumped": LUMPED}
+MODELS = tuple(MODEL_IDS)          # the one list of model names (CLI choices, node parameter)
+DEFAULT_DT_S = 1e-3                # the default physics step [s] of every run
 LAYOUTS: dict[int, StateLayout] = {LUMPED: lm.LAYOUT, DISTRIBUTED: dl.LAYOUT}
 
 
@@ -106,7 +107,7 @@ def check_dt(case, model: str, dt_s: float) -> float:
     limit = max_dt_s(case, model)
     if dt > limit:
         raise DtError(f"dt_s={dt:g} s is too large for {case.case_name} with the {model} model: "
-                      f"it must be at most {limit:.4g} s (1e-3 s is a good default)")
+                      f"it must be at most {limit:.4g} s ({DEFAULT_DT_S:g} s is a good default)")
     return dt
 
 
@@ -135,7 +136,7 @@ class Plant:
     the speeds, angles and stuck flag.
     """
 
-    def __init__(self, case, model: str = "distributed", dt_s: float = 1e-3):
+    def __init__(self, case, model: str = "distributed", dt_s: float = DEFAULT_DT_S):
         self.model = model
         self.model_id = model_id(model)
         self.dt_s = check_dt(case, model, dt_s)

@@ -16,7 +16,7 @@ from drill_twin.compiled import njit
 from drill_twin.control.kernel import G_GEAR, N_CSTATE, N_GAINS, control_step
 from drill_twin.physics.budget import check_run_memory, format_number
 from drill_twin.physics.layout import IX_TH_B, IX_TH_RT, IX_W_B, IX_W_RT
-from drill_twin.physics.plant import Plant, check_dt, plant_outputs, plant_step
+from drill_twin.physics.plant import DEFAULT_DT_S, Plant, check_dt, plant_outputs, plant_step
 from drill_twin.physics.result import (COL_T, COL_T_AB, COL_T_RT, COL_T_SURF, COL_TH_B,
                                        COL_TH_RT, COL_W_B, COL_W_RT, COLUMNS, SimResult)
 
@@ -131,7 +131,7 @@ def _value(value):
 
 def simulate(case=None, model: str = _ScenarioOr("distributed"),
              table_torque_nm: float | Callable | None = None,
-             duration_s: float = _ScenarioOr(60.0), dt_s: float = 1e-3,
+             duration_s: float = _ScenarioOr(60.0), dt_s: float = DEFAULT_DT_S,
              output_dt_s: float | None = None, controller=None,
              control_period_s: float = _ScenarioOr(0.01),
              progress: Callable[[float], None] | None = None, scenario=None) -> SimResult:

@@ -23,16 +23,16 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 MCL_CURRENT, MCL_FUTURE = 1, 2
-PRIORITY_MIN, PRIORITY_MAX = 1, 99
 
 
 def check_priority(value) -> int:
-    """The priority as an int in 1..99, or ValueError with a one-line reason."""
-    if isinstance(value, bool) or not isinstance(value, int) or \
-            not PRIORITY_MIN <= value <= PRIORITY_MAX:
-        raise ValueError(f"rt_priority must be an integer in {PRIORITY_MIN}..{PRIORITY_MAX} "
-                         f"(SCHED_FIFO), got {value!r}")
-    return value
+    """The priority as an int in 1..99, or ValueError with its row's one-line reason
+    (:mod:`drill_twin.run.schema`, the table the CLI and the rig check it with)."""
+    from drill_twin.run.schema import ParamError, param
+
+    if value is None:
+        raise ParamError("rt_priority must be an integer, got None", "rt_priority")
+    return param("rt_priority").check(value)
 
 
 @dataclass
