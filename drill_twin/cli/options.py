@@ -35,8 +35,8 @@ def add_options(parser, names, overrides: dict | None = None, ros_names: bool = 
             kw["metavar"] = "{" + ",".join(row.choices) + "}"
         else:
             kw["type"] = row.kind
-            kw["metavar"] = (row.unit.upper().replace(" ", "_").replace("/", "_")
-                             if row.unit_text else row.name.upper())
+            kw["metavar"] = row.metavar or (row.unit.upper().replace(" ", "_").replace("/", "_")
+                                            if row.unit_text else row.name.upper())
         kw.update(overrides.get(name, {}))
         parser.add_argument(row.flag, **kw)
 

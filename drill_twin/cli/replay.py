@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
 from drill_twin.cli.common import BadInput, HelpFormatter, Progress
+from drill_twin.cli.options import add_options
 from drill_twin.run.exits import EXIT_OK
 
 
@@ -30,10 +30,10 @@ def add_parser(sub) -> None:
     p.add_argument("--wait-subscribers", type=float, default=0.0, metavar="S",
                    help="wait up to S seconds for a subscriber on every topic before starting "
                         "[s] (messages sent before discovery are lost, as with ros2 bag play)")
-    p.add_argument("--foxglove", metavar="[HOST:]PORT", default=None,
-                   help="also serve the replayed topics over the Foxglove WebSocket protocol "
-                   "on this port, with the recorded sim time as the server's time; bound to "
-                   "127.0.0.1 unless a HOST is given")
+    add_options(p, ("foxglove",), {"foxglove": {
+        "help": "also serve the replayed topics over the Foxglove WebSocket protocol on this "
+                "port, with the recorded sim time as the server's time; bound to 127.0.0.1 "
+                "unless a HOST is given"}})
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import sys
 
 from drill_twin.cli.common import BadInput, HelpFormatter, Progress, bad_input_from, output_path

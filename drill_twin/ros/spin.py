@@ -102,7 +102,7 @@ def spin_until_complete(executor, future, timeout_s: float | None = None,
 def add_rt_priority_option(parser) -> None:
     """``--rt-priority N`` from its row of :mod:`drill_twin.run.schema` (the row checks it)."""
     row = param("rt_priority")
-    parser.add_argument(row.flag, type=int, default=row.default, metavar="N",
+    parser.add_argument(row.flag, type=int, default=row.default, metavar=row.metavar,
                         help=f"{row.help()}; {row.constraint(with_unit=False)}")
 
 

@@ -94,6 +94,7 @@ class Param:
     live: bool = False
     run_default: Any = _SAME
     field: str | None = None
+    metavar: str | None = None    # the CLI's placeholder, when the unit does not make one
 
     @property
     def rig_default(self) -> Any:
@@ -216,11 +217,13 @@ PARAMS: tuple[Param, ...] = (
     Param("rt_priority", int, None, "-", "run the executor threads (with --processes: each "
           "node process) under SCHED_FIFO at this priority (Linux: 1 to 99), memory locked "
           "where allowed; if the system refuses, it says so and runs at normal priority "
-          "(default: normal priority)", minimum=1, maximum=99, flag="--rt-priority"),
+          "(default: normal priority)", minimum=1, maximum=99, flag="--rt-priority",
+          metavar="N"),
     Param("foxglove", str, None, "-", "[HOST:]PORT: serve the rig's topics live over the "
           "Foxglove WebSocket protocol (ros2msg schemas, CDR, sim time); bound to 127.0.0.1 "
           "unless a HOST is given (0.0.0.0: every interface). In Foxglove: Open connection "
-          "-> Foxglove WebSocket -> ws://localhost:PORT", flag="--foxglove"),
+          "-> Foxglove WebSocket -> ws://localhost:PORT", flag="--foxglove",
+          metavar="[HOST:]PORT"),
 )
 
 BY_NAME: dict[str, Param] = {p.name: p for p in PARAMS}
