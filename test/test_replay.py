@@ -90,7 +90,9 @@ def test_cli_replay_of_a_different_model_shows_its_residual(run_csv, capsys):
 
 
 @pytest.mark.parametrize("extra, needle", [
-    (["--duration", "5"], "lasts as long as its RUN"),
+    (["--duration", "5"], "--duration: a replay is driven by the table speed of its RUN and "
+                          "lasts as long as the RUN"),
+    (["--controller", "pi"], "--controller"),
     (["--mcap", "x.mcap"], "no table torque"),
 ])
 def test_cli_replay_refuses_options_it_cannot_honour(tmp_path, run_csv, capsys, extra, needle):
@@ -101,7 +103,6 @@ def test_cli_replay_refuses_options_it_cannot_honour(tmp_path, run_csv, capsys, 
     assert err.count("\n") == 0 and needle in err
 
 
-def test_cli_needs_a_torque_or_a_speed(capsys):
-    with pytest.raises(SystemExit) as info:
-        main(["simulate", "--table-torque", "9250", "--table-speed-from", "x.csv"])
-    assert info.value.code == 2 and "not allowed with" in capsys.readouterr().err
+def test_cli_takes_a_torque_or_a_speed_not_both(capsys):
+    assert main(["simulate", "--table-torque", "9250", "--table-speed-from", "x.csv"]) == 2
+    assert "--table-torque: a replay is driven by the table speed" in capsys.readouterr().err

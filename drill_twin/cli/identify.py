@@ -6,7 +6,8 @@ import sys
 import time
 from datetime import date
 
-from drill_twin.cli.common import BadInput, HelpFormatter, bad_input_from, output_path
+from drill_twin.cli.common import HelpFormatter, bad_input_from, output_path
+from drill_twin.cli.options import add_options, check_options
 from drill_twin.cli.surface_input import RUN_HELP, add_mcap_options, load_run
 
 TESTED_KEYS = ("static_friction_coefficient", "coulomb_friction_coefficient",
@@ -30,18 +31,17 @@ def add_parser(sub) -> None:
                     "sticks) is named with the reason and keeps its value from --case. "
                     f"Keys tested: {', '.join(TESTED_KEYS)}; any numeric case key can be named.",
         formatter_class=HelpFormatter)
-    p.add_argument("--case", default="case2", help="shipped case or case YAML: the start "
-                   "values, and every key not fitted")
-    p.add_argument("--model", default="distributed", choices=("distributed", "lumped"),
-                   help="string model to fit")
+    add_options(p, ("case", "model"), {
+        "case": {"help": "shipped case (case1, case2, case3) or a case YAML: the start values, "
+                         "and every key not fitted"}})
     p.add_argument("--from", dest="run_path", required=True, metavar="RUN", help=RUN_HELP)
     add_mcap_options(p)
     p.add_argument("--fit", required=True, metavar="KEY[,KEY...]",
                    help="case keys to fit, comma-separated")
     p.add_argument("--out", required=True, metavar="YAML", help="write the fitted case here "
                    "(ROS 2 parameter file, loads like any other case)")
-    p.add_argument("--dt", type=float, default=1e-3, metavar="S",
-                   help="physics time step [s]; the RUN's sample period must be a multiple")
+    add_options(p, ("dt_s",), {"dt_s": {"help": "physics time step [s]; the RUN's sample "
+                                                "period must be a whole number of steps"}})
     p.add_argument("--start", type=float, default=0.0, metavar="S",
                    help="fit from S seconds after the RUN's first sample [s]")
     p.add_argument("--segment", type=float, default=4.0, metavar="S",
@@ -91,6 +91,7 @@ def run(args) -> int:
     from drill_twin.physics import DtError
 
     out = output_path(args.out)
+    check_options(args, ("case", "model", "dt_s"))
     with bad_input_from(CaseError, ValueError):
         case = load_case(args.case)
         keys = check_keys([k.strip() for k in args.fit.split(",") if k.strip()])

@@ -6,7 +6,8 @@ import sys
 
 import numpy as np
 
-from drill_twin.cli.common import BadInput, HelpFormatter, bad_input_from, output_path
+from drill_twin.cli.common import HelpFormatter, bad_input_from, output_path
+from drill_twin.cli.options import add_options, check_options
 from drill_twin.cli.surface_input import RUN_HELP, add_mcap_options, load_run
 
 RPM = 60.0 / (2.0 * np.pi)
@@ -28,10 +29,11 @@ def add_parser(sub) -> None:
                     "delayed wave is interpolated linearly (a sinusoid at w loses at most "
                     "(w dt)^2/8 of its amplitude); the sample period must be at most tau/10.",
         formatter_class=HelpFormatter)
-    p.add_argument("--case", default="case2", help="shipped case (case1, case2, case3) or a "
-                   "path to a case YAML file: the string whose waves are inverted")
-    p.add_argument("--model", default="distributed", help="string model (the observer "
-                   "inverts the distributed model's transmission line)")
+    add_options(p, ("case", "model"), {
+        "case": {"help": "shipped case (case1, case2, case3) or a case YAML: the string whose "
+                         "waves are inverted"},
+        "model": {"help": "drill-string model (the observer inverts the distributed model's "
+                          "transmission line)"}})
     p.add_argument("--from", dest="run_path", required=True, metavar="RUN", help=RUN_HELP)
     add_mcap_options(p)
     p.add_argument("--out", required=True, metavar="CSV", help="write time_s,bit_speed_rad_s,"
@@ -65,6 +67,7 @@ def run(args) -> int:
 
     out = output_path(args.out)
     png = output_path(args.plot)
+    check_options(args, ("case", "model"))
     with bad_input_from(CaseError, ValueError):
         case = load_case(args.case)
         line = line_for_case(case, args.model)

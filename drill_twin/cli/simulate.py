@@ -1,37 +1,50 @@
-"""``drill-twin simulate``: one offline run of the paper's open-loop experiment, or a field
-replay driven by a recorded table speed (``--table-speed-from``)."""
+"""``drill-twin simulate``: one offline run of the paper's open-loop experiment, a scenario, or
+a field replay driven by a recorded table speed (``--table-speed-from``)."""
 
 from __future__ import annotations
 
 import argparse
 import math
 
-from drill_twin.cli.common import BadInput, HelpFormatter, Progress, bad_input_from, output_path
+from drill_twin.cli.common import (BadInput, HelpFormatter, Progress, bad_input_from,
+                                   memory_advice, output_path)
+from drill_twin.cli.options import add_options, check_options
 from drill_twin.cli.surface_input import RUN_HELP, add_mcap_options
+from drill_twin.run.exits import EXIT_OK
 
+RUN_OPTIONS = ("case", "model", "duration_s", "dt_s")   # rows of drill_twin.run.schema
+CHECKED = ("case", "model", "dt_s", "controller")   # the duration: the memory budget
 LONG_RUN_STEPS = 2_000_000   # show a progress bar beyond this many steps
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
-        "simulate", help="run one offline simulation from rest at a constant table torque, "
-                         "or replay a recorded table speed",
+        "simulate", help="run one offline simulation from rest (constant table torque or a "
+                         "scenario), or replay a recorded table speed",
         description="Run one case from rest with a constant rotary-table torque (the paper's "
-                    "open-loop experiment), write the time series as CSV, print the steady-state "
-                    "stick-slip summary in rpm, and optionally plot it. With --table-speed-from "
-                    "RUN instead, drive the top of the string with the RUN's recorded table "
-                    "speed, predict the surface pipe torque, and print its RMS residual against "
-                    "the recorded one (--plot draws recorded vs predicted and the residual); "
-                    "the replay lasts as long as the RUN and starts in the steady state of its "
-                    "first sample (at rest for a run recorded from rest).",
+                    "open-loop experiment), or a scenario file (events, sensors, a controller) "
+                    "through the same compiled loop; write the time series as CSV, print the "
+                    "steady-state stick-slip summary in rpm (and a scenario's scorecard), and "
+                    "optionally plot it. With --table-speed-from RUN instead, drive the top of "
+                    "the string with the RUN's recorded table speed, predict the surface pipe "
+                    "torque, and print its RMS residual against the recorded one (--plot draws "
+                    "recorded vs predicted and the residual); the replay lasts as long as the "
+                    "RUN and starts in the steady state of its first sample (at rest for a run "
+                    "recorded from rest).",
         formatter_class=HelpFormatter)
-    add_run_options(p)
-    drive = p.add_mutually_exclusive_group(required=True)
-    drive.add_argument("--table-torque", type=float, metavar="N_M",
-                       help="rotary-table torque T_rt = n * T_m [N m]")
-    drive.add_argument("--table-speed-from", metavar="RUN", help="replay: prescribe the table "
-                       "speed recorded in RUN, " + RUN_HELP)
+    add_run_options(p, scenario_defaults=True)
+    p.add_argument("--table-torque", type=float, metavar="N_M",
+                   help="rotary-table torque T_rt = n * T_m [N m] (required without --scenario;"
+                        " with it, runs the scenario open loop)")
+    p.add_argument("--table-speed-from", metavar="RUN", help="replay: prescribe the table "
+                   "speed recorded in RUN (instead of --table-torque or --scenario), " + RUN_HELP)
     add_mcap_options(p)
+    p.add_argument("--scenario", metavar="FILE", help="a scenario YAML file or a shipped one "
+                   "(standard/steady_60rpm): its case, model, duration, events and sensors; "
+                   "--case, --model, --duration override them")
+    add_options(p, ("controller",), {"controller": {
+        "default": None, "help": "control law for --scenario (default: the scenario's "
+                                 "controller.law)"}})
     p.add_argument("--out", metavar="CSV", help="write time_s,table_speed_rad_s,"
                    "bit_speed_rad_s,bit_torque_nm,surface_torque_nm to this CSV file (a valid "
                    "RUN for observe, identify and --table-speed-from)")
@@ -43,15 +56,19 @@ def add_parser(sub) -> None:
     p.set_defaults(func=run)
 
 
-def add_run_options(p) -> None:
-    """Options shared by the commands that run the plant."""
-    p.add_argument("--case", default="case2", help="shipped case (case1, case2, case3) or a "
-                   "path to a case YAML file")
-    p.add_argument("--model", default="distributed", choices=("lumped", "distributed"),
-                   help="drill-string model")
-    p.add_argument("--duration", type=float, default=None, metavar="S",
-                   help="simulated time [s] (default: 60 s; a replay lasts as long as its RUN)")
-    p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="physics time step [s]")
+def add_run_options(p, scenario_defaults: bool = False) -> None:
+    """Options shared by the commands that run the plant. ``scenario_defaults``: case, model
+    and duration default to a scenario's (given later), else to the rows' run defaults."""
+    from drill_twin.run.schema import param
+
+    overrides = {"duration_s": {"help": "simulated time [s]"}}
+    if scenario_defaults:
+        for name in ("case", "model", "duration_s"):
+            row = param(name)
+            text = overrides.get(name, {}).get("help", row.help())
+            overrides[name] = {"default": None, "help": f"{text} (default: the scenario's, "
+                                                        f"else {row.rig_default})"}
+    add_options(p, RUN_OPTIONS, overrides)
     p.add_argument("--output-dt", type=float, default=None, metavar="S",
                    help="keep one sample per this interval [s] (default: every step)")
     p.add_argument("--transient", type=float, default=None, metavar="S",
@@ -63,34 +80,43 @@ def run(args) -> int:
     from drill_twin.case import CaseError, load_case
     from drill_twin.physics import DtError, check_dt, simulate
 
+    if args.table_speed_from is not None:
+        return _replay(args)
+    if args.scenario is None and args.table_torque is None:
+        raise BadInput("give --table-torque N_M (or --scenario FILE, or --table-speed-from RUN)")
+    if args.scenario is None and args.controller is not None:
+        raise BadInput("--controller needs --scenario (closed-loop runs without one: "
+                       "drill-twin rig)")
     csv = output_path(args.out)
     png = output_path(args.plot)
     mcap = output_path(args.mcap, overwrite=args.overwrite)
-    if args.table_speed_from is not None:
-        if args.duration is not None:
-            raise BadInput("--duration: a replay lasts as long as its RUN (--table-speed-from)")
-        from drill_twin.cli.speed_replay import run_replay
+    check_options(args, CHECKED)
+    if args.scenario is not None:
+        res = _run_scenario(args)
+    else:
+        from drill_twin.run.schema import run_default
 
-        return run_replay(args, csv, png, mcap)
-    if args.duration is None:
-        args.duration = 60.0
-    with bad_input_from(CaseError, DtError, ValueError):
-        case = load_case(args.case)
-        dt = check_dt(case, args.model, args.dt)
-        long_run = math.isfinite(args.duration) and args.duration / dt > LONG_RUN_STEPS
-        res = simulate(case, model=args.model, table_torque_nm=args.table_torque,
-                       duration_s=args.duration, dt_s=dt, output_dt_s=args.output_dt,
-                       progress=Progress("simulate", enabled=not args.quiet and long_run))
+        with bad_input_from(CaseError, DtError, ValueError), \
+                memory_advice("use a larger --output-dt or a shorter --duration"):
+            case = load_case(args.case or run_default("case"))
+            model = args.model or run_default("model")
+            duration = run_default("duration_s") if args.duration is None else args.duration
+            dt = check_dt(case, model, args.dt)
+            long_run = math.isfinite(duration) and duration / dt > LONG_RUN_STEPS
+            res = simulate(case, model=model, table_torque_nm=args.table_torque,
+                           duration_s=duration, dt_s=dt, output_dt_s=args.output_dt,
+                           progress=Progress("simulate", enabled=not args.quiet and long_run))
+        print(f"case {case.case_name}, {model} model, T_rt = {args.table_torque:.1f} N m, "
+              f"{duration:g} s at dt = {args.dt:g} s")
+    with bad_input_from(ValueError):
         summary = res.summary(args.transient)
-    print(f"case {case.case_name}, {args.model} model, T_rt = {args.table_torque:.1f} N m, "
-          f"{args.duration:g} s at dt = {args.dt:g} s")
     print("\n".join(summary.lines()))
-    write_outputs(res, csv, png, mcap)
-    return 0
+    if res.scenario is not None:
+        from drill_twin.metrics import score_result
 
-
-def write_outputs(res, csv, png, mcap) -> None:
-    """The run's CSV, plot (when ``png``) and MCAP, each only if asked for."""
+        print("scorecard:")
+        print("\n".join("  " + line for line in
+                        score_result(res).lines(res.scenario.event_labels)))
     if csv:
         res.to_csv(csv)
         print(f"wrote {csv}")
@@ -104,3 +130,50 @@ def write_outputs(res, csv, png, mcap) -> None:
             raise BadInput("MCAP output needs the recorder module (not installed)") from None
         write_result_mcap(res, mcap)
         print(f"wrote {mcap}")
+    return EXIT_OK
+
+
+def _replay(args) -> int:
+    """``--table-speed-from``: what it cannot honour is refused, then the replay runs."""
+    from drill_twin.cli.speed_replay import run_replay
+
+    for given, what in ((args.table_torque, "--table-torque"), (args.scenario, "--scenario"),
+                        (args.controller, "--controller"), (args.duration, "--duration")):
+        if given is not None:
+            raise BadInput(f"{what}: a replay is driven by the table speed of its RUN and "
+                           f"lasts as long as the RUN (--table-speed-from)")
+    csv = output_path(args.out)
+    png = output_path(args.plot)
+    mcap = output_path(args.mcap, overwrite=args.overwrite)
+    check_options(args, CHECKED)
+    return run_replay(args, csv, png, mcap)
+
+
+def _run_scenario(args):
+    from drill_twin.case import CaseError, load_case
+    from drill_twin.physics import DtError, simulate
+    from drill_twin.scenario import ScenarioError, load_scenario
+    from drill_twin.sensors import SensorError
+
+    with bad_input_from(CaseError, DtError, ScenarioError, SensorError, ValueError), \
+            memory_advice("use a larger --output-dt or a shorter --duration"):
+        sc = load_scenario(args.scenario)
+        case = sc.case if args.case is None else sc.with_overrides(load_case(args.case))
+        model = sc.model if args.model is None else args.model
+        duration = sc.duration_s if args.duration is None else args.duration
+        controller = None
+        if args.table_torque is None:
+            controller = sc.make_controller(case, law=args.controller)
+        long_run = math.isfinite(duration) and args.dt > 0 and \
+            duration / args.dt > LONG_RUN_STEPS
+        res = simulate(case, model=model, table_torque_nm=args.table_torque,
+                       duration_s=duration, dt_s=args.dt, output_dt_s=args.output_dt,
+                       controller=controller, scenario=sc,
+                       progress=Progress("simulate", enabled=not args.quiet and long_run))
+    drive = f"T_rt = {args.table_torque:.1f} N m" if controller is None else \
+        f"{controller.name} at {sc.setpoint_rpm:g} rpm ({res.scenario.feedback} feedback)"
+    print(f"scenario {sc.name} ({sc.source}): case {case.case_name}, {model} model, {drive}, "
+          f"{duration:g} s at dt = {args.dt:g} s")
+    for e in res.scenario.timeline.events:
+        print(f"  {e.time_s:8.2f} s  {e.label}")
+    return res

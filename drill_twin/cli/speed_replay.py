@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from drill_twin.cli.common import BadInput, Progress, bad_input_from
+from drill_twin.cli.common import BadInput, Progress, bad_input_from, memory_advice
 
 LONG_RUN_STEPS = 2_000_000
 
@@ -31,9 +31,13 @@ def run_replay(args, csv, png, mcap) -> int:
 
     if mcap:
         raise BadInput("--mcap: a replay has no table torque to record; write --out CSV")
+    from drill_twin.run.schema import run_default
+
+    model = args.model or run_default("model")
+    args.model = model
     with bad_input_from(CaseError, DtError, ValueError):
-        case = load_case(args.case)
-        dt = check_dt(case, args.model, args.dt)
+        case = load_case(args.case or run_default("case"))
+        dt = check_dt(case, model, args.dt)
     run = load_run(args.table_speed_from, args)
     every = 1
     if args.output_dt is not None:
@@ -45,7 +49,8 @@ def run_replay(args, csv, png, mcap) -> int:
         drive = speed_drive(run.time_s, run.table_speed_rad_s, dt, run.surface_torque_nm[0],
                             run.sample_period_s)
     progress = Progress("replay", enabled=not args.quiet and drive.n_steps > LONG_RUN_STEPS)
-    res = replay_table_speed(case, args.model, drive, output_every=every, progress=progress)
+    with bad_input_from(ValueError), memory_advice("use a larger --dt or a shorter RUN"):
+        res = replay_table_speed(case, model, drive, output_every=every, progress=progress)
     with bad_input_from(ValueError):
         summary = res.summary(args.transient)
     predicted, rms = compare_surface_torque(run, res)

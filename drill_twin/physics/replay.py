@@ -20,9 +20,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drill_twin.control.kernel import N_CSTATE, N_GAINS
 from drill_twin.physics import distributed as dl
 from drill_twin.physics import lumped as lm
-from drill_twin.physics._jit import njit
+from drill_twin.physics.budget import check_run_memory
 from drill_twin.physics.plant import LUMPED, Plant, plant_outputs, plant_step
 from drill_twin.physics.result import COLUMNS, SimResult
 from drill_twin.physics.simulate import CHUNK_STEPS, _write_row, run_chunk
@@ -108,6 +109,34 @@ def replay_table_speed(case, model: str, drive: SpeedDrive, output_every: int = 
     starts at ``drive.start_s``; its ``surface_torque_nm`` is the predicted pipe torque at
     the surface. The table torque is not an input here, so its column holds NaN.
     """
+    plant = _plant(case, model, drive, start)
+    n = drive.n_steps
+    check_run_memory(case, model, plant.dt_s, n // output_every + 1, len(COLUMNS),
+                     what=f"a {n * plant.dt_s:g} s replay",
+                     advice="keep fewer samples or replay a shorter run")
+    out = np.empty((n // output_every + 1, len(COLUMNS)))
+    idx = plant.layout.as_array()
+    gains, cstate, held = np.zeros(N_GAINS), np.zeros(N_CSTATE), np.zeros(1)
+    row = k = 0
+    while k < n:
+        m = min(CHUNK_STEPS, n - k)
+        row = run_chunk(*plant.kernel_args(), idx, plant.dt_s, k, m, drive.speeds[k:k + m], -1,
+                        cstate, gains, 0.0, 1, held, output_every, out, row)
+        plant.count_steps(m)
+        k += m
+        if progress is not None:
+            progress(k / n)
+    if n % output_every == 0:
+        _write_row(out, row, *plant.kernel_args(), n * plant.dt_s, math.nan, idx)
+        row += 1
+    data = out[:row]
+    data[:, 0] += drive.start_s
+    data[:, COL_DRIVE] = math.nan
+    return SimResult.from_rows(data, case=case, model=model, dt_s=plant.dt_s,
+                               meta={"drive": "table_speed"})
+
+
+def _plant(case, model, drive, start):
     plant = Plant(case, model, drive.dt_s, drive="table_speed")
     if start is None:
         _start_steady(plant, drive.start_speed_rad_s, drive.start_torque_nm)
@@ -115,35 +144,13 @@ def replay_table_speed(case, model: str, drive: SpeedDrive, output_every: int = 
         if start[0].shape != plant.state.shape or start[1].shape != plant.history.shape:
             raise ValueError("the start state does not fit this case and model")
         plant.state[:], plant.history = start[0], start[1].copy()
-    n = drive.n_steps
-    out = np.empty((n // output_every + 1, len(COLUMNS)))
-    idx = np.array([plant._index(k) for k in ("W_RT", "W_B", "TH_RT", "TH_B")], dtype=np.int64)
-    none8, none4, held = np.zeros(8), np.zeros(4), np.zeros(1)
-    row = k = 0
-    while k < n:
-        m = min(CHUNK_STEPS, n - k)
-        row = run_chunk(plant.model_id, plant.state, plant.history, plant.params, idx,
-                        plant.dt_s, k, m, drive.speeds[k:k + m], -1, none4, none8, 0.0, 1,
-                        held, output_every, out, row)
-        k += m
-        if progress is not None:
-            progress(k / n)
-    plant.steps = n
-    if n % output_every == 0:
-        _write_row(out, row, plant.model_id, plant.state, plant.history, plant.params,
-                   n * plant.dt_s, math.nan, idx)
-        row += 1
-    data = out[:row]
-    data[:, 0] += drive.start_s
-    data[:, COL_DRIVE] = math.nan
-    return SimResult(data=data, case=case, model=model, dt_s=plant.dt_s,
-                     meta={"drive": "table_speed"})
+    return plant
 
 
 def _njit_nogil(fn):
     """Compiled like every kernel, and releasing the GIL, so that a calibration can replay
     its segments on several cores with threads (the plant step it calls is the same)."""
-    from drill_twin.physics._jit import HAVE_NUMBA
+    from drill_twin.compiled import HAVE_NUMBA
 
     if not HAVE_NUMBA:
         return fn
@@ -153,12 +160,12 @@ def _njit_nogil(fn):
 
 
 @_njit_nogil
-def _surface_loop(model, x, hist, p, speeds, dt_s, every, out):
+def _surface_loop(model, x, hist, p, speeds, dt_s, every, bit_index, out):
     """Step through ``speeds``; ``out[i]`` = (surface torque, bit speed) after ``i * every``
     steps (row 0: the start). Returns the rows written."""
     surface, _ = plant_outputs(model, x, hist, p)
     out[0, 0] = surface
-    out[0, 1] = x[1]
+    out[0, 1] = x[bit_index]
     row, to_out = 1, every
     for j in range(speeds.shape[0]):
         plant_step(model, x, hist, p, speeds[j], dt_s)
@@ -166,7 +173,7 @@ def _surface_loop(model, x, hist, p, speeds, dt_s, every, out):
         if to_out == 0:
             surface, _ = plant_outputs(model, x, hist, p)
             out[row, 0] = surface
-            out[row, 1] = x[1]
+            out[row, 1] = x[bit_index]
             row += 1
             to_out = every
     return row
@@ -175,13 +182,9 @@ def _surface_loop(model, x, hist, p, speeds, dt_s, every, out):
 def replay_surface_torque(case, model: str, drive: SpeedDrive, every: int = 1, start=None):
     """The lean replay a calibration calls many times: (surface torque, bit speed) every
     ``every`` steps from the start, as (rows, 2) array; nothing else is kept."""
-    plant = Plant(case, model, drive.dt_s, drive="table_speed")
-    if start is None:
-        _start_steady(plant, drive.start_speed_rad_s, drive.start_torque_nm)
-    else:
-        plant.state[:], plant.history = start[0], start[1].copy()
-    assert plant._index("W_B") == 1     # the loop reads the bit speed at x[1]
+    plant = _plant(case, model, drive, start)
     out = np.empty((drive.n_steps // every + 1, 2))
-    rows = _surface_loop(plant.model_id, plant.state, plant.history, plant.params,
-                         drive.speeds, plant.dt_s, int(every), out)
+    rows = _surface_loop(*plant.kernel_args(), drive.speeds, plant.dt_s, int(every),
+                         plant.layout.bit_speed_rad_s, out)
+    plant.count_steps(drive.n_steps)
     return out[:rows]

@@ -16,7 +16,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.task import Future
 
 from drill_twin.recording import cdr, msgdefs
-from drill_twin.recording.qos import adapt_to_offers
+from drill_twin.recording.offered_qos import adapt_to_offers
 from drill_twin.recording.reader import describe, iter_messages
 from drill_twin.ros.recorder_node import message_class
 
@@ -71,6 +71,12 @@ class ReplayNode(Node):
             durability=(DurabilityPolicy.TRANSIENT_LOCAL if durability == "transient_local"
                         else DurabilityPolicy.VOLATILE))
         return self.create_publisher(message_class(type_name), topic, profile)
+
+    def publications(self) -> list[tuple[str, str, bool]]:
+        """(topic, type, reliable) of every publisher, /clock included (for a bridge)."""
+        types = {**{t: i.type_name for t, i in self.info.topics.items()}, CLOCK_TOPIC: CLOCK_TYPE}
+        return [(t, types[t], p.qos_profile.reliability == ReliabilityPolicy.RELIABLE)
+                for t, p in self._pubs.items()]
 
     def matched(self) -> bool:
         """Every publisher has at least one subscriber."""
