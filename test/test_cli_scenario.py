@@ -32,7 +32,9 @@ def test_simulate_a_shipped_scenario_prints_its_scorecard_and_writes_the_run(tmp
     res = simulate(scenario=sc, controller=sc.make_controller(law="soft_torque"),
                    output_dt_s=0.01)
     data = np.loadtxt(csv, delimiter=",", skiprows=1)
-    assert np.allclose(data, res.data[:, :4], rtol=1e-8, atol=1e-9)
+    from drill_twin.trajectory import CSV_COLUMNS
+
+    assert np.allclose(data, res.table(CSV_COLUMNS), rtol=1e-8, atol=1e-9)
     card = score_result(res)
     assert f"bit speed error RMS:    {card.speed_error_rms_rad_s / RAD_S_PER_RPM:.2f} rpm" in out
 

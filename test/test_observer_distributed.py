@@ -10,8 +10,8 @@ from drill_twin.case import load_case
 from drill_twin.observer import (BitObserver, SampleError, estimate_bit, estimate_noise,
                                  line_for_case)
 from drill_twin.physics import simulate
+from drill_twin.units import RPM_PER_RAD_S as RPM
 
-RPM = 60.0 / (2.0 * math.pi)
 CASE = load_case("case2")
 
 

@@ -5,7 +5,7 @@ stick-slip system: its cost has local minima a few per cent from the truth, wher
 comes one cycle early or late. So it starts from values the surface data give directly:
 the observer's bit speed w_b and the pipe torque at the bottom T_2 = T_ab + C_eb w_b,
 smoothed (Savitzky-Golay, ``smooth_s`` wide) and read through the bit's own equation
-(MODEL_NOTES §2-3):
+(docs/model.md):
 
 * at each breakaway (the bit leaves a stuck spell) the torque on bit equals the static
   limit: ``mu_sb = median(T_ab at breakaway) / (R_b W_ob)``;

@@ -232,7 +232,9 @@ class SurfaceResiduals:
         if name in FRICTION_SHAPE_KEYS and self.last_replay is not None:
             w = self.last_replay[1]
             if w.size and np.min(np.abs(w)) > 1e-3:
-                lo, hi = np.min(w) * 9.5493, np.max(w) * 9.5493
+                from drill_twin.units import RPM_PER_RAD_S
+
+                lo, hi = np.min(w) * RPM_PER_RAD_S, np.max(w) * RPM_PER_RAD_S
                 return (f"the bit never sticks in this run (it turns at {lo:.1f} to "
                         f"{hi:.1f} rpm), so it shows only one stretch of the friction curve, "
                         f"far from zero speed: record a run with stick-slip")

@@ -9,8 +9,8 @@ import numpy as np
 from drill_twin.cli.common import HelpFormatter, bad_input_from, output_path
 from drill_twin.cli.options import add_options, check_options
 from drill_twin.cli.surface_input import RUN_HELP, add_mcap_options, load_run
+from drill_twin.units import RPM_PER_RAD_S as RPM
 
-RPM = 60.0 / (2.0 * np.pi)
 OUT_COLUMNS = ("time_s", "bit_speed_rad_s", "bit_torque_nm")
 
 

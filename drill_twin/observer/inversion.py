@@ -1,7 +1,7 @@
 """The virtual downhole sensor: bit speed and torque on bit from the surface channels alone.
 
-At the top of a lossless section the surface data give both travelling waves (MODEL_NOTES
-§2): the one emitted downwards ``d(t) = T_1 + xi w_rt`` and the one arriving from below
+At the top of a lossless section the surface data give both travelling waves
+(docs/model.md, Distributed-lumped model): the one emitted downwards ``d(t) = T_1 + xi w_rt`` and the one arriving from below
 ``a(t) = T_1 - xi w_rt``. One travel time tau further down, the same two waves give the
 bottom of the section exactly:
 

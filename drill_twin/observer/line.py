@@ -4,7 +4,7 @@ Plain data, no physics kernel: a :class:`StringLine` is a list of lossless torsi
 sections (characteristic impedance xi [N m s/rad], one-way travel time tau [s]) from the
 surface down, joined by massless :class:`Junction` s (a Kelly-Lochbaum scattering node that
 may carry a concentrated damper and wall friction), and ends in the bit-side lump whose
-damping turns the pipe torque at the bottom into the torque on bit T_ab (MODEL_NOTES §2):
+damping turns the pipe torque at the bottom into the torque on bit T_ab (docs/model.md):
 
     T_ab = T_2 - C_eb w_b
 
