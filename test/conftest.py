@@ -17,6 +17,17 @@ if "ROS_DOMAIN_ID" not in os.environ:
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("MPLBACKEND", "Agg")
 
+# Property-based tests: the suite runs a fixed, derandomized set of examples (reliable, no
+# example database); HYPOTHESIS_PROFILE=search explores far more, randomly, to find new
+# counterexamples, which the tests then keep as @example.
+from hypothesis import HealthCheck, settings  # noqa: E402
+
+settings.register_profile("suite", max_examples=150, deadline=None, derandomize=True,
+                          database=None, suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("search", max_examples=5000, deadline=None, database=None,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "suite"))
+
 
 @pytest.fixture
 def ros():

@@ -145,7 +145,7 @@ def _check_value(name: str, value: Any, source: str) -> Any:
         raise CaseError(f"{source}: '{name}' must be finite, got {value!r}")
     if not _in_range(key, value):
         raise range_error(name, value, source)
-    return value
+    return float(value)   # a plain float, also for a numpy double
 
 
 def validate_parameters(params: Mapping[str, Any], source: str = "case") -> dict[str, Any]:
