@@ -17,7 +17,9 @@ def add_parser(sub) -> None:
                     "divided by --rate. /clock goes out from the recording (its /clock "
                     "messages, else the header stamps) so that nodes with use_sim_time:=true "
                     "follow the recorded simulation time. A cut-off recording (killed "
-                    "recorder) replays up to its last whole chunk. Ctrl-C stops (exit 130).",
+                    "recorder) replays up to its last whole chunk; a damaged chunk (CRC or "
+                    "decompression) is skipped and counted in a warning; nothing to publish "
+                    "exits 1. Ctrl-C stops (exit 130).",
         formatter_class=HelpFormatter)
     p.add_argument("mcap", help="the recording (.mcap)")
     p.add_argument("--rate", type=float, default=1.0, help="playback speed factor [-] "
@@ -31,6 +33,11 @@ def add_parser(sub) -> None:
                         "[s] (messages sent before discovery are lost, as with ros2 bag play)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
+
+
+class NothingToPublish(Exception):
+    """The recording holds no message to replay (cut off before its first chunk, empty, or
+    every chunk damaged): the command exits 1."""
 
 
 def _check(args):
@@ -47,15 +54,28 @@ def _check(args):
         info = describe(path)
     except (McapReadError, OSError, ValueError) as exc:
         raise BadInput(f"cannot read {path}: {exc}") from None
+    if info.cut_before_first_chunk:
+        raise NothingToPublish(f"{path} is {info.state()}")
     if args.topics:
         missing = [t for t in args.topics if t not in info.topics]
         if missing:
             raise BadInput(f"not in {path.name}: {', '.join(missing)} (it has "
                            f"{', '.join(sorted(info.topics)) or 'no topics'})")
+    wanted = args.topics or list(info.topics)
+    if not sum(info.topics[t].count for t in wanted):
+        raise NothingToPublish(f"{path} holds no messages to publish ({info.state()})")
     return info
 
 
 def run(args) -> int:
+    try:
+        return _replay(args)
+    except NothingToPublish as exc:
+        print(f"drill-twin replay: error: {exc}", file=sys.stderr)
+        return 1
+
+
+def _replay(args) -> int:
     info = _check(args)
     import time
 
@@ -89,6 +109,12 @@ def run(args) -> int:
                 progress((time.monotonic() - t0) / span_s)
         progress(1.0)
         print("published " + ", ".join(f"{t}: {n}" for t, n in sorted(node.published.items())))
+        damage = node.recording.damage
+        if damage:
+            print(f"drill-twin replay: warning: {damage.text()}", file=sys.stderr)
+        if not any(n for t, n in node.published.items() if t in node.topics):
+            raise NothingToPublish(f"nothing of {info.path} could be published"
+                                   + (f" ({damage.text()})" if damage else ""))
     finally:
         if executor is not None:
             executor.shutdown()

@@ -18,7 +18,9 @@ def add_parser(sub) -> None:
                     "bit speed, as the paper's Figs 12-13), phase.png (bit speed vs twist) "
                     "and report.md with the stick-slip severity, stick time fraction, number "
                     "and period of stick-slip cycles and peak bit speed over mean table "
-                    "speed. The torque on bit is the bit joint's effort.",
+                    "speed. The torque on bit is the bit joint's effort. A damaged chunk "
+                    "(CRC or decompression) is skipped and reported as a warning; exit 1 if "
+                    "nothing usable remains.",
         formatter_class=HelpFormatter)
     p.add_argument("mcap", help="the recording (.mcap); a cut-off one is read up to its last "
                    "whole chunk")
@@ -36,7 +38,7 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from drill_twin.report.run_report import ReportError, write_report
+    from drill_twin.report.run_report import NothingUsable, ReportError, build_report
 
     path = Path(args.mcap)
     if not path.is_file():
@@ -46,11 +48,17 @@ def run(args) -> int:
     out = output_dir(args.out)
     progress = Progress("report", enabled=not args.quiet and path.stat().st_size > 20e6)
     try:
-        md = write_report(path, out, topic=args.topic, progress=progress, start_s=args.start,
-                          table_joint=args.table_joint, bit_joint=args.bit_joint)
+        report = build_report(path, out, topic=args.topic, progress=progress,
+                              start_s=args.start, table_joint=args.table_joint,
+                              bit_joint=args.bit_joint)
+    except NothingUsable as exc:
+        print(f"drill-twin report: error: {exc}", file=sys.stderr)
+        return 1
     except ReportError as exc:
         raise BadInput(str(exc)) from None
-    print(f"wrote {md} and its figures in {out}")
+    if report.damage:
+        print(f"drill-twin report: warning: {report.damage.text()}", file=sys.stderr)
+    print(f"wrote {report.path} and its figures in {out}")
     return 0
 
 

@@ -53,6 +53,6 @@ class SimResult:
 
     def plot(self, path=None):
         """Speed (rpm) and torque history; saved to ``path`` if given. Returns the figure."""
-        from drill_twin.report.plots import plot_run
+        from drill_twin.report.figures import plot_run
 
         return plot_run(self, path)

@@ -5,7 +5,9 @@
 * :mod:`~drill_twin.recording.msgdefs`, :mod:`~drill_twin.recording.qos`: the rosbag2
   conventions for message definitions and QoS metadata;
 * :mod:`~drill_twin.recording.cdr`: vectorised CDR for JointState, Float64 and Clock;
-* :mod:`~drill_twin.recording.reader`: streaming reading that tolerates a cut-off file;
+* :mod:`~drill_twin.recording.reader`: the one reading API (``Recording``): streaming,
+  cut-off files, every chunk's CRC and decompression checked, damaged chunks skipped and
+  counted;
 * :mod:`~drill_twin.recording.offline`: ``write_result_mcap`` for offline runs.
 
 The live recorder node is :class:`drill_twin.ros.recorder_node.RecorderNode`.

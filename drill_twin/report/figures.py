@@ -4,7 +4,10 @@
 * torque on bit vs time (and the surface pipe torque when recorded);
 * torque on bit vs bit speed over the metrics window, as the paper's Figs 12-13;
 * a phase portrait of the bit: speed vs twist (table angle - bit angle), or vs its
-  acceleration when the recording has no angles.
+  acceleration when the recording has no angles;
+* and :func:`plot_run`, the figure of an offline run (``SimResult.plot``).
+
+matplotlib is imported inside the functions only.
 """
 
 from __future__ import annotations
@@ -12,9 +15,17 @@ from __future__ import annotations
 import numpy as np
 
 from drill_twin.metrics.stick_slip import RPM_PER_RAD_S
-from drill_twin.report.plots import _pyplot
 
 DPI = 110
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
 
 
 def _save(fig, path):
@@ -107,3 +118,30 @@ def phase_portrait(path, x, bit_rad_s, xlabel, title=""):
     ax.set(xlabel=xlabel, ylabel="bit speed [rpm]", title=title or "phase portrait of the bit")
     ax.grid(alpha=0.3)
     return _save(fig, path)
+
+
+def plot_run(res, path=None):
+    """Table and bit speed [rpm] and torque on bit [N m] against time; saved if ``path``."""
+    plt = _pyplot()
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
+    t = res.time_s
+    ax1.plot(t, res.table_speed_rad_s * RPM_PER_RAD_S, label="rotary table", lw=1.2)
+    ax1.plot(t, res.bit_speed_rad_s * RPM_PER_RAD_S, label="bit", lw=1.0)
+    ax1.set_ylabel("speed [rpm]")
+    ax1.legend(loc="upper right")
+    ax1.grid(alpha=0.3)
+    ax2.plot(t, res.bit_torque_nm, color="tab:red", lw=1.0, label="torque on bit $T_{ab}$")
+    ax2.plot(t, res.surface_torque_nm, color="tab:gray", lw=0.8, label="surface pipe torque")
+    ax2.set_ylabel("torque [N m]")
+    ax2.set_xlabel("time [s]")
+    ax2.legend(loc="upper right")
+    ax2.grid(alpha=0.3)
+    name = getattr(res.case, "case_name", "")
+    what = (f"T_rt = {res.table_torque_nm[0]:.0f} N m" if res.controller is None
+            else f"controller {res.controller.get('law', '')}")
+    fig.suptitle(f"{name}, {res.model} model, {what}, dt = {res.dt_s:g} s")
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+    return fig

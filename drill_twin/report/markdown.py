@@ -35,9 +35,7 @@ def metric_rows(s) -> list[tuple[str, str]]:
 def render(*, info, topic, joints, samples, time_base, t_span, summary, figures,
            notes=()) -> str:
     """The whole ``report.md`` text. ``figures``: (caption, file name) pairs."""
-    state = ("finished (summary and index)" if info.complete else
-             f"cut off after {_size(info.intact_bytes)} (no summary: read up to the last "
-             "whole chunk)")
+    state = info.state()
     rate = (samples - 1) / (t_span[1] - t_span[0]) if samples > 1 and t_span[1] > t_span[0] \
         else float("nan")
     lines = [

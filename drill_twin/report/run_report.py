@@ -5,11 +5,14 @@ the table and bit joints are picked by name, the torque on bit is the bit joint'
 the surface torque the table joint's, the twist is table position minus bit position.
 Time is the header stamp (or the receive time when the stamps do not advance), counted from
 the first sample. The metrics are :func:`drill_twin.metrics.summarize` over the full-rate
-samples; the file is read chunk by chunk.
+samples; the file is read chunk by chunk (:class:`drill_twin.recording.reader.Recording`).
+A damaged chunk is skipped and counted: the report says so, and :class:`NothingUsable` is
+raised when nothing of the topic remains (or the file was cut before its first chunk).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +20,7 @@ import numpy as np
 from drill_twin.metrics import summarize
 from drill_twin.report import figures
 from drill_twin.report.markdown import render
-from drill_twin.report.mcap_reader import first_message, iter_batches
+from drill_twin.recording.reader import Damage, McapReadError, Recording
 from drill_twin.report.series import Growing, Thinned
 
 JOINT_STATE = "sensor_msgs/msg/JointState"
@@ -29,16 +32,24 @@ class ReportError(ValueError):
     """The recording cannot give this report (missing topic, joint, or samples)."""
 
 
-def _check_topic(info, topic, joints):
+class NothingUsable(ReportError):
+    """The file is readable but holds nothing of the topic to report (cut off before its
+    first chunk, or every sample in damaged chunks): the command exits 1, not 2."""
+
+
+def _check_topic(recording, info, topic, joints):
+    if info.cut_before_first_chunk:
+        raise NothingUsable(f"{info.path.name} is {info.state()}")
     js = sorted(t for t, i in info.topics.items() if i.type_name == JOINT_STATE)
     if topic not in info.topics:
         raise ReportError(f"{info.path.name} has no topic {topic} (JointState topics: "
                           f"{', '.join(js) or 'none'})")
     if info.topics[topic].type_name != JOINT_STATE:
         raise ReportError(f"{topic} is {info.topics[topic].type_name}, not {JOINT_STATE}")
-    first = first_message(info.path, topic)
+    first = recording.first_joint_state(topic)
     if first is None:
-        raise ReportError(f"{topic} has no messages in {info.path.name}")
+        damage = f" ({recording.damage.text()})" if recording.damage else ""
+        raise NothingUsable(f"{topic} has no usable messages in {info.path.name}{damage}")
     missing = [j for j in joints if j not in first.name]
     if missing:
         raise ReportError(f"joint {', '.join(missing)} not in {topic} (its names: "
@@ -48,10 +59,12 @@ def _check_topic(info, topic, joints):
 
 def read_series(path, topic, joints, progress=None, capacity=0):
     """Full-rate (t, table speed, bit speed) and thinned figure rows
-    (t, w_rt, w_b, surface torque, bit torque, twist), time base name, first time [ns]."""
+    (t, w_rt, w_b, surface torque, bit torque, twist), time base name, first time [ns].
+    ``path``: a file or an open :class:`~drill_twin.recording.reader.Recording`."""
+    recording = path if isinstance(path, Recording) else Recording(path)
     full, thin = Growing(3, capacity), Thinned(6, FIGURE_ROWS)
     base = t0 = None
-    for b in iter_batches(path, topic, joints, progress):
+    for b in recording.joint_state_batches(topic, joints, progress):
         if base is None:
             moving = len(b) < 2 or np.ptp(b.stamp_ns) > 0
             base = "header stamps" if moving else "receive times (stamps do not advance)"
@@ -81,16 +94,34 @@ def write_report(mcap_path, out_dir, topic: str = "/drill/joint_states", progres
     seconds after the first sample (default: the second half). ``progress(fraction)`` is
     called while the file is read. Raises :class:`ReportError` on unusable input.
     """
-    from drill_twin.recording.reader import McapReadError, describe
+    return build_report(mcap_path, out_dir, topic, progress, start_s, table_joint,
+                        bit_joint).path
 
+
+@dataclass
+class Report:
+    """What :func:`build_report` wrote: ``report.md``'s path and the damage skipped."""
+
+    path: Path
+    damage: Damage
+
+
+def build_report(mcap_path, out_dir, topic: str = "/drill/joint_states", progress=None,
+                 start_s: float | None = None, table_joint: str = "rotary_table",
+                 bit_joint: str = "bit") -> Report:
+    """:func:`write_report`, returning also what was skipped as damaged."""
     try:
-        info = describe(mcap_path)
+        recording = Recording(mcap_path)
+        info = recording.describe()
     except (McapReadError, OSError) as exc:
         raise ReportError(f"cannot read {mcap_path}: {exc}") from None
     joints = (table_joint, bit_joint)
-    _check_topic(info, topic, joints)
-    full, thin, base, _ = read_series(info.path, topic, joints, progress,
+    _check_topic(recording, info, topic, joints)
+    full, thin, base, _ = read_series(recording, topic, joints, progress,
                                       info.topics[topic].count)
+    if not len(full):
+        raise NothingUsable(f"{topic} has no usable messages in {info.path.name} "
+                            f"({recording.damage.text()})")
     full, thin = _in_time_order(full), _in_time_order(thin)
     if not np.isfinite(full[:, 1:]).all():
         raise ReportError(f"{topic}: the joints {table_joint}/{bit_joint} have no velocity")
@@ -103,12 +134,14 @@ def write_report(mcap_path, out_dir, topic: str = "/drill/joint_states", progres
     names, notes = _figures(out, thin, (s.window_start_s, s.window_end_s), info.path.name)
     if not np.isfinite(thin[:, 4]).any():
         notes.append(f"`{bit_joint}` has no effort: no torque figures.")
+    if recording.damage:
+        notes.append(f"{recording.damage.text()}: the report is computed without them.")
     text = render(info=info, topic=topic, joints=joints, samples=len(full), time_base=base,
                   t_span=(float(full[0, 0]), float(full[-1, 0])), summary=s, figures=names,
                   notes=notes)
     path = out / REPORT_NAME
     path.write_text(text, encoding="utf-8")
-    return path
+    return Report(path, recording.damage)
 
 
 def _figures(out: Path, thin: np.ndarray, window, name: str):

@@ -2,6 +2,7 @@
 
 Messages go out as the raw CDR bytes of the file (``publish(bytes)``), in log-time order, each
 when ``(log_time - first log_time) / rate`` of steady wall time has passed since the start.
+A damaged chunk is skipped (never published) and counted in ``recording.damage``.
 ``/clock``: the recorded ``/clock`` messages when the file has them; otherwise one Clock per
 stamped message (JointState ``header.stamp``), so that nodes on ``use_sim_time`` follow the
 recorded simulation time either way. Publishers offer the recorded QoS (reliable unless a
@@ -17,7 +18,7 @@ from rclpy.task import Future
 
 from drill_twin.recording import cdr, msgdefs
 from drill_twin.recording.qos import adapt_to_offers
-from drill_twin.recording.reader import describe, iter_messages
+from drill_twin.recording.reader import Recording
 from drill_twin.ros.recorder_node import message_class
 
 NODE_NAME = "drill_replay"
@@ -34,7 +35,8 @@ class ReplayNode(Node):
         super().__init__(NODE_NAME, context=context, **node_kwargs)
         if not rate > 0:
             raise ValueError(f"rate must be > 0, got {rate}")
-        self.info = describe(path)
+        self.recording = Recording(path)    # its .damage: chunks skipped so far
+        self.info = self.recording.describe()
         self.path, self.rate, self.loop = self.info.path, float(rate), bool(loop)
         if topics is None and not clock:
             topics = [t for t in sorted(self.info.topics) if t != CLOCK_TOPIC]
@@ -85,7 +87,7 @@ class ReplayNode(Node):
 
     def _rewind(self) -> None:
         wanted = set(self._pubs)
-        self._messages = iter_messages(self.path, wanted)
+        self._messages = self.recording.messages(wanted)
         self._next = next(self._messages, None)
         self._t0_ns = self._steady.now().nanoseconds
         self._log0_ns = self._next.log_time_ns if self._next is not None else 0
