@@ -27,6 +27,32 @@ def bad_input_from(*exc_types):
 
 
 @contextmanager
+def interrupt_on_signals():
+    """SIGTERM stops a run as Ctrl-C does: a KeyboardInterrupt in the main thread, so the
+    run's own cleanup (finished work flushed, workers stopped) runs and the command exits
+    130. After the first SIGINT or SIGTERM both are ignored until the cleanup is over."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    sigs = (signal.SIGINT, signal.SIGTERM)
+
+    def interrupt(signum, _frame):
+        for s in sigs:
+            signal.signal(s, signal.SIG_IGN)
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+    saved = {s: signal.signal(s, interrupt) for s in sigs}
+    try:
+        yield
+    finally:
+        for s, handler in saved.items():
+            signal.signal(s, handler)
+
+
+@contextmanager
 def memory_advice(advice: str):
     """A run refused by the memory budget, reported with this command's options as advice."""
     from drill_twin.physics.budget import MemoryBudgetError

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from drill_twin.cli.common import BadInput, HelpFormatter, Progress, bad_input_from
+from drill_twin.cli.common import (BadInput, HelpFormatter, Progress, bad_input_from,
+                                   interrupt_on_signals)
 from drill_twin.cli.sweep import (SweepFailed, add_grid_options, check_outputs,
                                   reported_failures, run_settings, scheduler_from)
 
@@ -72,8 +73,8 @@ def run(args) -> int:
           f"{len(wobs)} x {len(rpms)} cells of {settings.duration_s:g} s from rest, steady "
           f"state over t >= {settings.window_start_s:g} s", flush=True)
     try:
-        with scheduler_from(args) as client, bad_input_from(TableError), \
-                reported_failures("map", csv):
+        with interrupt_on_signals(), scheduler_from(args) as client, \
+                bad_input_from(TableError), reported_failures("map", csv):
             res = run_map(case, args.model, args.controller, wobs, rpms, settings,
                           overrides=gains, out=csv, resume=args.resume, workers=args.workers,
                           scheduler=client, progress=Progress("map", enabled=not args.quiet))

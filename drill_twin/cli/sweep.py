@@ -7,7 +7,7 @@ import sys
 from contextlib import contextmanager
 
 from drill_twin.cli.common import (BadInput, HelpFormatter, Progress, bad_input_from,
-                                   memory_advice, output_path)
+                                   interrupt_on_signals, memory_advice, output_path)
 
 MODEL_CHOICES = ("distributed", "lumped", "both")
 
@@ -139,8 +139,8 @@ def run(args) -> int:
           f"{n} runs of {settings.duration_s:g} s from rest, steady state over "
           f"t >= {settings.window_start_s:g} s", flush=True)
     try:
-        with scheduler_from(args) as client, bad_input_from(TableError), \
-                reported_failures("sweep", csv):
+        with interrupt_on_signals(), scheduler_from(args) as client, \
+                bad_input_from(TableError), reported_failures("sweep", csv):
             res = run_sweep(case, models, torques, settings, out=csv, resume=args.resume,
                             workers=args.workers, scheduler=client,
                             progress=Progress("sweep", enabled=not args.quiet))

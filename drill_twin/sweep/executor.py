@@ -5,7 +5,11 @@ Two standard executors, no home-made task farm:
 * locally, :class:`concurrent.futures.ProcessPoolExecutor`. Workers come from a
   ``forkserver`` that has imported :mod:`drill_twin.sweep.worker_boot`, so each forked worker
   starts with the compiled numba core already loaded (no per-worker compile or cache load)
-  and ignores Ctrl-C, which only the parent handles. When a
+  and ignores Ctrl-C, which only the parent handles: on an interrupt (Ctrl-C, or SIGTERM,
+  which the CLI turns into one) or any error it hands over the results that are in, kills
+  the workers and shuts the pool down; the forkserver and the resource tracker end with it.
+  (Workers keep the default SIGTERM: the pool's own clean-up of a broken pool terminates
+  them with it.) When a
   worker dies (segfault, OOM kill, ``kill -9``) the pool breaks; the tasks that had not
   returned are submitted again on a fresh pool. Only a pool that keeps breaking without
   finishing anything (``max_restarts`` times in a row) ends the run, with :class:`WorkerLost`.
@@ -100,9 +104,19 @@ def _run_local(fn, tasks, on_result, workers, max_restarts) -> None:
     while todo:
         pool = ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx,
                                    initializer=_ignore_sigint)
+        futures = {}
         try:
-            futures = {pool.submit(fn, tasks[i]): i for i in sorted(todo)}
+            futures.update({pool.submit(fn, tasks[i]): i for i in sorted(todo)})
             finished = _drain(futures, todo, on_result)
+        except BaseException:
+            # Ctrl-C, SIGTERM (the CLI raises KeyboardInterrupt for it) or a failed task:
+            # hand over what has finished, then stop the workers now rather than wait for
+            # their tasks (those cells run again on --resume)
+            try:
+                _collect_broken(futures, todo, on_result)
+            finally:
+                _kill_workers(pool)
+            raise
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
         if todo:                      # the pool broke: a worker died
@@ -133,6 +147,18 @@ def _drain(futures, todo, on_result) -> int:
         if broken:
             return count + _collect_broken(futures, todo, on_result)
     return count
+
+
+def _kill_workers(pool) -> None:
+    """SIGKILL the pool's worker processes and reap them, instead of waiting for their
+    tasks. ``_processes`` is the executor's own table of them: the public API can only wait
+    for running tasks."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    for proc in procs:
+        if proc.is_alive():
+            proc.kill()
+    for proc in procs:
+        proc.join(timeout=10)
 
 
 def _collect_broken(futures, todo, on_result) -> int:
