@@ -75,6 +75,45 @@ def output_path(path: str | os.PathLike | None, overwrite: bool = True) -> Path 
         raise BadInput(str(exc)) from None
 
 
+# matplotlib can name these, but not write them here: pgf needs a LaTeX installation
+PLOT_FORMATS_NEEDING_MORE = {"pgf"}
+
+
+def plot_path(path: str | os.PathLike | None, overwrite: bool = True) -> Path | None:
+    """:func:`output_path` for a figure: its extension must be a format matplotlib writes
+    (none: PNG, written to exactly this path). Checked without drawing anything."""
+    p = output_path(path, overwrite)
+    if p is None:
+        return None
+    fmt = p.suffix[1:].lower()
+    if fmt:
+        from matplotlib.backend_bases import FigureCanvasBase
+
+        formats = sorted(set(FigureCanvasBase.get_supported_filetypes())
+                         - PLOT_FORMATS_NEEDING_MORE)
+        if fmt not in formats:
+            raise BadInput(f"cannot draw a plot as {p.name}: '.{fmt}' is not a figure format "
+                           f"(use {', '.join('.' + f for f in formats)})")
+    return p
+
+
+def distinct_outputs(**outputs: Path | None) -> None:
+    """Refuse two options naming the same file (``--out X --mcap X`` would write one over
+    the other); a character device such as /dev/null may take several."""
+    from drill_twin.recording.output import is_device
+
+    seen: dict[str, str] = {}
+    for option, path in outputs.items():
+        if path is None or is_device(path):
+            continue
+        real = os.path.realpath(path)
+        name = "--" + option.replace("_", "-")
+        if real in seen:
+            raise BadInput(f"{seen[real]} and {name} are the same file {path}; give each "
+                           f"output its own path")
+        seen[real] = name
+
+
 def output_dir(path: str | os.PathLike) -> Path:
     p = Path(path)
     try:

@@ -6,7 +6,7 @@ import argparse
 import math
 
 from drill_twin.cli.common import (BadInput, HelpFormatter, Progress, bad_input_from,
-                                   memory_advice, output_path)
+                                   distinct_outputs, memory_advice, output_path, plot_path)
 
 LONG_RUN_STEPS = 2_000_000   # show a progress bar beyond this many steps
 
@@ -26,7 +26,8 @@ def add_parser(sub) -> None:
     p.add_argument("--plot", metavar="PNG", help="write speed and torque plots to this PNG")
     p.add_argument("--mcap", metavar="MCAP", help="also write the run as a ROS 2 MCAP log "
                    "(same layout as a live recording)")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing --mcap file")
+    p.add_argument("--overwrite", action="store_true", help="replace existing output files "
+                   "(--out, --plot, --mcap); without it an existing one is refused")
     p.set_defaults(func=run)
 
 
@@ -50,9 +51,10 @@ def run(args) -> int:
     from drill_twin.case import CaseError, load_case
     from drill_twin.physics import DtError, check_dt, simulate
 
-    csv = output_path(args.out)
-    png = output_path(args.plot)
+    csv = output_path(args.out, overwrite=args.overwrite)
+    png = plot_path(args.plot, overwrite=args.overwrite)
     mcap = output_path(args.mcap, overwrite=args.overwrite)
+    distinct_outputs(out=csv, plot=png, mcap=mcap)
     with bad_input_from(CaseError, DtError, ValueError), \
             memory_advice("use a larger --output-dt or a shorter --duration"):
         case = load_case(args.case)

@@ -7,7 +7,8 @@ import sys
 from contextlib import contextmanager
 
 from drill_twin.cli.common import (BadInput, HelpFormatter, Progress, bad_input_from,
-                                   interrupt_on_signals, memory_advice, output_path)
+                                   distinct_outputs, interrupt_on_signals, memory_advice,
+                                   output_path, plot_path)
 
 MODEL_CHOICES = ("distributed", "lumped", "both")
 
@@ -55,18 +56,29 @@ def add_grid_options(p) -> None:
                    "need drill_twin installed (pip install .[cluster])")
     p.add_argument("--resume", action="store_true", help="continue an interrupted run from "
                    "its partial --out CSV (finished cells are not run again)")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing --out CSV")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --out CSV "
+                   "(and --plot PNG)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def check_outputs(args):
-    """Check --out/--plot before any work; returns (csv path, png path)."""
+    """Check --out/--plot before any work; returns (csv path, png path).
+
+    An existing --out needs --resume (continue it) or --overwrite; a character device such
+    as /dev/null is taken as it is, but cannot be resumed. An existing --plot is redrawn
+    with either flag."""
+    from drill_twin.recording.output import is_device
+
+    if args.resume and args.out and is_device(args.out):
+        raise BadInput(f"--resume continues a CSV file; {args.out} is a device, not a file")
     csv = output_path(args.out)
-    if csv.exists() and not (args.resume or args.overwrite):
+    if csv.exists() and not is_device(csv) and not (args.resume or args.overwrite):
         raise BadInput(f"{csv} exists; pass --resume to continue it or --overwrite to replace it")
     if args.workers is not None and args.workers < 1:
         raise BadInput(f"--workers must be at least 1, got {args.workers}")
-    return csv, output_path(args.plot)
+    png = plot_path(args.plot, overwrite=args.resume or args.overwrite)
+    distinct_outputs(out=csv, plot=png)
+    return csv, png
 
 
 def run_settings(args, case, models, n_cells: int):

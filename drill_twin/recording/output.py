@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import errno
 import os
+import stat
 from pathlib import Path
 
 from mcap.data_stream import RecordBuilder
@@ -21,23 +22,55 @@ class OutputPathError(ValueError):
     """The recording's output path cannot be used; raised before anything is recorded."""
 
 
+def is_device(path) -> bool:
+    """A character device such as ``/dev/null``: writing to it discards (or streams) the
+    output, which a user who names it wants; it is never replaced, truncated or resumed."""
+    try:
+        return stat.S_ISCHR(os.stat(path).st_mode)
+    except (OSError, ValueError):
+        return False
+
+
 def check_output_path(path, overwrite: bool = False) -> Path:
-    """Refuse, with a one-line reason, a path that exists (unless ``overwrite``), is a folder,
-    or lies in a folder we cannot create or write. Creates missing parent folders."""
+    """Refuse, with a one-line reason, a path that exists (unless ``overwrite``), is a folder
+    or another special file, or cannot be created or written: the folder is created and the
+    file is probed (opened for writing, a new one created and removed again), so an
+    unwritable path fails before any work, also for root or on a read-only mount. A
+    character device (``/dev/null``) is accepted as it is."""
     p = Path(path)
     if str(path) == "":
         raise OutputPathError("no output path given")
     if p.is_dir():
         raise OutputPathError(f"output path {p} is a directory")
+    if is_device(p):
+        if not os.access(p, os.W_OK):
+            raise OutputPathError(f"output device {p} is not writable")
+        return p
+    if p.exists() and not p.is_file():
+        raise OutputPathError(f"output path {p} is not a regular file")
     if p.exists() and not overwrite:
         raise OutputPathError(f"output file {p} exists; pass --overwrite to replace it")
     try:
         p.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise OutputPathError(f"cannot create the folder for {p}: {exc.strerror}") from None
-    if not os.access(p.parent, os.W_OK) or (p.exists() and not os.access(p, os.W_OK)):
-        raise OutputPathError(f"output path {p} is not writable")
+    _probe(Path(os.path.realpath(p)))        # through a symlink: its target
     return p
+
+
+def _probe(p: Path) -> None:
+    """Open ``p`` for writing without changing it (a new file is created, then removed)."""
+    existed = p.exists()
+    try:
+        fd = os.open(p, os.O_WRONLY | (0 if existed else os.O_CREAT | os.O_EXCL), 0o644)
+    except OSError as exc:
+        raise OutputPathError(f"output path {p} is not writable: {exc.strerror}") from None
+    os.close(fd)
+    if not existed:
+        try:
+            os.unlink(p)
+        except OSError:
+            pass
 
 
 class SafeOutput:
@@ -50,14 +83,15 @@ class SafeOutput:
     def __init__(self, path, overwrite: bool = False, fsync: bool = True,
                  max_buffer_bytes: int = 4 << 20):
         self.path = check_output_path(path, overwrite)
+        device = is_device(self.path)
+        flags = 0 if device else os.O_CREAT | (os.O_TRUNC if overwrite else os.O_EXCL)
         try:
-            self._fd = os.open(self.path, os.O_WRONLY | os.O_CREAT
-                               | (os.O_TRUNC if overwrite else os.O_EXCL), 0o644)
+            self._fd = os.open(self.path, os.O_WRONLY | flags, 0o644)
         except OSError as exc:
             raise OutputPathError(f"cannot open {self.path}: {exc.strerror}") from None
         self._buf = bytearray()
         self._pos = 0
-        self._fsync = fsync
+        self._fsync = fsync and not device     # a device has nothing to persist
         self._max = max_buffer_bytes
         self.committed_offset = 0
 

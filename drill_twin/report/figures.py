@@ -28,6 +28,14 @@ def _pyplot():
     return plt
 
 
+def save_figure(fig, path, dpi: int = DPI) -> None:
+    """``fig.savefig`` to exactly ``path``, in the format its extension names (none: PNG;
+    matplotlib would append ``.png`` instead, and /dev/null would become /dev/null.png)."""
+    from pathlib import Path
+
+    fig.savefig(path, dpi=dpi, format=Path(path).suffix[1:].lower() or "png")
+
+
 def _save(fig, path):
     import matplotlib
 
@@ -35,7 +43,7 @@ def _save(fig, path):
     fig.tight_layout()
     # Agg rasterises a long dense line in one piece unless chunked: 4x the memory
     with matplotlib.rc_context({"agg.path.chunksize": 10_000}):
-        fig.savefig(path, dpi=DPI)
+        save_figure(fig, path)
     plt.close(fig)
     return path
 
@@ -142,6 +150,6 @@ def plot_run(res, path=None):
     fig.suptitle(f"{name}, {res.model} model, {what}, dt = {res.dt_s:g} s")
     fig.tight_layout()
     if path is not None:
-        fig.savefig(path, dpi=110)
+        save_figure(fig, path, dpi=110)
         plt.close(fig)
     return fig

@@ -65,8 +65,10 @@ def plot_sweep(result, path=None, title: str | None = None):
 
 
 def _save(plt, fig, path):
+    from drill_twin.report.figures import save_figure
+
     if path is not None:
-        fig.savefig(path, dpi=DPI)
+        save_figure(fig, path, dpi=DPI)
         plt.close(fig)
     return fig
 

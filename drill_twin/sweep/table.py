@@ -15,11 +15,19 @@ import csv
 import io
 import json
 import os
+import stat
 from pathlib import Path
 
 
 class TableError(ValueError):
     """The CSV cannot be resumed (wrong header, other settings, foreign rows)."""
+
+
+def _is_device(path: Path) -> bool:
+    try:
+        return stat.S_ISCHR(os.stat(path).st_mode)
+    except OSError:
+        return False
 
 
 def meta_path(path: Path) -> Path:
@@ -41,6 +49,8 @@ class ResultTable:
         self.sort_key = sort_key
         self.rows: dict[tuple, dict] = {}
         self._file = None
+        # a character device (/dev/null): written straight through, no sidecar, no rename
+        self.device = _is_device(self.path)
 
     def key_of(self, row: dict) -> tuple:
         return tuple(row[c] for c in self.key_columns)
@@ -57,8 +67,9 @@ class ResultTable:
             self._file = open(self.path, "w", newline="", encoding="utf-8")
             self._file.write(",".join(self.columns) + "\n")
             self._file.flush()
-        meta_path(self.path).write_text(json.dumps(self.settings, indent=1, sort_keys=True)
-                                        + "\n", encoding="utf-8")
+        if not self.device:
+            meta_path(self.path).write_text(json.dumps(self.settings, indent=1,
+                                                       sort_keys=True) + "\n", encoding="utf-8")
         return set(self.rows)
 
     def _check_meta(self) -> None:
@@ -117,9 +128,10 @@ class ResultTable:
         """Rewrite the complete file sorted by key (atomically: temp file, then rename)."""
         self.close()
         order = sorted(self.rows.values(), key=self.sort_key or self.key_of)
-        tmp = self.path.with_name(self.path.name + ".tmp")
+        tmp = self.path if self.device else self.path.with_name(self.path.name + ".tmp")
         with open(tmp, "w", newline="", encoding="utf-8") as f:
             f.write(",".join(self.columns) + "\n")
             for row in order:
                 f.write(",".join(row[c] for c in self.columns) + "\n")
-        os.replace(tmp, self.path)
+        if not self.device:
+            os.replace(tmp, self.path)
