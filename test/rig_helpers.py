@@ -27,8 +27,8 @@ from drill_twin.ros.spin import DEFAULT_EXECUTOR, make_executor
 DEADLINE_S = 20.0          # generous: only a broken rig (or a hang) ever gets near it
 
 
-def spin_until(executor, condition, timeout_s: float = DEADLINE_S,
-               what: str = "condition") -> None:
+def spin_until_or_fail(executor, condition, timeout_s: float = DEADLINE_S,
+                       what: str = "condition") -> None:
     """Spin ``executor`` until ``condition()`` is true; AssertionError naming ``what`` at the
     deadline (never a sleep)."""
     deadline = time.monotonic() + timeout_s
@@ -56,13 +56,13 @@ class RosEnv:
         self.executor.add_node(node)
         return node
 
-    def spin_until(self, condition, what: str, timeout_s: float = DEADLINE_S) -> None:
+    def spin_until_or_fail(self, condition, what: str, timeout_s: float = DEADLINE_S) -> None:
         """Spin until ``condition()`` is true; AssertionError naming ``what`` at the deadline."""
-        spin_until(self.executor, condition, timeout_s, what)
+        spin_until_or_fail(self.executor, condition, timeout_s, what)
 
     def wait_matched(self, *pubs_and_counts) -> None:
         """Spin until each (publisher, n) pair has at least n matched subscriptions."""
-        self.spin_until(lambda: all(p.get_subscription_count() >= n
+        self.spin_until_or_fail(lambda: all(p.get_subscription_count() >= n
                                     for p, n in pubs_and_counts), "matched endpoints")
 
     def close(self) -> None:
@@ -135,7 +135,7 @@ class Stepper:
         self.env.wait_matched((self.pub, 1), (self.sim.state_pub, 1),
                               (self.sim.diagnostics_pub, 1))
         self.sim.start()
-        self.env.spin_until(lambda: len(self.states) >= 1, "the state at t = 0")
+        self.env.spin_until_or_fail(lambda: len(self.states) >= 1, "the state at t = 0")
         return self.states[0]
 
     def publish(self, motor_torque_nm: float) -> None:
@@ -145,7 +145,7 @@ class Stepper:
         """Lockstep: answer the newest state, return the state that follows."""
         n = len(self.states)
         self.publish(motor_torque_nm)
-        self.env.spin_until(lambda: len(self.states) > n, f"the state after command {n}")
+        self.env.spin_until_or_fail(lambda: len(self.states) > n, f"the state after command {n}")
         assert len(self.states) == n + 1, "one command advanced the simulator more than once"
         return self.states[-1]
 
@@ -153,7 +153,42 @@ class Stepper:
         """Realtime: publish one command and spin until the simulator has taken it."""
         received = self.sim.gate.received
         self.publish(motor_torque_nm)
-        self.env.spin_until(lambda: self.sim.gate.received > received, "the command to arrive")
+        self.env.spin_until_or_fail(lambda: self.sim.gate.received > received, "the command to arrive")
+
+
+def hand_made_state(stamp_ns, speed, torque, names=topics.JOINT_NAMES) -> JointState:
+    """A JointState with the given stamp [ns], table speed [rad/s] and surface torque [N m]."""
+    msg = m.new_joint_state()
+    m.fill_joint_state(msg, stamp_ns, 0.1, 0.05, speed, 0.5 * speed, torque, 0.9 * torque)
+    msg.name = list(names)
+    return msg
+
+
+class Feeder:
+    """A test node that feeds the controller JointStates and records its commands."""
+
+    def __init__(self, env, ctl):
+        self.env, self.ctl = env, ctl
+        self.node = env.add(Node("rig_test_feeder", context=env.context))
+        self.commands: list[float] = []
+        self.node.create_subscription(Float64, topics.MOTOR_TORQUE_CMD,
+                                      lambda msg: self.commands.append(msg.data),
+                                      qos.command_qos())
+        self.pub = self.node.create_publisher(JointState, topics.JOINT_STATES, qos.state_qos())
+        env.wait_matched((self.pub, 1), (ctl.command_pub, 1))
+
+    def answer(self, msg) -> float:
+        n = len(self.commands)
+        self.pub.publish(msg)
+        self.env.spin_until_or_fail(lambda: len(self.commands) > n, "the controller's answer")
+        assert len(self.commands) == n + 1
+        return self.commands[-1]
+
+    def ignored(self, msg) -> None:
+        bad = self.ctl.bad_states
+        self.pub.publish(msg)
+        self.env.spin_until_or_fail(lambda: self.ctl.bad_states > bad,
+                                    "the bad state to be counted")
 
 
 def diagnostic_values(msg: DiagnosticArray) -> dict:

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from drill_twin.cli.common import BadInput, HelpFormatter, Progress, output_dir
+from drill_twin.run.exits import EXIT_FAILED, EXIT_OK
 
 
 def add_parser(sub) -> None:
@@ -53,13 +54,13 @@ def run(args) -> int:
                               bit_joint=args.bit_joint)
     except NothingUsable as exc:
         print(f"drill-twin report: error: {exc}", file=sys.stderr)
-        return 1
+        return EXIT_FAILED
     except ReportError as exc:
         raise BadInput(str(exc)) from None
     if report.damage:
         print(f"drill-twin report: warning: {report.damage.text()}", file=sys.stderr)
     print(f"wrote {report.path} and its figures in {out}")
-    return 0
+    return EXIT_OK
 
 
 if __name__ == "__main__":

@@ -9,14 +9,18 @@ from contextlib import contextmanager
 from drill_twin.cli.common import (BadInput, HelpFormatter, Progress, bad_input_from,
                                    distinct_outputs, interrupt_on_signals, memory_advice,
                                    output_path, plot_path)
+from drill_twin.cli.options import add_options, check_options
+from drill_twin.run.exits import EXIT_FAILED, EXIT_OK
+from drill_twin.physics.plant import MODELS
 
-MODEL_CHOICES = ("distributed", "lumped", "both")
+# rows of drill_twin.run.schema checked (the duration: by the memory budget, not the node's cap)
+GRID_OPTIONS = ("case", "dt_s")
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
         "sweep", help="critical and minimum speed: one run from rest per table-torque level",
-        description="The paper's experiment (MODEL_NOTES §5): for each rotary-table torque in "
+        description="The paper's experiment (docs/model.md, The experiment): for each rotary-table torque in "
                     "the range, run the case from rest at that constant torque, judge the "
                     "steady state after the transient (smooth, stick_slip or stopped) and "
                     "write one CSV row per level: table_torque_nm,mean_table_speed_rpm,"
@@ -26,10 +30,8 @@ def add_parser(sub) -> None:
                     "speed: ...' (the level just above the highest torque at which the string "
                     "stops). Levels run in parallel over all cores, or on a Dask cluster.",
         formatter_class=HelpFormatter)
-    p.add_argument("--case", default="case2", help="shipped case (case1, case2, case3) or a "
-                   "path to a case YAML file")
-    p.add_argument("--model", default="distributed", choices=MODEL_CHOICES,
-                   help="drill-string model; 'both' runs the two")
+    add_options(p, ("case", "model"), {"model": {
+        "choices": MODELS + ("both",), "help": "drill-string model; 'both' runs every one"}})
     p.add_argument("--torque-range", default="7000:16000:50", metavar="START:STOP:STEP",
                    help="rotary-table torque levels T_rt [N m], STOP included")
     add_grid_options(p)
@@ -38,12 +40,12 @@ def add_parser(sub) -> None:
 
 def add_grid_options(p) -> None:
     """Options the sweep and the map share."""
-    p.add_argument("--duration", type=float, default=100.0, metavar="S",
-                   help="simulated time of each run from rest [s]")
+    add_options(p, ("duration_s",), {"duration_s": {
+        "default": 100.0, "help": "simulated time of each run from rest [s]"}})
     p.add_argument("--transient", type=float, default=None, metavar="S",
                    help="steady state is judged over t >= S [s] (default: the second half "
                         "of each run)")
-    p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="physics time step [s]")
+    add_options(p, ("dt_s",))
     p.add_argument("--output-dt", type=float, default=1e-2, metavar="S",
                    help="sample interval the steady-state metrics see [s]")
     p.add_argument("--out", required=True, metavar="CSV", help="result CSV, one row per cell "
@@ -139,7 +141,8 @@ def run(args) -> int:
     from drill_twin.sweep import RangeError, TableError, parse_range, run_sweep
 
     csv, png = check_outputs(args)
-    models = ("distributed", "lumped") if args.model == "both" else (args.model,)
+    check_options(args, GRID_OPTIONS)
+    models = MODELS if args.model == "both" else (args.model,)
     with bad_input_from(CaseError, DtError, RangeError):
         case = load_case(args.case)
         torques = parse_range(args.torque_range, "--torque-range", "N m")
@@ -157,7 +160,7 @@ def run(args) -> int:
                             workers=args.workers, scheduler=client,
                             progress=Progress("sweep", enabled=not args.quiet))
     except SweepFailed:
-        return 1
+        return EXIT_FAILED
     print("\n".join(res.lines()))
     print(f"wrote {csv}")
     if png:
@@ -165,4 +168,4 @@ def run(args) -> int:
 
         plot_sweep(res, png)
         print(f"wrote {png}")
-    return 0
+    return EXIT_OK

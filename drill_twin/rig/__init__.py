@@ -11,19 +11,23 @@ its own OS process via its console script module and ``--ros-args --params-file 
 
 from __future__ import annotations
 
-from drill_twin.rig.config import CLOCKS, RigConfig, RigError, RigResult
+from drill_twin.rig.config import CLOCKS, RecordingStopped, RigConfig, RigError, RigResult
 
-__all__ = ["CLOCKS", "RigConfig", "RigError", "RigResult", "run_rig"]
+__all__ = ["CLOCKS", "RecordingStopped", "RigConfig", "RigError", "RigResult", "run_rig"]
 
 
-def run_rig(config: RigConfig, progress=None) -> RigResult:
+def run_rig(config: RigConfig, progress=None, check: bool = True) -> RigResult:
     """Validate ``config``, run the rig and return what it saw (:class:`RigResult`).
 
-    ``progress(fraction)`` is called as the run goes. Raises ValueError/CaseError/DtError for
-    a bad config (before anything starts), :class:`RigError` if the run fails, and
-    KeyboardInterrupt after a clean teardown on Ctrl-C.
+    ``progress(fraction)`` is called as the run goes. Raises ValueError (ParamError,
+    CaseError, DtError) for a bad config, before anything starts (``check=False``: the caller
+    has just called ``config.check()``), :class:`RigError` if the run fails, and
+    KeyboardInterrupt after a clean teardown on Ctrl-C. A recorder that stops before the
+    end does not stop the run: it goes on to the end, then :class:`RecordingStopped` (a
+    RigError) carries the result and says when and why the recording stopped.
     """
-    config.check()
+    if check:
+        config.check()
     if config.processes:
         from drill_twin.rig.processes import run_processes
 

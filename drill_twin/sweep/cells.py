@@ -5,7 +5,7 @@ out, a small :class:`CellResult` comes back (never the time series). :func:`run_
 the task every worker runs, locally or on a Dask cluster; it calls :func:`simulate` (the
 compiled core) and :func:`drill_twin.metrics.summarize`.
 
-Steady state (MODEL_NOTES §5): the metrics are taken over ``t >= transient_s``; by default the
+Steady state (docs/model.md, The experiment): the metrics are taken over ``t >= transient_s``; by default the
 second half of the run (50-100 s of a 100 s run), which leaves the start-up transient out and
 still spans several stick-slip periods of the deepest case (about 10 s at 5700 m).
 """
@@ -15,7 +15,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from drill_twin.metrics.stick_slip import RPM_PER_RAD_S
+from drill_twin.physics.plant import DEFAULT_DT_S
+from drill_twin.units import RPM_PER_RAD_S
 
 METRIC_COLUMNS = ("mean_table_speed_rpm", "regime", "ssi", "stick_fraction",
                   "peak_bit_speed_rpm")
@@ -31,7 +32,7 @@ class RunSettings:
     """
 
     duration_s: float = 100.0
-    dt_s: float = 1e-3
+    dt_s: float = DEFAULT_DT_S
     output_dt_s: float = 1e-2
     transient_s: float | None = None
     control_period_s: float = 1e-2

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import yaml
 
-from drill_twin.recording.qos import load_profiles
+from drill_twin.recording.offered_qos import load_profiles
 from drill_twin.recording.reader import records as rec
 from drill_twin.recording.reader.recording import Recording
 
