@@ -7,7 +7,7 @@ import argparse
 import math
 
 from drill_twin.cli.common import (BadInput, HelpFormatter, Progress, bad_input_from,
-                                   memory_advice, output_path)
+                                   distinct_outputs, memory_advice, output_path, plot_path)
 from drill_twin.cli.options import add_options, check_options
 from drill_twin.cli.surface_input import RUN_HELP, add_mcap_options
 from drill_twin.run.exits import EXIT_OK
@@ -52,7 +52,8 @@ def add_parser(sub) -> None:
                    "(a replay: recorded vs predicted surface torque and the residual)")
     p.add_argument("--mcap", metavar="MCAP", help="also write the run as a ROS 2 MCAP log "
                    "(same layout as a live recording)")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing --mcap file")
+    p.add_argument("--overwrite", action="store_true", help="replace existing output files "
+                   "(--out, --plot, --mcap); without it an existing one is refused")
     p.set_defaults(func=run)
 
 
@@ -87,9 +88,10 @@ def run(args) -> int:
     if args.scenario is None and args.controller is not None:
         raise BadInput("--controller needs --scenario (closed-loop runs without one: "
                        "drill-twin rig)")
-    csv = output_path(args.out)
-    png = output_path(args.plot)
+    csv = output_path(args.out, overwrite=args.overwrite)
+    png = plot_path(args.plot, overwrite=args.overwrite)
     mcap = output_path(args.mcap, overwrite=args.overwrite)
+    distinct_outputs(out=csv, plot=png, mcap=mcap)
     check_options(args, CHECKED)
     if args.scenario is not None:
         res = _run_scenario(args)

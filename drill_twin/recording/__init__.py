@@ -6,7 +6,9 @@
   rosbag2 conventions for message definitions and for the QoS publishers offered
   (``offered_qos_profiles``; the rig's own QoS profiles are :mod:`drill_twin.ros.qos`);
 * :mod:`~drill_twin.recording.cdr`: vectorised CDR for JointState, Float64 and Clock;
-* :mod:`~drill_twin.recording.reader`: streaming reading that tolerates a cut-off file;
+* :mod:`~drill_twin.recording.reader`: the one reading API (``Recording``): streaming,
+  cut-off files, every chunk's CRC and decompression checked, damaged chunks skipped and
+  counted;
 * :mod:`~drill_twin.recording.offline`: ``write_result_mcap`` for offline runs.
 
 The live recorder node is :class:`drill_twin.ros.recorder_node.RecorderNode`.
