@@ -102,3 +102,15 @@ def test_unwritable_output_is_refused_before_reading(tmp_path, run_csv, capsys):
     blocker.write_text("x")
     assert main(["observe", "--from", str(run_csv), "--out", str(blocker / "e.csv")]) == 2
     assert str(blocker) in _one_line_error(capsys)
+
+
+def test_outputs_follow_the_rules_and_never_replace_the_run(tmp_path, run_csv, capsys):
+    out = tmp_path / "est.csv"
+    out.write_text("keep me")
+    assert main(["observe", "--from", str(run_csv), "--out", str(out)]) == 2
+    assert "--overwrite" in _one_line_error(capsys) and out.read_text() == "keep me"
+    assert main(["observe", "--from", str(run_csv), "--out", str(run_csv), "--overwrite"]) == 2
+    assert "same file" in _one_line_error(capsys)
+    assert run_csv.read_text().startswith("time_s,")
+    assert main(["observe", "--from", str(run_csv), "--out", str(out), "--overwrite"]) == 0
+    assert out.read_text().startswith("time_s,bit_speed_rad_s")

@@ -131,3 +131,16 @@ def test_cli_bad_keys_exit_2(tmp_path, run_csv, capsys, fit, needle):
                  str(tmp_path / "f.yaml")]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and needle in err and "Traceback" not in err
+
+
+def test_cli_never_writes_over_its_inputs(tmp_path, run_csv, capsys):
+    from drill_twin.case import case_path
+
+    start = tmp_path / "start.yaml"
+    start.write_text(case_path("case2").read_text())
+    for out in (start, run_csv):
+        assert main(["identify", "--case", str(start), "--from", str(run_csv), "--fit",
+                     "bha_damping_nm_s_rad", "--out", str(out), "--overwrite"]) == 2
+        err = capsys.readouterr().err
+        assert "same file" in err and err.count("\n") == 1
+    assert load_case(start) == load_case("case2")

@@ -95,3 +95,27 @@ def test_mcap_runs_read_the_table_joint_and_check_the_topic(tmp_path):
     bad.write_bytes(b"not an mcap file at all")
     with pytest.raises(RunError, match="cannot read bad.mcap"):
         load_surface_run(bad)
+
+
+def test_a_damaged_chunk_is_a_gap_that_says_what_was_skipped(tmp_path):
+    """The reader skips a chunk that fails its checks; the observer needs an unbroken
+    series, so the RUN is refused, naming the gap and the damage."""
+    from drill_twin.case import load_case
+    from drill_twin.physics import simulate
+    from drill_twin.recording.offline import write_result_mcap
+    from drill_twin.recording.reader import Recording
+
+    res = simulate(load_case("case1"), "distributed", table_torque_nm=9000.0, duration_s=4.0,
+                   dt_s=1e-3, output_dt_s=0.002)
+    path = write_result_mcap(res, tmp_path / "run.mcap")
+    chunks = Recording(path).index.chunks
+    assert len(chunks) >= 3
+    ci = chunks[1]
+    data = bytearray(path.read_bytes())
+    data[ci.chunk_start_offset + 64:ci.chunk_start_offset + 64 + 256] = bytes(256)
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(bytes(data))
+    with pytest.raises(RunError) as info:
+        load_surface_run(bad)
+    message = str(info.value)
+    assert "gap of" in message and "damaged: 1 chunk" in message and "\n" not in message

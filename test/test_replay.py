@@ -106,3 +106,10 @@ def test_cli_replay_refuses_options_it_cannot_honour(tmp_path, run_csv, capsys, 
 def test_cli_takes_a_torque_or_a_speed_not_both(capsys):
     assert main(["simulate", "--table-torque", "9250", "--table-speed-from", "x.csv"]) == 2
     assert "--table-torque: a replay is driven by the table speed" in capsys.readouterr().err
+
+
+def test_cli_replay_never_writes_over_its_run(run_csv, capsys):
+    assert main(["simulate", "--table-speed-from", str(run_csv), "--out", str(run_csv),
+                 "--overwrite"]) == 2
+    assert "same file" in capsys.readouterr().err
+    assert run_csv.read_text().startswith("time_s,")

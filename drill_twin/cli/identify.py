@@ -5,8 +5,9 @@ from __future__ import annotations
 import sys
 import time
 from datetime import date
+from pathlib import Path
 
-from drill_twin.cli.common import HelpFormatter, bad_input_from, output_path
+from drill_twin.cli.common import HelpFormatter, bad_input_from, distinct_outputs, output_path
 from drill_twin.cli.options import add_options, check_options
 from drill_twin.cli.surface_input import RUN_HELP, add_mcap_options, load_run
 
@@ -46,6 +47,7 @@ def add_parser(sub) -> None:
                    help="fit from S seconds after the RUN's first sample [s]")
     p.add_argument("--segment", type=float, default=4.0, metavar="S",
                    help="length of each replay segment [s] (distributed model)")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=run)
 
@@ -90,10 +92,12 @@ def run(args) -> int:
     from drill_twin.case.writer import write_case
     from drill_twin.physics import DtError
 
-    out = output_path(args.out)
+    out = output_path(args.out, overwrite=args.overwrite)
     check_options(args, ("case", "model", "dt_s"))
     with bad_input_from(CaseError, ValueError):
-        case = load_case(args.case)
+        source = case_path(args.case)
+        distinct_outputs(**{"from": Path(args.run_path)}, case=source, out=out)
+        case = load_case(source)
         keys = check_keys([k.strip() for k in args.fit.split(",") if k.strip()])
     run_data = load_run(args.run_path, args)
     print(f"identify: case {case.case_name}, {args.model} model, {run_data.source} "
@@ -111,7 +115,6 @@ def run(args) -> int:
               *(f"  {k.name} = {k.value:.6g} +- {k.half_width_95:.2g} (95 %)" for k in fitted),
               *(f"  {k.name}: not determined, kept" for k in fit.keys if not k.determined),
               ""]
-    source = case_path(args.case)
     try:
         write_case(fit.case, out, source_path=source, header=header, notes=notes)
     except (OSError, CaseError) as exc:

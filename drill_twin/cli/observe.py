@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 import numpy as np
 
-from drill_twin.cli.common import HelpFormatter, bad_input_from, output_path
+from drill_twin.cli.common import (HelpFormatter, bad_input_from, distinct_outputs, output_path,
+                                   plot_path)
 from drill_twin.cli.options import add_options, check_options
 from drill_twin.cli.surface_input import RUN_HELP, add_mcap_options, load_run
 from drill_twin.units import RPM_PER_RAD_S as RPM
@@ -40,6 +42,7 @@ def add_parser(sub) -> None:
                    "bit_torque_nm (SI) to this CSV file")
     p.add_argument("--plot", metavar="PNG", help="draw the estimate (over the truth when RUN "
                    "has bit_speed_rad_s and bit_torque_nm columns, as a simulate CSV does)")
+    p.add_argument("--overwrite", action="store_true", help="replace existing output files")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -65,8 +68,9 @@ def run(args) -> int:
     from drill_twin.case import CaseError, load_case
     from drill_twin.observer import estimate_bit, line_for_case
 
-    out = output_path(args.out)
-    png = output_path(args.plot)
+    out = output_path(args.out, overwrite=args.overwrite)
+    png = plot_path(args.plot, overwrite=args.overwrite)
+    distinct_outputs(**{"from": Path(args.run_path)}, out=out, plot=png)
     check_options(args, ("case", "model"))
     with bad_input_from(CaseError, ValueError):
         case = load_case(args.case)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from pathlib import Path
 
 from drill_twin.cli.common import (BadInput, HelpFormatter, Progress, bad_input_from,
                                    distinct_outputs, memory_advice, output_path, plot_path)
@@ -144,9 +145,10 @@ def _replay(args) -> int:
         if given is not None:
             raise BadInput(f"{what}: a replay is driven by the table speed of its RUN and "
                            f"lasts as long as the RUN (--table-speed-from)")
-    csv = output_path(args.out)
-    png = output_path(args.plot)
+    csv = output_path(args.out, overwrite=args.overwrite)
+    png = plot_path(args.plot, overwrite=args.overwrite)
     mcap = output_path(args.mcap, overwrite=args.overwrite)
+    distinct_outputs(table_speed_from=Path(args.table_speed_from), out=csv, plot=png, mcap=mcap)
     check_options(args, CHECKED)
     return run_replay(args, csv, png, mcap)
 

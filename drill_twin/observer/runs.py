@@ -119,13 +119,15 @@ def _raise_bad_line(path: Path, names) -> None:
 # --- MCAP ---
 
 def _read_mcap(path: Path, topic: str, joint: str, progress) -> dict:
-    from drill_twin.recording.reader import McapReadError, describe
-    from drill_twin.report.mcap_reader import first_message, iter_batches
+    from drill_twin.recording.reader import McapReadError, Recording
 
     try:
-        info = describe(path)
+        recording = Recording(path)
+        info = recording.describe()
     except (McapReadError, OSError) as exc:
         raise RunError(f"cannot read {path.name}: {exc}") from None
+    if info.cut_before_first_chunk:
+        raise RunError(f"{path.name} is {info.state()}: it holds no samples")
     js = sorted(t for t, i in info.topics.items() if i.type_name == JOINT_STATE)
     if topic not in info.topics:
         raise RunError(f"{path.name} has no topic {topic} (JointState topics: "
@@ -133,26 +135,38 @@ def _read_mcap(path: Path, topic: str, joint: str, progress) -> dict:
     if info.topics[topic].type_name != JOINT_STATE:
         raise RunError(f"{path.name}: {topic} is {info.topics[topic].type_name}, not "
                        f"{JOINT_STATE}")
-    first = first_message(path, topic)
+    first = recording.first_joint_state(topic)
     if first is None:
-        raise RunError(f"{path.name}: {topic} has no messages")
+        damage = f" ({recording.damage.text()})" if recording.damage else ""
+        raise RunError(f"{path.name}: {topic} has no usable messages{damage}")
     if joint not in first.name:
         raise RunError(f"{path.name}: joint {joint!r} not in {topic} (its joints: "
-                       f"{', '.join(first.name) or 'none'})")
+                       f"{', '.join(first.name) or 'none'}); choose it with --table-joint")
     stamps, speed, torque = [], [], []
-    for b in iter_batches(path, topic, [joint], progress):
+    for b in recording.joint_state_batches(topic, [joint], progress):
         stamps.append(b.stamp_ns)
         speed.append(b.velocity[:, 0])
         torque.append(b.effort[:, 0])
     ns = np.concatenate(stamps)
     data = np.column_stack([(ns - ns[0]) * 1e-9 + ns[0] * 1e-9, np.concatenate(speed),
                             np.concatenate(torque)])
-    return {"names": list(REQUIRED), "data": data, "first_line": 1, "what": "message"}
+    damage = recording.damage.text() if recording.damage else ""
+    return {"names": list(REQUIRED), "data": data, "first_line": 1, "what": "message",
+            "damage": damage}
 
 
 # --- checks shared by both ---
 
 def _checked(cols: dict, where: str) -> SurfaceRun:
+    try:
+        return _check(cols, where)
+    except RunError as exc:
+        if cols.get("damage"):           # the likely cause of a gap: say what was skipped
+            raise RunError(f"{exc} ({cols['damage']})") from None
+        raise
+
+
+def _check(cols: dict, where: str) -> SurfaceRun:
     names, data, what = cols["names"], cols["data"], cols["what"]
 
     def at(i):      # row i as a line (CSV) or message number (MCAP)
