@@ -78,6 +78,7 @@ def test_a_smooth_run_shows_one_point_of_the_friction_curve():
     assert not got["drive_damping_nm_s_rad"].determined
     assert "table_torque_nm" in got["drive_damping_nm_s_rad"].reason
     assert abs(got["coulomb_friction_coefficient"].value - 0.5) < 0.005
+    assert fit.rms["surface torque"] < 1.2 * TORQUE_NOISE      # the residual of the fit kept
 
 
 @pytest.fixture(scope="module")

@@ -53,15 +53,17 @@ def identify(case, model: str, run, keys, dt_s: float = 1e-3, start_s: float = 0
         raise ValueError("segment_s and window_s must be > 0 s and start_s >= 0 s")
     residuals = SurfaceResiduals(model, run, check_dt(case, model, dt_s), start_s, window_s,
                                  segment_s, impedance_nm_s_rad=case.pipe_impedance_nm_s_rad)
-    drive = [k for k in keys if k in DRIVE_KEYS]
-    string = [k for k in keys if k not in DRIVE_KEYS]
+    # without a recorded table torque the drive keys go with the rest: the surface torque
+    # does not depend on them, so the fit refuses them, saying why
+    drive = [k for k in keys if k in DRIVE_KEYS] if residuals.has_drive else []
+    string = [k for k in keys if k not in drive]
     fits = []
     if string:
         view = residuals.only("surface torque")
         fits.append(fit_case_keys(case, string, view, view.explain, progress=progress,
                                   first=_start_for(case, model, run, string, view)))
     if drive:
-        view = residuals.only("drive balance" if residuals.has_drive else "surface torque")
+        view = residuals.only("drive balance")
         fits.append(fit_case_keys(case, drive, view, view.explain, progress=progress))
     return merge_fits(case, keys, fits)
 
