@@ -11,9 +11,14 @@ the table torque is recorded); the fit, intervals and identifiability are generi
 (:mod:`drill_twin.calibration.fit`). Pure: no ROS.
 """
 
-from drill_twin.calibration.fit import FitResult, KeyFit, check_keys, fit_case_keys, merge_fits
+from drill_twin.calibration.fit import (MAX_ITERATIONS, FitResult, KeyFit, check_keys,
+                                        fit_case_keys, merge_fits)
 from drill_twin.calibration.initial import friction_start, scan_static_friction, start_case
 from drill_twin.calibration.surface import DRIVE_KEYS, SurfaceResiduals
+
+
+COARSE_S = 120.0    # a long run is first fitted over its first two minutes,
+POLISH_ITERATIONS = 12  # then polished over the whole
 
 
 def _cost(residuals, case) -> float:
@@ -40,7 +45,8 @@ def identify(case, model: str, run, keys, dt_s: float = 1e-3, start_s: float = 0
 
     The drive keys (damping, inertias, gear) are fitted to the drive balance alone (when
     the RUN has the table torque; no replay needed), the others to the replayed surface
-    torque alone: the two depend on disjoint keys. Starting values: ``case``'s, or for the
+    torque alone: the two depend on disjoint keys. A run longer than 2 COARSE_S is first
+    fitted over its first COARSE_S, then over the whole from there. Starting values: ``case``'s, or for the
     distributed model those the observer's bit estimate gives
     (:mod:`~drill_twin.calibration.initial`); residuals: :class:`SurfaceResiduals`
     (segments of ``segment_s``, drive windows of ``window_s``, from ``start_s`` on); fit,
@@ -60,8 +66,14 @@ def identify(case, model: str, run, keys, dt_s: float = 1e-3, start_s: float = 0
     fits = []
     if string:
         view = residuals.only("surface torque")
+        first = _start_for(case, model, run, string, view)
+        if run.duration_s > 2 * COARSE_S:          # converge on a part, polish on the whole
+            coarse = fit_case_keys(case, string, view.head(COARSE_S), view.explain,
+                                   progress=progress, first=first)
+            first = coarse.case
         fits.append(fit_case_keys(case, string, view, view.explain, progress=progress,
-                                  first=_start_for(case, model, run, string, view)))
+                                  first=first, iterations=POLISH_ITERATIONS if
+                                  run.duration_s > 2 * COARSE_S else MAX_ITERATIONS))
     if drive:
         view = residuals.only("drive balance")
         fits.append(fit_case_keys(case, drive, view, view.explain, progress=progress))

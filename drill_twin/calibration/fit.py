@@ -146,14 +146,14 @@ def _rms(groups):
     return {k: float(np.sqrt(np.mean(v ** 2))) for k, v in groups.items()}
 
 
-def _solve(problem, x0, diff_step):
+def _solve(problem, x0, diff_step, iterations=MAX_ITERATIONS):
     from scipy.optimize import least_squares
 
     lo, hi = zip(*(_bounds(n, s) for n, s in zip(problem.names, problem.scale)))
     x0 = np.clip(x0, np.array(lo) + 1e-12, np.array(hi) - 1e-12)
     return least_squares(problem, x0, bounds=(lo, hi), method="trf", diff_step=diff_step,
                          x_scale=1.0, ftol=1e-4, xtol=1e-5,
-                         max_nfev=MAX_ITERATIONS)
+                         max_nfev=iterations)
 
 
 def _group_weights(groups) -> dict:
@@ -226,15 +226,15 @@ def _verdicts(problem, jac, fun, clusters, explain):
     return out, cond, corr
 
 
-def _fit_free(case, free, residuals, first, diff_step, groups_at_start, progress):
+def _fit_free(case, free, residuals, first, diff_step, groups_at_start, progress, iterations):
     """One fit of the keys ``free``: (problem, x, weighted Jacobian and residuals at x,
     message)."""
     problem = _Problem(case, free, residuals, {}, progress)
     x = np.array([getattr(first or case, n) for n in free]) / problem.scale
-    sol = _solve(problem, x, diff_step)
+    sol = _solve(problem, x, diff_step, iterations)
     problem.weights = _group_weights(problem.groups(sol.x))
     if len(groups_at_start) > 1:
-        sol = _solve(problem, sol.x, diff_step)
+        sol = _solve(problem, sol.x, diff_step, iterations)
         jac, fun = np.asarray(sol.jac), sol.fun
     else:
         weight = problem.weights[next(iter(groups_at_start))]
@@ -264,13 +264,14 @@ def _probe(case, names, residuals, start_groups, explain, diff_step):
 
 
 def fit_case_keys(case, names, residuals, explain=lambda name: "", diff_step=1e-2,
-                  progress=None, first=None) -> FitResult:
+                  progress=None, first=None, iterations=MAX_ITERATIONS) -> FitResult:
     """Fit ``names`` of ``case`` to ``residuals`` (see the module doc).
 
     ``first``: a case holding better starting values of the keys than ``case`` (say from
     :func:`~drill_twin.calibration.initial.friction_start`); the keys' ``start`` in the
     result stay those of ``case``, and a key the data do not determine keeps its value in
-    ``case``. ``progress(evaluations, rms_by_group)`` is called after each evaluation."""
+    ``case``. ``progress(evaluations, rms_by_group)`` is called after each evaluation;
+    ``iterations`` bounds each least-squares pass (a polish from a close start needs few)."""
     t0 = time.perf_counter()
     names = check_keys(names)
     start_groups = residuals(case)
@@ -280,7 +281,7 @@ def fit_case_keys(case, names, residuals, explain=lambda name: "", diff_step=1e-
     verdicts, cond, corr, message = [], math.nan, {}, "no key changes the surface data"
     while free:
         problem, x, jac, fun, message = _fit_free(case, free, residuals, first, diff_step,
-                                                  start_groups, progress)
+                                                  start_groups, progress, iterations)
         evaluations += problem.evaluations
         clusters = residuals.clusters() if hasattr(residuals, "clusters") else None
         verdicts, cond, corr = _verdicts(problem, jac, fun, clusters, explain)
