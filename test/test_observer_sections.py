@@ -20,7 +20,8 @@ import math
 import numpy as np
 import pytest
 
-from drill_twin.observer import Junction, LineSection, StringLine, WallFriction, estimate_bit
+from drill_twin.observer import (BitObserver, Junction, LineSection, StringLine, WallFriction,
+                                 estimate_bit)
 
 DT = 1e-3
 DELAYS = (180, 120)                 # steps per section: tau = 0.18 s and 0.12 s
@@ -122,3 +123,16 @@ def test_junction_count_must_match_sections():
         StringLine((LineSection(300.0, 0.1), LineSection(300.0, 0.1)), (), 0.0)
     with pytest.raises(ValueError, match="impedance"):
         LineSection(-1.0, 0.1)
+
+
+def test_streaming_equals_batch_through_junctions_and_wall_friction():
+    wall = WallFriction(sliding_nm=150.0, static_nm=220.0)
+    t, w_top, torque_top, *_ = forward(3000, 30.0, wall)
+    line = _line(30.0, wall)
+    obs = BitObserver(line, DT)
+    got = [e for e in (obs.push(a, b, c) for a, b, c in zip(t.tolist(), w_top.tolist(),
+                                                             torque_top.tolist())) if e]
+    batch = estimate_bit(line, t, w_top, torque_top, DT)
+    assert len(got) == len(batch) == t.size - obs.warmup_samples
+    assert np.array_equal(np.array(got), np.column_stack([batch.time_s, batch.bit_speed_rad_s,
+                                                          batch.bit_torque_nm]))

@@ -22,7 +22,7 @@ from typing import NamedTuple
 import numpy as np
 
 from drill_twin.observer.inversion import estimate_bit
-from drill_twin.observer.line import StringLine
+from drill_twin.observer.line import Junction, StringLine
 
 
 class EstimateNoise(NamedTuple):
@@ -39,9 +39,8 @@ def estimate_noise(line: StringLine, sample_period_s: float, speed_noise_rad_s: 
 
     Wall friction is left out (it is the one nonlinear element: noise near a standing node
     also flips its assumed wall torque)."""
-    lossless = StringLine(line.sections, tuple(type(j)(j.damping_nm_s_rad) for j in
-                                               line.junctions),
-                          line.bit_damping_nm_s_rad, line.name)
+    linear = StringLine(line.sections, tuple(Junction(j.damping_nm_s_rad) for j in line.junctions),
+                        line.bit_damping_nm_s_rad, line.name)
     dt = line.check_sample_period(sample_period_s)
     n = 2 * int(np.ceil(2 * line.travel_time_s / dt)) + 2 * len(line.sections) + 8
     t = np.arange(n) * dt
@@ -50,7 +49,7 @@ def estimate_noise(line: StringLine, sample_period_s: float, speed_noise_rad_s: 
     var_w = var_t = 0.0
     for speed, torque, sigma in ((impulse, zero, speed_noise_rad_s),
                                  (zero, impulse, torque_noise_nm)):
-        g = estimate_bit(lossless, t, speed, torque, dt)
+        g = estimate_bit(linear, t, speed, torque, dt)
         var_w += sigma ** 2 * float(np.sum(g.bit_speed_rad_s ** 2))
         var_t += sigma ** 2 * float(np.sum(g.bit_torque_nm ** 2))
     return EstimateNoise(float(np.sqrt(var_w)), float(np.sqrt(var_t)))

@@ -14,7 +14,6 @@ put on it (times rounded in a text file, a clock's jitter).
 
 from __future__ import annotations
 
-import math
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -205,10 +204,3 @@ def _check(cols: dict, where: str) -> SurfaceRun:
     extras = {n: v for n, v in col.items() if n not in REQUIRED}
     return SurfaceRun(grid, col["table_speed_rad_s"], col["surface_torque_nm"],
                       float(period), where, extras)
-
-
-def check_covers(run: SurfaceRun, seconds: float, why: str) -> None:
-    """RunError unless ``run`` lasts longer than ``seconds`` (say two travel times)."""
-    if not run.duration_s > seconds or not math.isfinite(run.duration_s):
-        raise RunError(f"{run.source} lasts {run.duration_s:.4g} s; {why} needs more than "
-                       f"{seconds:.4g} s")
