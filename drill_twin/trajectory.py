@@ -21,7 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-CSV_COLUMNS = ("time_s", "table_speed_rad_s", "bit_speed_rad_s", "bit_torque_nm")
+CSV_COLUMNS = ("time_s", "table_speed_rad_s", "bit_speed_rad_s", "bit_torque_nm",
+               "surface_torque_nm")     # ends with the surface torque: a valid RUN
 
 
 @dataclass(frozen=True)

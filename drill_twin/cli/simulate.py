@@ -1,13 +1,16 @@
-"""``drill-twin simulate``: one offline run of the paper's open-loop experiment."""
+"""``drill-twin simulate``: one offline run of the paper's open-loop experiment, a scenario, or
+a field replay driven by a recorded table speed (``--table-speed-from``)."""
 
 from __future__ import annotations
 
 import argparse
 import math
+from pathlib import Path
 
 from drill_twin.cli.common import (BadInput, HelpFormatter, Progress, bad_input_from,
                                    distinct_outputs, memory_advice, output_path, plot_path)
 from drill_twin.cli.options import add_options, check_options
+from drill_twin.cli.surface_input import RUN_HELP, add_mcap_options
 from drill_twin.run.exits import EXIT_OK
 
 RUN_OPTIONS = ("case", "model", "duration_s", "dt_s")   # rows of drill_twin.run.schema
@@ -18,17 +21,25 @@ LONG_RUN_STEPS = 2_000_000   # show a progress bar beyond this many steps
 def add_parser(sub) -> None:
     p = sub.add_parser(
         "simulate", help="run one offline simulation from rest (constant table torque or a "
-                         "scenario)",
+                         "scenario), or replay a recorded table speed",
         description="Run one case from rest with a constant rotary-table torque (the paper's "
                     "open-loop experiment), or a scenario file (events, sensors, a controller) "
                     "through the same compiled loop; write the time series as CSV, print the "
                     "steady-state stick-slip summary in rpm (and a scenario's scorecard), and "
-                    "optionally plot it.",
+                    "optionally plot it. With --table-speed-from RUN instead, drive the top of "
+                    "the string with the RUN's recorded table speed, predict the surface pipe "
+                    "torque, and print its RMS residual against the recorded one (--plot draws "
+                    "recorded vs predicted and the residual); the replay lasts as long as the "
+                    "RUN and starts in the steady state of its first sample (at rest for a run "
+                    "recorded from rest).",
         formatter_class=HelpFormatter)
     add_run_options(p, scenario_defaults=True)
     p.add_argument("--table-torque", type=float, metavar="N_M",
                    help="rotary-table torque T_rt = n * T_m [N m] (required without --scenario;"
                         " with it, runs the scenario open loop)")
+    p.add_argument("--table-speed-from", metavar="RUN", help="replay: prescribe the table "
+                   "speed recorded in RUN (instead of --table-torque or --scenario), " + RUN_HELP)
+    add_mcap_options(p)
     p.add_argument("--scenario", metavar="FILE", help="a scenario YAML file or a shipped one "
                    "(standard/steady_60rpm): its case, model, duration, events and sensors; "
                    "--case, --model, --duration override them")
@@ -36,8 +47,10 @@ def add_parser(sub) -> None:
         "default": None, "help": "control law for --scenario (default: the scenario's "
                                  "controller.law)"}})
     p.add_argument("--out", metavar="CSV", help="write time_s,table_speed_rad_s,"
-                   "bit_speed_rad_s,bit_torque_nm to this CSV file")
-    p.add_argument("--plot", metavar="PNG", help="write speed and torque plots to this PNG")
+                   "bit_speed_rad_s,bit_torque_nm,surface_torque_nm to this CSV file (a valid "
+                   "RUN for observe, identify and --table-speed-from)")
+    p.add_argument("--plot", metavar="PNG", help="write speed and torque plots to this PNG "
+                   "(a replay: recorded vs predicted surface torque and the residual)")
     p.add_argument("--mcap", metavar="MCAP", help="also write the run as a ROS 2 MCAP log "
                    "(same layout as a live recording)")
     p.add_argument("--overwrite", action="store_true", help="replace existing output files "
@@ -69,8 +82,10 @@ def run(args) -> int:
     from drill_twin.case import CaseError, load_case
     from drill_twin.physics import DtError, check_dt, simulate
 
+    if args.table_speed_from is not None:
+        return _replay(args)
     if args.scenario is None and args.table_torque is None:
-        raise BadInput("give --table-torque N_M (or --scenario FILE)")
+        raise BadInput("give --table-torque N_M (or --scenario FILE, or --table-speed-from RUN)")
     if args.scenario is None and args.controller is not None:
         raise BadInput("--controller needs --scenario (closed-loop runs without one: "
                        "drill-twin rig)")
@@ -119,6 +134,23 @@ def run(args) -> int:
         write_result_mcap(res, mcap)
         print(f"wrote {mcap}")
     return EXIT_OK
+
+
+def _replay(args) -> int:
+    """``--table-speed-from``: what it cannot honour is refused, then the replay runs."""
+    from drill_twin.cli.speed_replay import run_replay
+
+    for given, what in ((args.table_torque, "--table-torque"), (args.scenario, "--scenario"),
+                        (args.controller, "--controller"), (args.duration, "--duration")):
+        if given is not None:
+            raise BadInput(f"{what}: a replay is driven by the table speed of its RUN and "
+                           f"lasts as long as the RUN (--table-speed-from)")
+    csv = output_path(args.out, overwrite=args.overwrite)
+    png = plot_path(args.plot, overwrite=args.overwrite)
+    mcap = output_path(args.mcap, overwrite=args.overwrite)
+    distinct_outputs(table_speed_from=Path(args.table_speed_from), out=csv, plot=png, mcap=mcap)
+    check_options(args, CHECKED)
+    return run_replay(args, csv, png, mcap)
 
 
 def _run_scenario(args):

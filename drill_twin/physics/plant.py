@@ -19,6 +19,7 @@ from drill_twin.compiled import njit
 from drill_twin.physics import distributed as dl
 from drill_twin.physics import lumped as lm
 from drill_twin.physics.budget import MemoryNeed, check_memory, check_run_memory, run_memory
+from drill_twin.physics.drive import TABLE_TORQUE, drive_code
 from drill_twin.physics.layout import StateLayout
 from drill_twin.physics.remap import remap_waves
 
@@ -34,19 +35,24 @@ class DtError(ValueError):
 
 
 @njit
-def plant_step(model, x, hist, p, table_torque_nm, dt_s):
-    """Advance one fixed step of either model in place."""
+def plant_step(model, x, hist, p, drive_input, dt_s):
+    """Advance one fixed step of either model in place.
+
+    ``drive_input`` is what the top boundary takes (:mod:`~drill_twin.physics.drive`, its
+    mode is in ``p``): the table torque T_rt [N m], or the table speed at the end of the step
+    [rad/s] when the table speed is prescribed.
+    """
     if model == LUMPED:
-        lm.lumped_step(x, p, table_torque_nm, dt_s)
+        lm.lumped_step(x, p, drive_input, dt_s)
     else:
-        dl.distributed_step(x, hist, p, table_torque_nm, dt_s)
+        dl.distributed_step(x, hist, p, drive_input, dt_s)
 
 
 @njit
-def plant_steps(model, x, hist, p, table_torque_nm, dt_s, n_steps):
-    """``n_steps`` of :func:`plant_step` with the table torque held, in one compiled call."""
+def plant_steps(model, x, hist, p, drive_input, dt_s, n_steps):
+    """``n_steps`` of :func:`plant_step` with the drive input held, in one compiled call."""
     for _ in range(n_steps):
-        plant_step(model, x, hist, p, table_torque_nm, dt_s)
+        plant_step(model, x, hist, p, drive_input, dt_s)
 
 
 @njit
@@ -111,10 +117,11 @@ def check_dt(case, model: str, dt_s: float) -> float:
     return dt
 
 
-def parameters(case, model: str, dt_s: float) -> np.ndarray:
+def parameters(case, model: str, dt_s: float, drive: str = "table_torque") -> np.ndarray:
+    code = drive_code(drive)
     if model_id(model) == LUMPED:
-        return lm.lumped_parameters(case)
-    return dl.distributed_parameters(case, dt_s)
+        return lm.lumped_parameters(case, code)
+    return dl.distributed_parameters(case, dt_s, code)
 
 
 class KernelArgs(NamedTuple):
@@ -133,10 +140,13 @@ class Plant:
     ``plant.step(table_torque_nm)`` advances one ``dt_s``; the reads are SI. A compiled loop
     of its own (``simulate()``) steps ``plant.kernel_args()`` in place and reports the steps
     it ran with ``plant.count_steps(n)``; ``plant.layout`` says where the state vector keeps
-    the speeds, angles and stuck flag.
+    the speeds, angles and stuck flag. ``drive="table_speed"`` prescribes the table speed
+    instead (a field replay): ``plant.step_table_speed(w_rt)`` then advances one step to
+    that table speed.
     """
 
-    def __init__(self, case, model: str = "distributed", dt_s: float = DEFAULT_DT_S):
+    def __init__(self, case, model: str = "distributed", dt_s: float = DEFAULT_DT_S,
+                 drive: str = "table_torque"):
         self.model = model
         self.model_id = model_id(model)
         self.dt_s = check_dt(case, model, dt_s)
@@ -144,7 +154,8 @@ class Plant:
                          advice="use a larger dt_s")
         self.case = case
         self.layout: StateLayout = LAYOUTS[self.model_id]
-        self.params = parameters(case, model, self.dt_s)
+        self.drive = drive
+        self.params = parameters(case, model, self.dt_s, drive)
         if self.model_id == LUMPED:
             self.state = lm.lumped_initial_state()
             self.history = np.zeros((2, 1))
@@ -155,6 +166,8 @@ class Plant:
     # --- stepping ---
     def step(self, table_torque_nm: float, n_steps: int = 1) -> None:
         """Advance ``n_steps`` steps with the rotary-table torque held [N m]."""
+        if self.params[-1] != TABLE_TORQUE:      # the drive mode: last slot (drive.py)
+            raise ValueError("this plant's table speed is prescribed: use step_table_speed()")
         plant_steps(self.model_id, self.state, self.history, self.params,
                     float(table_torque_nm), self.dt_s, int(n_steps))
         self._steps += n_steps
@@ -174,6 +187,15 @@ class Plant:
         if n < 0 or n != n_steps:
             raise ValueError(f"n_steps must be a whole number >= 0, got {n_steps!r}")
         self._steps += n
+
+    def step_table_speed(self, table_speed_rad_s: float, n_steps: int = 1) -> None:
+        """Advance ``n_steps`` steps, each ending at the table speed ``table_speed_rad_s``
+        [rad/s] (a plant made with ``drive="table_speed"``)."""
+        if self.params[-1] == TABLE_TORQUE:
+            raise ValueError("this plant is driven by the table torque: use step()")
+        plant_steps(self.model_id, self.state, self.history, self.params,
+                    float(table_speed_rad_s), self.dt_s, int(n_steps))
+        self._steps += n_steps
 
     def load_kernels(self) -> None:
         """Load (or compile) the compiled step and outputs now, on scratch copies of the
@@ -244,7 +266,7 @@ class Plant:
         travel time and re-split into waves with the new impedance.
         """
         self.check_case(case)
-        new = parameters(case, self.model, self.dt_s)
+        new = parameters(case, self.model, self.dt_s, self.drive)
         if self.model_id == LUMPED:
             self.state[lm.TWIST] *= self.params[lm.K_DP] / new[lm.K_DP]
         else:
