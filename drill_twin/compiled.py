@@ -2,9 +2,19 @@
 
 Shared by every compiled kernel (physics, control), so neither package imports the other
 for it. Set ``DRILL_TWIN_NO_JIT=1`` to force the pure-Python path (debugging, coverage).
+
+On-disk caching: Numba keys a function's cache on its own source file only, so a compiled
+loop (``simulate.run_chunk``) cached before an edit of a kernel it inlines (say
+``distributed.py``) would keep running the old kernel, silently. The caches therefore live
+in a folder named after a fingerprint of every source file of the package (path, size and
+modification time, as Numba stamps a single file): any change of the code gives fresh
+caches. The folder is ``drill_twin/__pycache__/numba-<fingerprint>`` (or under
+``$NUMBA_CACHE_DIR`` if set, or ``~/.cache/drill_twin`` if the package is read-only).
 """
 
+import hashlib
 import os
+from pathlib import Path
 
 HAVE_NUMBA = False
 if os.environ.get("DRILL_TWIN_NO_JIT", "") not in ("1", "true", "yes"):
@@ -14,6 +24,42 @@ if os.environ.get("DRILL_TWIN_NO_JIT", "") not in ("1", "true", "yes"):
         HAVE_NUMBA = True
     except ImportError:  # pragma: no cover - numba is pinned in requirements.txt
         HAVE_NUMBA = False
+
+PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+def source_fingerprint(root: Path = PACKAGE_DIR) -> str:
+    """A digest of the path, size and modification time of every ``.py`` file under
+    ``root``: it changes whenever any source file of the package does."""
+    digest = hashlib.sha1()
+    for path in sorted(root.rglob("*.py")):
+        stat = path.stat()
+        digest.update(f"{path.relative_to(root)}:{stat.st_size}:{stat.st_mtime_ns}\n".encode())
+    return digest.hexdigest()[:16]
+
+
+def _writable_dir(path: Path) -> bool:
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return False
+    return os.access(path, os.W_OK)
+
+
+def cache_dir(fingerprint: str) -> Path:
+    """Where the compiled kernels of this version of the source are cached."""
+    user = os.environ.get("NUMBA_CACHE_DIR")
+    candidates = [Path(user) / f"drill_twin-{fingerprint}"] if user else [
+        PACKAGE_DIR / "__pycache__" / f"numba-{fingerprint}",
+        Path.home() / ".cache" / "drill_twin" / f"numba-{fingerprint}"]
+    for path in candidates:
+        if _writable_dir(path):
+            return path
+    return candidates[-1]       # numba reports a cache it cannot write, and still runs
+
+
+if HAVE_NUMBA:
+    _numba.config.CACHE_DIR = str(cache_dir(source_fingerprint()))
 
 
 def njit(fn):
