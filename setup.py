@@ -36,6 +36,7 @@ setup(
             "simulator_node = drill_twin.ros.simulator_node:main",
             "controller_node = drill_twin.ros.controller_node:main",
             "recorder_node = drill_twin.ros.recorder_node:main",
+            "observer_node = drill_twin.ros.observer_node:main",
         ],
     },
 )

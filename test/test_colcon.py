@@ -23,7 +23,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 PACKAGE = "drill_twin"
-NODE_SCRIPTS = ("simulator_node", "controller_node", "recorder_node")
+NODE_SCRIPTS = ("simulator_node", "controller_node", "recorder_node", "observer_node")
 COLCON_TEST_FILE = "test/test_package_xml.py"     # fast, pure, owned with this test
 TIMEOUT_S = 300.0                                  # only a hang gets near it
 

@@ -16,7 +16,7 @@ import numpy as np
 from drill_twin.run import schema
 from drill_twin.run.schema import CLOCK_MODES as CLOCKS
 from drill_twin.run.schema import run_default
-from drill_twin.trajectory import Trajectory
+from drill_twin.trajectory import Trajectory, signal_field
 
 
 class RigError(RuntimeError):
@@ -43,6 +43,8 @@ class RigConfig:
     ``record``: MCAP output path (needs :mod:`drill_twin.ros.recorder_node`).
     ``foxglove``: ``[HOST:]PORT`` to serve the topics to Foxglove (127.0.0.1 by default).
     ``rt_priority``: SCHED_FIFO priority (1..99) of the threads that run the executors.
+    ``observer``: also run ``drill_observer`` (:mod:`drill_twin.ros.observer_node`), reading
+    ``observer_topic``; the result then carries its estimates.
     """
 
     case: str = run_default("case")
@@ -64,6 +66,8 @@ class RigConfig:
     match_timeout_s: float = 30.0
     foxglove: str | None = run_default("foxglove")
     rt_priority: int | None = run_default("rt_priority")
+    observer: bool = run_default("observer")
+    observer_topic: str = run_default("surface_topic")
 
     @property
     def expected_states(self) -> int:
@@ -95,6 +99,10 @@ class RigConfig:
         check_dt(case, self.model, self.dt_s)
         schema.timing(self.dt_s, self.publish_rate_hz, self.duration_s)
         self.offline_controller(case)
+        if self.observer:
+            from drill_twin.rig.observer import check_observer
+
+            check_observer(self, case)
         if self.record is not None and Path(self.record).exists() and not self.overwrite:
             raise ValueError(f"output file {self.record} exists; pass --overwrite to replace it")
         if self.foxglove is not None:
@@ -132,6 +140,10 @@ class RigConfig:
             params["table_torque_nm"] = float(self.table_torque_nm)
         return params
 
+    def observer_parameters(self, min_estimate_subscribers: int = 1) -> dict:
+        return {**self._node_values(schema.OBSERVER), "use_sim_time": self.clock == "lockstep",
+                "min_estimate_subscribers": int(min_estimate_subscribers)}
+
 
 # the monitor's state columns, after the stamp (drill_twin.ros.monitor_node)
 MONITOR_COLUMNS = ("table_angle_rad", "bit_angle_rad", "table_speed_rad_s", "bit_speed_rad_s",
@@ -150,6 +162,12 @@ class RigResult(Trajectory):
 
     config: RigConfig
     motor_torque_cmd_nm: np.ndarray
+    # what the observer published when the state at t came in: the bit at t - tau (tau:
+    # meta["observer_delay_s"]); NaN before its first estimate (drill_twin.rig.observer)
+    bit_speed_estimate_rad_s: np.ndarray | None = signal_field(
+        "rad/s", "observer's bit speed (of t - tau)", optional=True)
+    bit_torque_estimate_nm: np.ndarray | None = signal_field(
+        "N m", "observer's torque on bit (of t - tau)", optional=True)
     wall_time_s: float
     counts: dict = field(default_factory=dict)
 
@@ -180,6 +198,10 @@ class RigResult(Trajectory):
                 f" steps/s)"]
         if self.counts:
             head.append("commands: " + ", ".join(f"{k} {v}" for k, v in self.counts.items()))
+        if self.bit_speed_estimate_rad_s is not None:
+            from drill_twin.rig.observer import observer_lines
+
+            head += observer_lines(self)
         return head + self.summary().lines()
 
     def to_dict(self) -> dict:

@@ -76,6 +76,8 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
     from rclpy.signals import SignalHandlerOptions
 
     from drill_twin.rig.live_view import drain_bridge, enable_rt, make_bridge, restore_rt
+    from drill_twin.rig.observer import (EstimateCollector, drain_estimates, make_observer,
+                                         observer_checks, with_estimates)
     from drill_twin.ros.spin import (DEFAULT_EXECUTOR, StopSignals, make_executor, spin_for,
                                      spin_until_complete)
 
@@ -108,6 +110,11 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
         bridge = make_bridge(context, cfg)
         if bridge is not None:
             nodes.append(bridge)
+        observer = collector = None
+        if cfg.observer:                 # the rig's start waits for its readers (below)
+            collector = EstimateCollector(monitor)
+            observer = make_observer(context, cfg, min_estimate_subscribers=0)
+            nodes.append(observer)
         if recorder is not None:
             recorder.stop_future.add_done_callback(
                 lambda _f: stopped_at_s.append(monitor.sim_time_s))
@@ -117,8 +124,10 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
         if node_hook is not None:
             node_hook(sim, ctl, monitor, executor)
         readers = Counter(rec_topics) + Counter(_bridge_topics(bridge))
-        _wait_matched(executor, _checks(sim, ctl, readers, lockstep), cfg.match_timeout_s,
-                      signals)
+        checks = _checks(sim, ctl, readers, lockstep)
+        if observer is not None:
+            checks = observer_checks(checks, sim, observer, readers)
+        _wait_matched(executor, checks, cfg.match_timeout_s, signals)
         sim.stop_future.add_done_callback(
             lambda f: monitor.done.done() or monitor.done.set_result("stalled"))
         start = time.monotonic()
@@ -128,11 +137,16 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
         wall = time.monotonic() - start
         if sim.failure:
             raise RigError(sim.failure)
+        if observer is not None:
+            drain_estimates(executor, collector, monitor, observer.live.delay_ns)
         if recorder is not None:
             spin_for(executor, DRAIN_S)
         drain_bridge(executor, bridge, monitor)
         counts = {**sim.gate.counts(), "timeouts": sim.timeouts, "bad_states": ctl.bad_states}
         result = RigResult.from_monitor(cfg, monitor, wall, counts)
+        if observer is not None:
+            result = with_estimates(result, collector, observer.live.line.travel_time_s,
+                                    observer.counts)
     except ExternalShutdownException:
         raise KeyboardInterrupt from None
     finally:

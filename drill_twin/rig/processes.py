@@ -95,7 +95,9 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
     from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
 
-    from drill_twin.case import case_path
+    from drill_twin.case import case_path, load_case
+    from drill_twin.rig.observer import (EstimateCollector, drain_estimates, observer_counts,
+                                         observer_line, with_estimates)
     from drill_twin.rig.live_view import drain_bridge, enable_rt, make_bridge, restore_rt
     from drill_twin.ros.monitor_node import MonitorNode
     from drill_twin.ros.spin import DEFAULT_EXECUTOR, StopSignals, make_executor
@@ -129,7 +131,8 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
         bridge = make_bridge(context, cfg)
         if bridge is not None:
             executor.add_node(bridge)
-        sim_params = cfg.simulator_parameters(wait_for_subscribers=2 + rec,
+        collector = EstimateCollector(monitor) if cfg.observer else None
+        sim_params = cfg.simulator_parameters(wait_for_subscribers=2 + rec + bool(cfg.observer),
                                               wait_for_clock_subscribers=(1 + rec) if lockstep
                                               else 0)
         sim_params["case"] = str(case_file)
@@ -138,12 +141,23 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
         children.append(_Child("controller", node_command(
             "drill_twin.ros.controller_node", ctl_params, case_file, cfg.executor,
             cfg.rt_priority), log_dir))
+        if cfg.observer:                  # it joins the states once its estimates are read
+            obs_params = cfg.observer_parameters(min_estimate_subscribers=1 + rec)
+            obs_params["case"] = str(case_file)
+            children.append(_Child("observer", node_command(
+                "drill_twin.ros.observer_node", obs_params, case_file, cfg.executor,
+                cfg.rt_priority), log_dir))
         children.append(_Child("simulator", node_command(
             "drill_twin.ros.simulator_node", sim_params, case_file, cfg.executor,
             cfg.rt_priority), log_dir))
         recorder_stop_s = _spin_until_done(executor, monitor, children, cfg, signals)
+        if collector is not None:
+            delay_s = observer_line(cfg, load_case(case_file)).travel_time_s
+            drain_estimates(executor, collector, monitor, round(delay_s * 1e9))
         drain_bridge(executor, bridge, monitor)
         result = RigResult.from_monitor(cfg, monitor, monitor.span_s, _counts(monitor))
+        if collector is not None:
+            result = with_estimates(result, collector, delay_s, observer_counts(monitor))
     except ExternalShutdownException:
         raise KeyboardInterrupt from None
     finally:

@@ -7,14 +7,20 @@
 * ``/clock`` (rosgraph_msgs/Clock): published by the simulator whenever it owns time (lockstep).
 * ``/diagnostics`` (diagnostic_msgs/DiagnosticArray): the simulator's command counters, 1 Hz of
   sim time.
+* ``/drill/bit_estimate`` (sensor_msgs/JointState), published by the observer
+  (``drill_observer``): one joint ``bit``, ``velocity`` = estimated bit speed [rad/s],
+  ``effort`` = estimated torque on bit [N m], ``header.stamp`` = the time the estimate
+  refers to (the surface sample's time minus the wave travel time).
 """
 
 JOINT_STATES = "/drill/joint_states"
 MOTOR_TORQUE_CMD = "/drill/motor_torque_cmd"
 CLOCK = "/clock"
 DIAGNOSTICS = "/diagnostics"
+BIT_ESTIMATE = "/drill/bit_estimate"
 
 JOINT_NAMES = ("rotary_table", "bit")
+ESTIMATE_JOINTS = ("bit",)
 
 #: (topic, message type as "pkg/msg/Name") of everything the rig publishes
 RIG_TOPICS = (
@@ -22,7 +28,9 @@ RIG_TOPICS = (
     (MOTOR_TORQUE_CMD, "std_msgs/msg/Float64"),
     (CLOCK, "rosgraph_msgs/msg/Clock"),
     (DIAGNOSTICS, "diagnostic_msgs/msg/DiagnosticArray"),
+    (BIT_ESTIMATE, "sensor_msgs/msg/JointState"),
 )
 
 SIMULATOR_NODE = "drill_simulator"
 CONTROLLER_NODE = "drill_controller"
+OBSERVER_NODE = "drill_observer"

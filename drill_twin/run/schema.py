@@ -49,11 +49,15 @@ from drill_twin.control import LAWS
 from drill_twin.physics.plant import DEFAULT_DT_S, MODELS
 
 SIMULATOR, CONTROLLER = "simulator", "controller"      # the nodes' keys in ``Param.nodes``
-NODES = (SIMULATOR, CONTROLLER)
+OBSERVER = "observer"
+NODES = (SIMULATOR, CONTROLLER, OBSERVER)
 CLOCK_MODES = ("lockstep", "realtime")
 TIMEOUT_POLICIES = ("hold", "zero")
 EXECUTORS = ("events", "single")
 DEFAULT_RATE_HZ = 100.0
+# what the observer reads (drill_twin.ros.observer_node): the truth's rotary_table entries,
+# or what the rig's surface sensors read
+SURFACE_TOPICS = ("/drill/joint_states", "/drill/surface_measurements")
 
 _SAME = object()              # run_default: the same as the node's default
 
@@ -174,9 +178,10 @@ def _is_kind(value, kind) -> bool:
 
 PARAMS: tuple[Param, ...] = (
     Param("case", str, "case2", "-", "shipped case (case1, case2, case3) or a case YAML "
-          "path; it gives the case keys' values", flag="--case", nodes=(SIMULATOR, CONTROLLER)),
+          "path; it gives the case keys' values", flag="--case",
+          nodes=(SIMULATOR, CONTROLLER, OBSERVER)),
     Param("model", str, "distributed", "-", "drill-string model", choices=MODELS,
-          flag="--model", nodes=(SIMULATOR,)),
+          flag="--model", nodes=(SIMULATOR, OBSERVER)),
     Param("dt_s", float, DEFAULT_DT_S, "s", "physics time step (at most the case's limit, "
           "drill_twin.physics.max_dt_s)", minimum=1e-6, flag="--dt", nodes=(SIMULATOR,)),
     Param("publish_rate_hz", float, DEFAULT_RATE_HZ, "Hz", "state publish and control rate "
@@ -211,6 +216,18 @@ PARAMS: tuple[Param, ...] = (
     Param("min_command_subscribers", int, 1, "-", "join /drill/joint_states once "
           "/drill/motor_torque_cmd has this many subscribers (gates the start only)",
           minimum=0, maximum=100, nodes=(CONTROLLER,)),
+    Param("observer", bool, False, "-", "also run the drill_observer node: the bit speed and "
+          "torque on bit estimated from the surface channels alone, on /drill/bit_estimate "
+          "(each one wave travel time late); the summary adds its RMS error against the "
+          "true bit", flag="--observer"),
+    Param("surface_topic", str, SURFACE_TOPICS[0], "-", "what the observer reads: the "
+          "rotary_table entries of /drill/joint_states (the true surface channels) or "
+          "/drill/surface_measurements (what the surface sensors read)",
+          choices=SURFACE_TOPICS, flag="--observer-topic", field="observer_topic",
+          nodes=(OBSERVER,)),
+    Param("min_estimate_subscribers", int, 1, "-", "join the surface topic once "
+          "/drill/bit_estimate has this many subscribers (gates the start only)", minimum=0,
+          maximum=100, nodes=(OBSERVER,)),
     Param("executor", str, "events", "-", "rclpy executor (events: the EventsExecutor, "
           "chosen on the benchmark numbers; single: the SingleThreadedExecutor)",
           choices=EXECUTORS, flag="--executor"),

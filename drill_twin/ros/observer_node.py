@@ -1,0 +1,205 @@
+"""``drill_observer``: the virtual downhole sensor as a ROS 2 node (console: ``observer_node``).
+
+Reads the surface channels, table speed and surface pipe torque, from ``surface_topic``:
+
+* ``/drill/joint_states``: the ``rotary_table`` entry (``velocity`` = table speed,
+  ``effort`` = surface pipe torque), wherever it stands in ``name``;
+* ``/drill/surface_measurements``: what the surface sensors read, one joint ``rotary_table``
+  whose ``velocity`` and ``effort`` each hold the sample or are empty when that channel did
+  not sample; the two are paired by stamp.
+
+and publishes ``/drill/bit_estimate`` (sensor_msgs/JointState, one joint ``bit``:
+``velocity`` = bit speed [rad/s], ``effort`` = torque on bit [N m], ``header.stamp`` = the
+time the estimate refers to, the sample's stamp minus the wave travel time tau). The numbers
+are :class:`drill_twin.observer.BitObserver`'s (through
+:class:`~drill_twin.observer.live.LiveObserver`): equal to ``drill-twin observe`` on the same
+samples, each one travel time late, a physical limit.
+
+Time is the message stamps only (sim time in lockstep, where the rig runs it with
+``use_sim_time``; the stamps of a realtime rig likewise), so the node needs no clock of its own
+and follows either. The sample period is learned from the first two samples. A bad message
+never stops it: wrong joint names or array lengths are ignored, a non-finite value, a gap, a
+stamp that does not advance reset the history (estimates resume two travel times later); each
+is counted (``counts``, and ``/diagnostics`` status ``drill_observer: estimates`` once per
+second of stamps) and warned about at most once a second.
+
+Parameters: the case keys (``case``, ``--params-file`` with the case YAML, as the other nodes),
+``model``, ``surface_topic`` and ``min_estimate_subscribers`` (rows of
+:mod:`drill_twin.run.schema`). Case keys may change live; a change of the string restarts the
+history.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import PublisherEventCallbacks
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from drill_twin.case import CaseError
+from drill_twin.observer import line_for_case
+from drill_twin.observer.live import LiveObserver
+from drill_twin.ros import messages as m
+from drill_twin.ros import qos, topics
+from drill_twin.ros.params import (changed_case, check_run_changes, declare_case_parameters,
+                                   declare_run_parameters)
+from drill_twin.run import schema
+
+TABLE_JOINT = topics.JOINT_NAMES[0]
+DIAGNOSTICS_NAME = f"{topics.OBSERVER_NODE}: estimates"
+REFUSALS = ("non_finite", "gap", "irregular", "not_advancing", "rate_too_low", "unpaired",
+            "bad_messages")
+
+
+class BadSurfaceMessage(ValueError):
+    """A message on the surface topic that carries no usable sample."""
+
+
+def read_surface(msg: JointState, both: bool) -> tuple[int, float | None, float | None]:
+    """(stamp [ns], table speed or None, surface torque or None) of the ``rotary_table``
+    entry. Each array is empty or as long as ``name`` (the JointState rule); ``both``:
+    /drill/joint_states, where a state carries both channels."""
+    names = list(msg.name)
+    if TABLE_JOINT not in names:
+        raise BadSurfaceMessage(f"no joint {TABLE_JOINT!r} in {names}")
+    i = names.index(TABLE_JOINT)
+    values = []
+    for field in ("velocity", "effort"):
+        array = getattr(msg, field)
+        if len(array) not in (0, len(names)) or (both and len(array) != len(names)):
+            raise BadSurfaceMessage(f"{len(names)} joint names but {len(array)} {field} "
+                                    "values")
+        values.append(float(array[i]) if len(array) else None)
+    return m.stamp_ns(msg.header.stamp), values[0], values[1]
+
+
+class ObserverNode(Node):
+    """The observer node; ``live`` is its :class:`LiveObserver`, ``counts`` what it saw."""
+
+    def __init__(self, **node_kwargs):
+        super().__init__(topics.OBSERVER_NODE, **node_kwargs)
+        self.case = declare_case_parameters(self)
+        p = declare_run_parameters(self, schema.OBSERVER)
+        self.model, self.surface_topic = p["model"], p["surface_topic"]
+        self.min_estimate_subscribers = p["min_estimate_subscribers"]
+        self._both = self.surface_topic == topics.JOINT_STATES
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)    # log throttling, polling
+        self.live = LiveObserver(line_for_case(self.case, self.model), self._warn)
+        self._staged_line = None
+        self._msg = JointState()
+        self._msg.name = list(topics.ESTIMATE_JOINTS)
+        self._msg.velocity, self._msg.effort = [0.0], [0.0]
+        self._next_diagnostics_ns: int | None = None
+        self.estimate_pub = self.create_publisher(
+            JointState, topics.BIT_ESTIMATE, qos.state_qos(),
+            event_callbacks=PublisherEventCallbacks(matched=lambda _info: self._join()))
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS,
+                                                     qos.diagnostics_qos())
+        self.surface_sub = None          # joined once the estimates can reach their readers
+        self._join_poll = self.create_timer(0.05, self._join, clock=self._steady)
+        self._join()
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        line = self.live.line
+        self.get_logger().info(
+            f"{self.case.case_name}, {self.model} model: bit estimates from "
+            f"{self.surface_topic} on {topics.BIT_ESTIMATE}, each {line.travel_time_s:.4g} s "
+            f"(one wave travel time) late; at least "
+            f"{1 / line.max_sample_period_s():.3g} Hz of input")
+
+    @property
+    def counts(self) -> dict:
+        """Samples, estimates, resets and every kind of refused input so far."""
+        return dict(self.live.counts)
+
+    # --- start ---
+    def _join(self) -> None:
+        """Subscribe to the surface topic once ``/drill/bit_estimate`` has its readers (a
+        reliable, volatile estimate reaches only the readers matched when it is sent); polled
+        as well as on matched events, which can be missed across processes."""
+        if self.surface_sub is None and \
+                self.estimate_pub.get_subscription_count() >= self.min_estimate_subscribers:
+            self.surface_sub = self.create_subscription(JointState, self.surface_topic,
+                                                        self._on_surface, qos.state_qos())
+            self._join_poll.cancel()
+
+    # --- the stream ---
+    def _on_surface(self, msg: JointState) -> None:
+        try:
+            stamp_ns, speed, torque = read_surface(msg, self._both)
+        except (BadSurfaceMessage, TypeError, ValueError) as exc:
+            self.live.bad_message(f"ignored a message on {self.surface_topic}: {exc}")
+            return
+        if self._both:
+            est = self.live.feed(stamp_ns, speed, torque)
+            if est is not None:
+                self._publish(est)
+        else:
+            for est in self.live.feed_fields(stamp_ns, speed, torque):
+                self._publish(est)
+        self._diagnostics(stamp_ns)
+
+    def _publish(self, est) -> None:
+        msg = self._msg
+        m.set_stamp(msg.header.stamp, max(0, est.stamp_ns))
+        msg.velocity[0], msg.effort[0] = est.bit_speed_rad_s, est.bit_torque_nm
+        self.estimate_pub.publish(msg)
+
+    def _warn(self, kind: str, text: str) -> None:
+        refused = sum(self.live.counts[k] for k in REFUSALS)
+        self.get_logger().warning(f"{text} ({refused} inputs refused so far)",
+                                  throttle_duration_sec=1.0,
+                                  throttle_time_source_type=self._steady)
+
+    def _diagnostics(self, stamp_ns: int) -> None:
+        """The counts once per second of input stamps."""
+        if self._next_diagnostics_ns is not None and \
+                self._next_diagnostics_ns - 10**9 <= stamp_ns < self._next_diagnostics_ns:
+            return
+        self._next_diagnostics_ns = stamp_ns + 10**9
+        c = self.live.counts
+        refused = {k: c[k] for k in REFUSALS}
+        warn = any(refused.values())
+        period = self.live.sample_period_s
+        self.diagnostics_pub.publish(m.diagnostics_msg(
+            stamp_ns, DIAGNOSTICS_NAME, warn, "inputs refused" if warn else "ok",
+            {**c, "delay_s": f"{self.live.line.travel_time_s:.6f}",
+             "sample_period_s": "unknown" if period is None else f"{period:.6g}",
+             "surface_topic": self.surface_topic}))
+
+    # --- live parameters: a case change that changes the string restarts the history ---
+    def _validate_parameters(self, params) -> SetParametersResult:
+        reason = check_run_changes(params)
+        self._staged_line = None
+        if not reason:
+            try:
+                new = changed_case(self.case, params)
+                if new is not None:
+                    self._staged_line = (new, line_for_case(new, self.model))
+            except (CaseError, ValueError) as exc:
+                reason = str(exc)
+        if reason:
+            self.get_logger().warning(f"parameter change rejected: {reason}")
+        return SetParametersResult(successful=not reason, reason=reason)
+
+    def _apply_parameters(self, _params) -> None:
+        staged, self._staged_line = self._staged_line, None
+        if staged is not None:
+            self.case = staged[0]
+            if staged[1] != self.live.line:
+                self.live.set_line(staged[1])
+
+
+def main(args=None) -> int:
+    """Console script: init, spin until Ctrl-C (exit 0); a bad parameter exits 2."""
+    from drill_twin.ros.spin import run_node
+
+    return run_node(ObserverNode, args, prog="observer_node", description=__doc__)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
