@@ -66,6 +66,10 @@ def test_plots_show_the_speeds_the_torque_on_bit_and_the_phase_plot(layout):
     assert (js, "velocity", table) in series["Plot!speeds"]
     assert (js, "velocity", bit) in series["Plot!speeds"]
     assert (js, "effort", tob) in series["Plot!bit_torque"]
+    # the observer's estimate over the truth: stamped with the time it refers to, so a
+    # headerStamp plot puts it on the true bit's time axis
+    assert (topics.BIT_ESTIMATE, "velocity", 0) in series["Plot!speeds"]
+    assert (topics.BIT_ESTIMATE, "effort", 0) in series["Plot!bit_torque"]
     phase = plots["Plot!torque_vs_speed"]
     assert phase["xAxisVal"] == "custom"
     assert _field(phase["xAxisPath"]["value"]) == (js, "velocity", bit)
@@ -85,17 +89,23 @@ def test_the_paths_read_the_right_numbers_from_a_real_message(layout):
     store = get_typestore(Stores.EMPTY)
     store.register(get_types_from_msg(msgdefs.full_definition(type_name), type_name))
     truth = {"table speed": 1.5, "bit speed": 3.25, "pipe torque at the surface": 9000.0,
-             "torque on bit": 7123.0}
+             "torque on bit": 7123.0, "estimated bit speed": 3.5,
+             "estimated torque on bit": 7000.0}
     payload = cdr.encode_joint_states(
         np.array([5]), topics.JOINT_NAMES, np.array([[0.1, 0.2]]),
         np.array([[truth["table speed"], truth["bit speed"]]]),
         np.array([[truth["pipe torque at the surface"], truth["torque on bit"]]]))[0]
-    msg = store.deserialize_cdr(bytes(payload), type_name)
+    estimate = cdr.encode_joint_states(         # the observer's way: one joint, no position
+        np.array([5]), topics.ESTIMATE_JOINTS, np.empty((1, 0)),
+        np.array([[truth["estimated bit speed"]]]),
+        np.array([[truth["estimated torque on bit"]]]))[0]
+    msgs = {topics.JOINT_STATES: store.deserialize_cdr(bytes(payload), type_name),
+            topics.BIT_ESTIMATE: store.deserialize_cdr(bytes(estimate), type_name)}
     for cfg in _plots(layout).values():
         for p in cfg["paths"]:
-            _topic, field, index = _field(p["value"])
-            name = next(k for k in truth if p["label"].startswith(k))
-            assert getattr(msg, field)[index] == truth[name], p["label"]
+            topic, field, index = _field(p["value"])
+            name = max((k for k in truth if p["label"].startswith(k)), key=len)
+            assert getattr(msgs[topic], field)[index] == truth[name], p["label"]
 
 
 def test_diagnostics_panels_follow_the_simulators_status(layout):

@@ -11,7 +11,8 @@ from drill_twin.run.exits import EXIT_FAILED, EXIT_OK
 # the run rows of drill_twin.run.schema this command sets (RigConfig fields of those names)
 RUN_OPTIONS = ("case", "model", "controller", "speed_setpoint_rpm", "duration_s",
                "clock_mode", "publish_rate_hz", "dt_s", "command_timeout_s",
-               "command_timeout_policy", "executor", "foxglove", "rt_priority")
+               "command_timeout_policy", "executor", "foxglove", "rt_priority", "observer",
+               "surface_topic")
 GAIN_OPTIONS = (("kp", "kp_nm_s_rad", "N m s/rad", "proportional gain, table side"),
                 ("ki", "ki_nm_rad", "N m/rad", "integral gain, table side"),
                 ("impedance", "impedance_nm_s_rad", "N m s/rad", "ztorque: torque scaling xi"),

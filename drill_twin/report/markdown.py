@@ -33,8 +33,9 @@ def metric_rows(s) -> list[tuple[str, str]]:
 
 
 def render(*, info, topic, joints, samples, time_base, t_span, summary, figures,
-           notes=()) -> str:
-    """The whole ``report.md`` text. ``figures``: (caption, file name) pairs."""
+           notes=(), sections=()) -> str:
+    """The whole ``report.md`` text. ``figures``: (caption, file name) pairs;
+    ``sections``: more Markdown lines, after the metrics."""
     state = info.state()
     rate = (samples - 1) / (t_span[1] - t_span[0]) if samples > 1 and t_span[1] > t_span[0] \
         else float("nan")
@@ -57,6 +58,7 @@ def render(*, info, topic, joints, samples, time_base, t_span, summary, figures,
         "|---|---|",
         *(f"| {k} | {v} |" for k, v in metric_rows(summary)),
         "",
+        *sections,
         "## Figures",
         "",
     ]

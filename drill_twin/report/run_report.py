@@ -20,6 +20,7 @@ import numpy as np
 from drill_twin.metrics import summarize
 from drill_twin.report import figures
 from drill_twin.report.markdown import render
+from drill_twin.report.observer_overlay import observer_section
 from drill_twin.recording.reader import Damage, McapReadError, Recording
 from drill_twin.report.series import Growing, Thinned
 
@@ -58,11 +59,11 @@ def _check_topic(recording, info, topic, joints):
 
 
 def read_series(path, topic, joints, progress=None, capacity=0):
-    """Full-rate (t, table speed, bit speed) and thinned figure rows
+    """Full-rate (t, table speed, bit speed, torque on bit) and thinned figure rows
     (t, w_rt, w_b, surface torque, bit torque, twist), time base name, first time [ns].
     ``path``: a file or an open :class:`~drill_twin.recording.reader.Recording`."""
     recording = path if isinstance(path, Recording) else Recording(path)
-    full, thin = Growing(3, capacity), Thinned(6, FIGURE_ROWS)
+    full, thin = Growing(4, capacity), Thinned(6, FIGURE_ROWS)
     base = t0 = None
     for b in recording.joint_state_batches(topic, joints, progress):
         if base is None:
@@ -73,7 +74,7 @@ def read_series(path, topic, joints, progress=None, capacity=0):
         ns = b.stamp_ns if base == "header stamps" else b.log_ns
         t = (ns - t0) * 1e-9
         w = b.velocity
-        full.add(np.column_stack([t, w[:, 0], w[:, 1]]))
+        full.add(np.column_stack([t, w[:, 0], w[:, 1], b.effort[:, 1]]))
         thin.add(np.column_stack([t, w[:, 0], w[:, 1], b.effort[:, 0], b.effort[:, 1],
                                   b.position[:, 0] - b.position[:, 1]]))
     return full.data, thin.data, base, t0
@@ -117,13 +118,13 @@ def build_report(mcap_path, out_dir, topic: str = "/drill/joint_states", progres
         raise ReportError(f"cannot read {mcap_path}: {exc}") from None
     joints = (table_joint, bit_joint)
     _check_topic(recording, info, topic, joints)
-    full, thin, base, _ = read_series(recording, topic, joints, progress,
-                                      info.topics[topic].count)
+    full, thin, base, t0 = read_series(recording, topic, joints, progress,
+                                       info.topics[topic].count)
     if not len(full):
         raise NothingUsable(f"{topic} has no usable messages in {info.path.name} "
                             f"({recording.damage.text()})")
     full, thin = _in_time_order(full), _in_time_order(thin)
-    if not np.isfinite(full[:, 1:]).all():
+    if not np.isfinite(full[:, 1:3]).all():
         raise ReportError(f"{topic}: the joints {table_joint}/{bit_joint} have no velocity")
     try:
         s = summarize(full[:, 0], full[:, 1], full[:, 2], start_s=start_s)
@@ -134,11 +135,13 @@ def build_report(mcap_path, out_dir, topic: str = "/drill/joint_states", progres
     names, notes = _figures(out, thin, (s.window_start_s, s.window_end_s), info.path.name)
     if not np.isfinite(thin[:, 4]).any():
         notes.append(f"`{bit_joint}` has no effort: no torque figures.")
+    sections = observer_section(recording, info, out, full, t0, base, info.path.name,
+                                names, notes)
     if recording.damage:
         notes.append(f"{recording.damage.text()}: the report is computed without them.")
     text = render(info=info, topic=topic, joints=joints, samples=len(full), time_base=base,
                   t_span=(float(full[0, 0]), float(full[-1, 0])), summary=s, figures=names,
-                  notes=notes)
+                  notes=notes, sections=sections)
     path = out / REPORT_NAME
     path.write_text(text, encoding="utf-8")
     return Report(path, recording.damage)
