@@ -15,6 +15,9 @@ from drill_twin.case import CASE_KEYS
                                        "command_timeout_s = 2", "command_timeout_policy")),
     ("drill_twin.ros.controller_node", ("controller = 'pi'", "speed_setpoint_rpm = 0",
                                         "kp_nm_s_rad = ", "ki_nm_rad = ")),
+    ("drill_twin.ros.observer_node", ("model = 'distributed'",
+                                      "surface_topic = '/drill/joint_states'",
+                                      "min_estimate_subscribers = 1")),
 ])
 def test_node_help_lists_parameters_with_units(module, own):
     proc = subprocess.run([sys.executable, "-m", module, "--help"], capture_output=True,

@@ -94,6 +94,7 @@ class ObserverNode(Node):
         self._msg.name = list(topics.ESTIMATE_JOINTS)
         self._msg.velocity, self._msg.effort = [0.0], [0.0]
         self._next_diagnostics_ns: int | None = None
+        self.messages = 0                # received on the surface topic
         self.estimate_pub = self.create_publisher(
             JointState, topics.BIT_ESTIMATE, qos.state_qos(),
             event_callbacks=PublisherEventCallbacks(matched=lambda _info: self._join()))
@@ -129,6 +130,7 @@ class ObserverNode(Node):
 
     # --- the stream ---
     def _on_surface(self, msg: JointState) -> None:
+        self.messages += 1
         try:
             stamp_ns, speed, torque = read_surface(msg, self._both)
         except (BadSurfaceMessage, TypeError, ValueError) as exc:
@@ -167,7 +169,7 @@ class ObserverNode(Node):
         period = self.live.sample_period_s
         self.diagnostics_pub.publish(m.diagnostics_msg(
             stamp_ns, DIAGNOSTICS_NAME, warn, "inputs refused" if warn else "ok",
-            {**c, "delay_s": f"{self.live.line.travel_time_s:.6f}",
+            {"messages": self.messages, **c, "delay_s": f"{self.live.line.travel_time_s:.6f}",
              "sample_period_s": "unknown" if period is None else f"{period:.6g}",
              "surface_topic": self.surface_topic}))
 
