@@ -9,11 +9,10 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import asdict, dataclass, replace
+from functools import cached_property
 
-
-def polar_moment_m4(outer_m: float, inner_m: float) -> float:
-    """Polar second moment of area of a tube, pi/32 (do^4 - di^4) [m^4]."""
-    return math.pi / 32.0 * (outer_m ** 4 - inner_m ** 4)
+from drill_twin.case.schema import DEFAULT_BIT_INERTIA_KG_M2, DEFAULT_FRICTION_NODE_SPACING_M
+from drill_twin.case.string import Section, WellPath, build_sections, polar_moment_m4
 
 
 @dataclass(frozen=True)
@@ -44,6 +43,19 @@ class Case:
     static_friction_coefficient: float
     coulomb_friction_coefficient: float
     friction_decay_s_rad: float
+    # --- the multi_section string (optional keys; see drill_twin.case.string) ---
+    section_names: tuple[str, ...] = ()
+    section_lengths_m: tuple[float, ...] = ()
+    section_outer_diameters_m: tuple[float, ...] = ()
+    section_inner_diameters_m: tuple[float, ...] = ()
+    bit_inertia_kg_m2: float = DEFAULT_BIT_INERTIA_KG_M2
+    string_damping_nm_s_rad_m: float = 0.0
+    survey_measured_depths_m: tuple[float, ...] = ()
+    survey_inclinations_deg: tuple[float, ...] = ()
+    mud_density_kg_m3: float = 0.0
+    wall_static_friction_coefficient: float = 0.0
+    wall_coulomb_friction_coefficient: float = 0.0
+    friction_node_spacing_m: float = DEFAULT_FRICTION_NODE_SPACING_M
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -57,12 +69,18 @@ class Case:
         from drill_twin.case.loader import validate_parameters
         from drill_twin.case.schema import KEYS_BY_NAME
 
-        def as_double(name, value):
-            key = KEYS_BY_NAME.get(name)
-            if key is not None and key.kind is float and isinstance(value, numbers.Integral) \
-                    and not isinstance(value, bool):
+        def double(value):
+            if isinstance(value, numbers.Integral) and not isinstance(value, bool):
                 return float(value)
             return value
+
+        def as_double(name, value):
+            key = KEYS_BY_NAME.get(name)
+            if key is None or key.kind is not float:
+                return value
+            if key.array and not isinstance(value, (str, bytes)) and hasattr(value, "__iter__"):
+                return tuple(double(v) for v in value)
+            return double(value)
 
         changes = {k: as_double(k, v) for k, v in changes.items()}
         params = validate_parameters({**self.to_dict(), **changes}, source=self.case_name)
@@ -134,6 +152,33 @@ class Case:
     def coulomb_friction_torque_nm(self) -> float:
         """R_b W_ob mu_cb, the high-speed limit of the cutting torque T_cb."""
         return self.bit_radius_m * self.weight_on_bit_n * self.coulomb_friction_coefficient
+
+    # --- the string as plain data (issue 8; drill_twin.case.string) ---
+    @cached_property
+    def sections(self) -> tuple[Section, ...]:
+        """The string's sections, surface first, with their polar moments, inertias,
+        impedances, wave travel times and buoyed weights per metre."""
+        return build_sections(self)
+
+    @cached_property
+    def well_path(self) -> WellPath:
+        """Inclination against measured depth: ``case.well_path.inclination_deg(md_m)``."""
+        return WellPath(self.survey_measured_depths_m, self.survey_inclinations_deg)
+
+    @property
+    def string_length_m(self) -> float:
+        """Measured depth of the bit: the sum of the section lengths."""
+        return sum(s.length_m for s in self.sections)
+
+    def with_top_section_length(self, length_m: float) -> "Case":
+        """The case after drilling ahead: the top section (pipe added at the surface) is
+        ``length_m`` long. ``pipe_length_m`` grows by the same amount, so the paper's two
+        models, whose top section is the drill pipe, drill ahead too."""
+        delta = float(length_m) - self.sections[0].length_m
+        changes = {"pipe_length_m": self.pipe_length_m + delta}
+        if self.section_lengths_m:
+            changes["section_lengths_m"] = (float(length_m),) + self.section_lengths_m[1:]
+        return self.with_changes(**changes)
 
     def derived(self) -> dict[str, float]:
         """All derived constants by name, for printing and for the README."""

@@ -9,17 +9,20 @@ raises :class:`CaseError` naming the key; nothing is loaded half-way.
 from __future__ import annotations
 
 import math
+import numbers
 import os
 import sys
 from pathlib import Path
 from typing import Any, Mapping
 
 from drill_twin.case.schema import CASE_KEYS, DIAMETER_PAIRS, KEYS_BY_NAME
+from drill_twin.case.string import check_string
 
 SHIPPED_ALIASES = {
     "case1": "case1_500m",
     "case2": "case2_2000m",
     "case3": "case3_5700m",
+    "case4": "case4_deviated_4700m",
 }
 
 
@@ -83,30 +86,58 @@ def _ros_parameters(doc: Any, source: str) -> Mapping[str, Any]:
 
 def _check_value(name: str, value: Any, source: str) -> Any:
     key = KEYS_BY_NAME[name]
+    if key.array:
+        return _check_array(key, value, source)
+    return _check_scalar(key, value, source, f"'{name}'")
+
+
+def _check_array(key, value: Any, source: str) -> tuple:
+    """A ROS 2 double or string array: a YAML list, a tuple, an ``array.array`` or numpy array."""
+    kind = "string" if key.kind is str else "double"
+    example = '"a", "b"' if key.kind is str else "1.0, 2.0"
+    if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__len__") \
+            or not hasattr(value, "__iter__"):
+        raise CaseError(f"{source}: '{key.name}' must be an array of {kind}s [{key.unit}] such "
+                        f"as [{example}], got "
+                        f"{type(value).__name__} {value!r}")
+    items = list(value)   # empty: the default (what to_dict() gives back for a key left out)
+    if key.kind is float:
+        ints = [v for v in items if isinstance(v, numbers.Integral) and not isinstance(v, bool)]
+        if ints and all(isinstance(v, numbers.Real) and not isinstance(v, bool) for v in items):
+            raise CaseError(f"{source}: '{key.name}' must be an array of doubles [{key.unit}], "
+                            f"got integer {ints[0]} (write {ints[0]}.0, not {ints[0]}: ROS 2 "
+                            f"reads a list of integers as an integer array)")
+    return tuple(_check_scalar(key, v, source, f"'{key.name}'[{i}]")
+                 for i, v in enumerate(items))
+
+
+def _check_scalar(key, value: Any, source: str, what: str) -> Any:
+    name = what
     if key.kind is str:
         if not isinstance(value, str):
-            raise CaseError(f"{source}: '{name}' must be a string, got {value!r}")
+            raise CaseError(f"{source}: {name} must be a string, got {value!r}")
         return value
     if isinstance(value, bool) or not isinstance(value, float):
         hint = f" (write {value}.0, not {value}: ROS 2 reads it as an integer)" \
             if isinstance(value, int) and not isinstance(value, bool) else ""
-        raise CaseError(f"{source}: '{name}' must be a double [{key.unit}], "
+        raise CaseError(f"{source}: {name} must be a double [{key.unit}], "
                         f"got {type(value).__name__} {value!r}{hint}")
+    value = float(value)
     if not math.isfinite(value):
-        raise CaseError(f"{source}: '{name}' must be finite, got {value!r}")
-    if key.minimum is not None and key.maximum is not None:
+        raise CaseError(f"{source}: {name} must be finite, got {value!r}")
+    if key.minimum is not None and key.maximum is not None and not key.exclusive_min:
         if not key.minimum <= value <= key.maximum:
-            raise CaseError(f"{source}: '{name}' must be in [{key.minimum:g}, {key.maximum:g}] "
+            raise CaseError(f"{source}: {name} must be in [{key.minimum:g}, {key.maximum:g}] "
                             f"[{key.unit}], got {value!r}")
         return value
     if key.minimum is not None:
         if key.exclusive_min and value <= key.minimum:
-            raise CaseError(f"{source}: '{name}' must be > {key.minimum} [{key.unit}], got {value!r}")
+            raise CaseError(f"{source}: {name} must be > {key.minimum} [{key.unit}], got {value!r}")
         if value < key.minimum:
-            raise CaseError(f"{source}: '{name}' must be >= {key.minimum} [{key.unit}], got {value!r}")
+            raise CaseError(f"{source}: {name} must be >= {key.minimum} [{key.unit}], got {value!r}")
     if key.maximum is not None and value > key.maximum:
-        raise CaseError(f"{source}: '{name}' must be in [{key.minimum}, {key.maximum}] "
-                        f"[{key.unit}], got {value!r}")
+        raise CaseError(f"{source}: {name} must be at most {key.maximum:g} [{key.unit}], "
+                        f"got {value!r}")
     return value
 
 
@@ -120,10 +151,11 @@ def validate_parameters(params: Mapping[str, Any], source: str = "case") -> dict
             close = get_close_matches(u, KEYS_BY_NAME, n=1)
             hints.append(f"'{u}'" + (f" (did you mean '{close[0]}'?)" if close else ""))
         raise CaseError(f"{source}: unknown key(s) {', '.join(hints)}")
-    missing = [k.name for k in CASE_KEYS if k.name not in params]
+    missing = [k.name for k in CASE_KEYS if k.name not in params and not k.optional]
     if missing:
         raise CaseError(f"{source}: missing key(s) {', '.join(repr(m) for m in missing)}")
-    clean = {k.name: _check_value(k.name, params[k.name], source) for k in CASE_KEYS}
+    clean = {k.name: _check_value(k.name, params[k.name], source) if k.name in params
+             else k.default for k in CASE_KEYS}
     for inner, outer in DIAMETER_PAIRS:
         if clean[inner] >= clean[outer]:
             raise CaseError(f"{source}: '{inner}' ({clean[inner]} m) must be smaller than "
@@ -132,6 +164,7 @@ def validate_parameters(params: Mapping[str, Any], source: str = "case") -> dict
         raise CaseError(f"{source}: 'coulomb_friction_coefficient' "
                         f"({clean['coulomb_friction_coefficient']}) must not exceed "
                         f"'static_friction_coefficient' ({clean['static_friction_coefficient']})")
+    check_string(clean, source)
     return clean
 
 

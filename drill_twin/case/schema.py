@@ -6,13 +6,22 @@ a misspelled, missing, mistyped or out-of-range key is an error that names the k
 
 from dataclasses import dataclass
 
+REQUIRED = object()   # marks a key that every case file must give
+# defaults of the optional keys (not paper values: see config/case4_deviated_4700m.yaml)
+DEFAULT_BIT_INERTIA_KG_M2 = 25.0
+DEFAULT_FRICTION_NODE_SPACING_M = 100.0
+
 
 @dataclass(frozen=True)
 class Key:
     """One case parameter.
 
     ``minimum``/``maximum`` bound the value; ``exclusive_min`` makes the minimum strict
-    (used for lengths, diameters and inertias, which must be positive).
+    (used for lengths, diameters and inertias, which must be positive). ``array`` makes the
+    value a ROS 2 array of ``kind`` (double or string array; the bounds hold for each
+    element; an empty array is the default). A key with a ``default`` is optional: a file
+    without it gets the default (``()`` for an array: :mod:`drill_twin.case.string` says
+    what that means).
     """
 
     name: str
@@ -22,6 +31,12 @@ class Key:
     minimum: float | None = None
     maximum: float | None = None
     exclusive_min: bool = False
+    array: bool = False
+    default: object = REQUIRED
+
+    @property
+    def optional(self) -> bool:
+        return self.default is not REQUIRED
 
 
 def _pos(name, unit, description):
@@ -62,6 +77,50 @@ CASE_KEYS: tuple[Key, ...] = (
     _mu("coulomb_friction_coefficient", "mu_cb, Coulomb bit-rock friction coefficient"),
     _nonneg("friction_decay_s_rad", "s/rad", "gamma_b, Stribeck decay of the friction law"),
 )
+
+# --- the multi_section string (issue 8): all optional, so the paper's files load unchanged ---
+_MAX_DEPTH_M = 20000.0   # the deepest wells are ~12-15 km measured depth
+
+
+def _opt(name, unit, description, default, minimum=0.0, maximum=None, exclusive_min=False,
+         kind=float, array=False):
+    return Key(name, kind, unit, description, minimum, maximum, exclusive_min, array, default)
+
+
+STRING_KEYS: tuple[Key, ...] = (
+    _opt("section_names", "-", "names of the string's sections, surface first (default: "
+         "section 1, 2, ...; without section_lengths_m: drill pipe, HWDP, collars)", (),
+         minimum=None, kind=str, array=True),
+    _opt("section_lengths_m", "m", "lengths of the string's sections, surface first (default: "
+         "the drill pipe, HWDP and collars of the keys above)", (), maximum=_MAX_DEPTH_M,
+         exclusive_min=True, array=True),
+    _opt("section_outer_diameters_m", "m", "outer diameters of the sections, surface first",
+         (), maximum=2.0, exclusive_min=True, array=True),
+    _opt("section_inner_diameters_m", "m", "inner diameters of the sections, surface first",
+         (), maximum=2.0, array=True),
+    _opt("bit_inertia_kg_m2", "kg m^2", "lumped inertia at the bottom of the multi_section "
+         f"string: bit and near-bit subs (default {DEFAULT_BIT_INERTIA_KG_M2:g}, an estimate, "
+         "not a paper value)", DEFAULT_BIT_INERTIA_KG_M2, maximum=1.0e5, exclusive_min=True),
+    _opt("string_damping_nm_s_rad_m", "N m s/rad per m", "viscous damping along the string: "
+         "a torque per metre of c * w(x) (default 0)", 0.0, maximum=1.0e3),
+    _opt("survey_measured_depths_m", "m", "well path: measured depths of the survey stations, "
+         "increasing (default: vertical well)", (), maximum=_MAX_DEPTH_M, array=True),
+    _opt("survey_inclinations_deg", "deg", "well path: inclination at each survey station, "
+         "linear in between; the first holds above the first station and the last below "
+         "the last", (), maximum=180.0, array=True),
+    _opt("mud_density_kg_m3", "kg/m^3", "drilling-fluid density, for the string's buoyed "
+         "weight (default 0: no mud)", 0.0, maximum=3000.0),
+    _opt("wall_static_friction_coefficient", "-", "string-wall static friction coefficient "
+         "(soft string: normal force = buoyed weight per metre * sin(inclination); default 0)",
+         0.0, maximum=2.0),
+    _opt("wall_coulomb_friction_coefficient", "-", "string-wall sliding (Coulomb) friction "
+         "coefficient, at most the static one (default 0)", 0.0, maximum=2.0),
+    _opt("friction_node_spacing_m", "m", "spacing of the nodes that carry the string damping "
+         f"and the wall friction (default {DEFAULT_FRICTION_NODE_SPACING_M:g}; rounded to whole "
+         "time steps of wave travel)", DEFAULT_FRICTION_NODE_SPACING_M, maximum=_MAX_DEPTH_M,
+         exclusive_min=True),
+)
+CASE_KEYS = CASE_KEYS + STRING_KEYS
 
 KEYS_BY_NAME = {k.name: k for k in CASE_KEYS}
 
