@@ -69,21 +69,25 @@ def test_friction_torques_from_table_a1():
 
 def test_shipped_cases_are_found_and_named():
     found = shipped_cases()
-    assert {"case1_500m", "case2_2000m", "case3_5700m"} <= set(found)
+    assert {"case1_500m", "case2_2000m", "case3_5700m", "case4_deviated_4700m"} <= set(found)
     for alias, stem in (("case1", "case1_500m"), ("case2", "case2_2000m"),
-                        ("case3", "case3_5700m")):
+                        ("case3", "case3_5700m"), ("case4", "case4_deviated_4700m")):
         assert load_case(alias) == load_case(stem) == load_case(found[stem])
         assert load_case(alias).case_name == stem
 
 
 def test_case_files_write_doubles_as_doubles():
-    """ROS 2 types a parameter from its YAML text: ``80000`` would be an integer."""
+    """ROS 2 types a parameter from its YAML text: ``80000`` would be an integer, and so would
+    ``[4300, 200]`` be an integer array. A list must be all strings or all doubles."""
     import yaml
 
     for path in shipped_cases().values():
         params = yaml.safe_load(path.read_text())["/**"]["ros__parameters"]
         for key, value in params.items():
-            assert isinstance(value, (str, float)) and not isinstance(value, bool), (path, key)
+            items = value if isinstance(value, list) else [value]
+            assert items and all(type(v) is type(items[0]) for v in items), (path, key)
+            assert all(isinstance(v, (str, float)) and not isinstance(v, bool)
+                       for v in items), (path, key)
 
 
 def test_with_changes_revalidates_and_keeps_the_original():

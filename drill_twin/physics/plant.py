@@ -15,10 +15,12 @@ import numpy as np
 
 from drill_twin.physics import distributed as dl
 from drill_twin.physics import lumped as lm
+from drill_twin.physics import multi_section as ms
+from drill_twin.physics import string_layout as sl
 from drill_twin.physics._jit import njit
 
-LUMPED, DISTRIBUTED = 0, 1
-MODEL_IDS = {"lumped": LUMPED, "distributed": DISTRIBUTED}
+LUMPED, DISTRIBUTED, MULTI_SECTION = 0, 1, 2
+MODEL_IDS = {"lumped": LUMPED, "distributed": DISTRIBUTED, "multi_section": MULTI_SECTION}
 MODELS = tuple(MODEL_IDS)
 
 
@@ -31,8 +33,10 @@ def plant_step(model, x, hist, p, table_torque_nm, dt_s):
     """Advance one fixed step of either model in place."""
     if model == LUMPED:
         lm.lumped_step(x, p, table_torque_nm, dt_s)
-    else:
+    elif model == DISTRIBUTED:
         dl.distributed_step(x, hist, p, table_torque_nm, dt_s)
+    else:
+        ms.multi_section_step(x, hist, p, table_torque_nm, dt_s)
 
 
 @njit
@@ -47,7 +51,9 @@ def plant_outputs(model, x, hist, p):
     """(surface pipe torque, torque on bit T_ab) [N m]."""
     if model == LUMPED:
         return lm.lumped_outputs(x, p)
-    return dl.distributed_outputs(x, hist, p)
+    if model == DISTRIBUTED:
+        return dl.distributed_outputs(x, hist, p)
+    return ms.multi_section_outputs(x, hist, p)
 
 
 def model_id(model: str) -> int:
@@ -61,11 +67,22 @@ def max_dt_s(case, model: str) -> float:
 
     Half the inverse of the fastest rate in the model: the lumped natural frequency, each
     inertia's damping rate including the steepest (negative) slope of the Stribeck law, and,
-    for the D-L model, the wave travel time (both Heun stages must read known history).
+    for the D-L model, the wave travel time (both Heun stages must read known history); for
+    the multi_section model the shortest section's travel time (every sub-line must be at
+    least one step long) and the rates of its two ends.
     """
     slope = (case.static_friction_torque_nm - case.coulomb_friction_torque_nm) \
         * case.friction_decay_s_rad
     j_ms = case.drive_inertia_kg_m2
+    if model_id(model) == MULTI_SECTION:
+        top, bottom = case.sections[0], case.sections[-1]
+        c = case.string_damping_nm_s_rad_m
+        # the ends' damping shares are at most half of the end section's damping
+        rates = [(case.drive_damping_nm_s_rad + top.impedance_nm_s_rad
+                  + 0.5 * c * top.length_m) / j_ms,
+                 (bottom.impedance_nm_s_rad + case.bha_damping_nm_s_rad
+                  + 0.5 * c * bottom.length_m + slope) / case.bit_inertia_kg_m2]
+        return min(0.5 / max(rates), min(s.wave_travel_time_s for s in case.sections))
     if model_id(model) == LUMPED:
         j_b, k = case.lumped_bit_inertia_kg_m2, case.pipe_stiffness_nm_rad
         rates = [math.sqrt(k * (1 / j_ms + 1 / j_b)),
@@ -88,6 +105,14 @@ def check_dt(case, model: str, dt_s: float) -> float:
     if not math.isfinite(dt) or dt <= 0.0:
         raise DtError(f"dt_s must be a positive number of seconds, got {dt_s!r}")
     limit = max_dt_s(case, model)
+    if model_id(model) == MULTI_SECTION and dt > limit:
+        short = min(case.sections, key=lambda s: s.wave_travel_time_s)
+        if dt > short.wave_travel_time_s:
+            raise DtError(f"dt_s={dt:g} s is too large for {case.case_name} with the "
+                          f"multi_section model: section '{short.name}' ({short.length_m:g} m) "
+                          f"is the shortest sub-line, its wave travel time is "
+                          f"{short.wave_travel_time_s:.4g} s; dt_s must be at most "
+                          f"{limit:.4g} s")
     if dt > limit:
         raise DtError(f"dt_s={dt:g} s is too large for {case.case_name} with the {model} model: "
                       f"it must be at most {limit:.4g} s (1e-3 s is a good default)")
@@ -97,6 +122,8 @@ def check_dt(case, model: str, dt_s: float) -> float:
 def parameters(case, model: str, dt_s: float) -> np.ndarray:
     if model_id(model) == LUMPED:
         return lm.lumped_parameters(case)
+    if model_id(model) == MULTI_SECTION:
+        return sl.pack_parameters(case, sl.string_layout(case, dt_s))
     return dl.distributed_parameters(case, dt_s)
 
 
@@ -115,6 +142,9 @@ class Plant:
         if self.model_id == LUMPED:
             self.state = lm.lumped_initial_state()
             self.history = np.zeros((2, 1))
+        elif self.model_id == MULTI_SECTION:
+            self.layout = sl.string_layout(case, self.dt_s)
+            self.state, self.history = sl.initial_state(self.layout)
         else:
             self.state, self.history = dl.distributed_initial_state(self.params[dl.DELAY_STEPS])
         self.steps = 0
@@ -139,7 +169,7 @@ class Plant:
         return self.steps * self.dt_s
 
     def _index(self, name):
-        mod = lm if self.model_id == LUMPED else dl
+        mod = (lm, dl, ms)[self.model_id]
         return getattr(mod, name)
 
     @property
@@ -177,6 +207,14 @@ class Plant:
         travel time and re-split into waves with the new impedance.
         """
         check_dt(case, self.model, self.dt_s)
+        if self.model_id == MULTI_SECTION:
+            from drill_twin.physics.string_remap import remap_string
+
+            layout = sl.string_layout(case, self.dt_s)
+            self.state, self.history = remap_string(self.case, self.layout, self.state,
+                                                    self.history, case, layout)
+            self.params, self.layout, self.case = sl.pack_parameters(case, layout), layout, case
+            return
         new = parameters(case, self.model, self.dt_s)
         if self.model_id == LUMPED:
             self.state[lm.TWIST] *= self.params[lm.K_DP] / new[lm.K_DP]

@@ -1,0 +1,174 @@
+"""The multi_section model: a string of sections as digital waveguides (issue 8).
+
+The string is cut into sub-lines: lossless torsional delay lines (the exact travelling-wave
+form of :mod:`drill_twin.physics.distributed`) joined by massless nodes. All steel has one
+wave speed ``c``, so the sub-lines are a whole number of steps of delay, except one remainder
+sub-line per section that carries the fractional part (one linear interpolation per section
+and direction). :mod:`drill_twin.physics.string_layout` does that split.
+
+In a sub-line of impedance ``Z`` the waves ``D = T + Z w`` (going down) and ``U = T - Z w``
+(going up) travel unchanged. A node between a sub-line of impedance ``Z1`` above and ``Z2``
+below carries the string damping ``c_n`` of its share of length and the wall friction of
+that share; with the arriving waves ``d`` (from above) and ``u`` (from below), its speed
+``w`` solves exactly (Kelly-Lochbaum scattering when ``Z1 != Z2``, a section junction)
+
+    w (Z1 + Z2 + c_n) = (d - u) - T_wall
+
+where a stuck node (``w = 0``) holds while ``|d - u| <= T_static``, breaks away beyond it and
+slides with ``T_coulomb sign(w)``; a sliding node sticks when the Coulomb solution would
+reverse. It emits ``d - 2 Z1 w`` up and ``u + 2 Z2 w`` down. The top end is the drive inertia
+of the D-L model, the bottom end a lumped bit inertia with the bit-rock friction (plus the
+wall friction of the last half sub-line); both are Heun steps whose two stages read known
+history, with the D-L model's explicit stick detection at the bit.
+
+Layouts (all float64):
+
+* state ``x``: ``W_RT, W_B, TH_RT, TH_B, STUCK, HEAD`` (as the D-L model), then one slide
+  mode per line index ``j`` (``x[MODES + j]``: 0 stuck, +1/-1 sliding) for the node at the top
+  of line ``j`` (``j = 1 .. n-1``; ``j = 0`` is the drive and unused);
+* parameters ``p``: the header ``J_MS .. N_LINES``, then blocks of ``n`` values each:
+  ``B_I0``/``B_F`` (the arriving-wave delay ``D - 1 = i0 + f`` steps of each line), ``B_Z``
+  (impedance), and per node ``j``: ``B_INV = 1/(Z_{j-1} + Z_j + c_n)``, ``B_TS``/``B_TC``
+  (static / Coulomb wall torque), ``B_C`` (damping ``c_n``);
+* history ``hist[slot, column]``: a ring over time (row ``HEAD`` is the newest sample), column
+  ``j`` the down-wave emitted at the top of line ``j``, column ``n + j`` the up-wave emitted
+  at its bottom.
+"""
+
+import math
+
+from drill_twin.physics._jit import njit
+from drill_twin.physics.distributed import _wrap
+
+# state vector layout (the first six as in the D-L model)
+W_RT, W_B, TH_RT, TH_B, STUCK, HEAD = range(6)
+MODES = 6
+# parameter header
+J_MS, J_B, C_TOP, C_BIT, T_SB, T_CB, GAMMA, T_WS_BIT, T_WC_BIT, N_LINES = range(10)
+N_HEADER = 10
+# per-line / per-node blocks, each N_LINES long
+B_I0, B_F, B_Z, B_INV, B_TS, B_TC, B_C = range(7)
+N_BLOCKS = 7
+
+
+@njit
+def block(b, n_lines):
+    """Offset in ``p`` of block ``b`` (``B_*``) for a string of ``n_lines`` sub-lines."""
+    return N_HEADER + b * n_lines
+
+
+@njit
+def _arrival(hist, col, head, i0, f, extra):
+    """Wave in ``col`` of age ``i0 + f + extra`` steps from the newest row (linear interp)."""
+    m = hist.shape[0]
+    j = _wrap(head - i0 - extra, m)
+    return (1.0 - f) * hist[j, col] + f * hist[_wrap(j - 1, m), col]
+
+
+@njit
+def _node_speed(s, inv, t_static, t_coulomb, mode):
+    """(w, new mode) of a massless node with wave difference ``s = d - u`` (exact)."""
+    if t_static == 0.0:
+        return s * inv, mode
+    if mode != 0.0:
+        w = (s - mode * t_coulomb) * inv
+        if w * mode > 0.0:
+            return w, mode
+    if abs(s) <= t_static:
+        return 0.0, 0.0
+    mode = 1.0 if s > 0.0 else -1.0
+    return (s - mode * t_coulomb) * inv, mode
+
+
+@njit
+def _bit_rate(p, direction, w_b, applied):
+    """dw_b/dt of a bit sliding in ``direction`` (0: stuck) under the torque ``applied``."""
+    if direction == 0.0:
+        return 0.0
+    cutting = p[T_CB] + (p[T_SB] - p[T_CB]) * math.exp(-p[GAMMA] * abs(w_b))
+    return (applied - direction * (cutting + p[T_WC_BIT])) / p[J_B]
+
+
+@njit
+def _drive_speed(p, table_torque_nm, w_rt, a0, a1, z_top, dt_s):
+    """Heun step of the drive inertia: J dw/dt = T_rt - (C + Z) w - a (a: arriving up-wave).
+
+    A prescribed-speed top (a recorded table speed) would replace this function only: the
+    emitted down-wave ``a1 + 2 Z w`` follows from whatever speed the top has.
+    """
+    damp = p[C_TOP] + z_top
+    r1 = (table_torque_nm - damp * w_rt - a0) / p[J_MS]
+    r2 = (table_torque_nm - damp * (w_rt + dt_s * r1) - a1) / p[J_MS]
+    return w_rt + 0.5 * dt_s * (r1 + r2)
+
+
+@njit
+def multi_section_step(x, hist, p, table_torque_nm, dt_s):
+    """Advance the state ``x`` and the wave history ``hist`` in place by one step."""
+    n = int(p[N_LINES])
+    bi0, bf, bz = block(B_I0, n), block(B_F, n), block(B_Z, n)
+    binv, bts, btc = block(B_INV, n), block(B_TS, n), block(B_TC, n)
+    head = int(x[HEAD])
+    new = _wrap(head + 1, hist.shape[0])
+    last = n - 1
+    # the ends first: stage 1 reads the oldest row, which this step overwrites
+    i0, f = int(p[bi0]), p[bf]
+    a0 = _arrival(hist, n, head, i0, f, 1)
+    a1 = _arrival(hist, n, head, i0, f, 0)
+    i0, f = int(p[bi0 + last]), p[bf + last]
+    b0 = _arrival(hist, last, head, i0, f, 1)
+    b1 = _arrival(hist, last, head, i0, f, 0)
+    # interior nodes at t + dt, from waves that left their neighbours >= one step ago
+    for j in range(1, n):
+        d = _arrival(hist, j - 1, head, int(p[bi0 + j - 1]), p[bf + j - 1], 0)
+        u = _arrival(hist, n + j, head, int(p[bi0 + j]), p[bf + j], 0)
+        w, mode = _node_speed(d - u, p[binv + j], p[bts + j], p[btc + j], x[MODES + j])
+        x[MODES + j] = mode
+        hist[new, n + j - 1] = d - 2.0 * p[bz + j - 1] * w
+        hist[new, j] = u + 2.0 * p[bz + j] * w
+    # drive (top)
+    z_top, z_bit = p[bz], p[bz + last]
+    w_rt = x[W_RT]
+    w_rt_n = _drive_speed(p, table_torque_nm, w_rt, a0, a1, z_top, dt_s)
+    # bit (bottom): Heun with the friction mode frozen, stick detection at the end
+    w_b = x[W_B]
+    damp = z_bit + p[C_BIT]
+    static = p[T_SB] + p[T_WS_BIT]
+    applied = b0 - damp * w_b
+    if x[STUCK] != 0.0 or w_b == 0.0:
+        d_b = 0.0 if abs(applied) <= static else (1.0 if applied > 0.0 else -1.0)
+    else:
+        d_b = 1.0 if w_b > 0.0 else -1.0
+    if d_b == 0.0:
+        w_b = 0.0
+    r1 = _bit_rate(p, d_b, w_b, b0 - damp * w_b)
+    w_p = w_b + dt_s * r1
+    r2 = _bit_rate(p, d_b, w_p, b1 - damp * w_p)
+    w_b_n = w_b + 0.5 * dt_s * (r1 + r2)
+    stuck = d_b == 0.0
+    if d_b != 0.0 and w_b_n * d_b <= 0.0 and abs(b1) <= static:
+        w_b_n = 0.0
+        stuck = True
+    x[TH_RT] += 0.5 * dt_s * (w_rt + w_rt_n)
+    x[TH_B] += 0.5 * dt_s * (w_b + w_b_n)
+    x[W_RT] = w_rt_n
+    x[W_B] = w_b_n
+    x[STUCK] = 1.0 if stuck else 0.0
+    hist[new, 0] = a1 + 2.0 * z_top * w_rt_n
+    hist[new, n + last] = b1 - 2.0 * z_bit * w_b_n
+    x[HEAD] = new
+
+
+@njit
+def multi_section_outputs(x, hist, p):
+    """(surface torque T_1 = Z w_rt + a, torque on bit T_ab = b - (Z + C_bit) w_b) [N m].
+
+    ``C_bit`` is the bit's viscous damping ``C_eb`` plus the string damping of the last half
+    sub-line, the torque the string applies to the bit net of both.
+    """
+    n = int(p[N_LINES])
+    head = int(x[HEAD])
+    bi0, bf, bz = block(B_I0, n), block(B_F, n), block(B_Z, n)
+    a = _arrival(hist, n, head, int(p[bi0]), p[bf], 1)
+    b = _arrival(hist, n - 1, head, int(p[bi0 + n - 1]), p[bf + n - 1], 1)
+    return p[bz] * x[W_RT] + a, b - (p[bz + n - 1] + p[C_BIT]) * x[W_B]

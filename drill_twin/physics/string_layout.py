@@ -1,0 +1,150 @@
+"""How the multi_section model cuts the string into sub-lines and nodes, and its packing.
+
+With the node spacing ``h`` (``friction_node_spacing_m``) rounded to ``k = round(h / (c dt))``
+whole steps of wave travel (at least one), a section of delay ``D = l / (c dt)`` steps gets
+``m = round(D / k)`` sub-lines (at least one): ``m - 1`` of exactly ``k`` steps and, at its
+bottom, one of the remaining ``D - (m - 1) k`` steps (between ``k/2`` and ``3k/2``, and at
+least one step). Each node between two sub-lines carries half of each one's damping and wall
+friction; the drive takes the damping of the first half sub-line, the bit the damping and
+the wall friction of the last one. The wall friction of the first half sub-line goes to the
+first node below it (the surface hole is vertical in practice, where it is zero).
+
+Wall friction of a stretch of section ``s`` (soft string, issue 8): the normal force per
+metre is the buoyed weight per metre times ``sin(inclination)``, the torque acts at the
+section's outer radius, so ``T = mu q_s r_s integral of sin(inclination) dx`` with ``mu`` the
+static or the Coulomb coefficient (the integral by a 16-point midpoint rule per stretch).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from drill_twin.physics import multi_section as ms
+
+QUADRATURE_POINTS = 16
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The sub-lines (index j, surface first) and nodes (at the top of line j, j >= 1)."""
+
+    dt_s: float
+    steps_per_node: int             # k
+    section: np.ndarray             # section index of each line
+    top_m: np.ndarray               # measured depth of each line's top
+    length_m: np.ndarray
+    delay_steps: np.ndarray         # D_j = length / (c dt)
+    impedance: np.ndarray           # Z_j [N m s/rad]
+    node_damping: np.ndarray        # c_n of the node at the top of line j (index 0 unused)
+    node_static_nm: np.ndarray
+    node_coulomb_nm: np.ndarray
+    top_damping: float              # string damping lumped on the drive
+    bit_damping: float              # ... and on the bit
+    bit_static_nm: float            # wall friction of the last half sub-line, at the bit
+    bit_coulomb_nm: float
+
+    @property
+    def n_lines(self) -> int:
+        return len(self.length_m)
+
+    def shortest(self) -> tuple[int, float]:
+        """(line index, delay in steps) of the shortest sub-line."""
+        j = int(np.argmin(self.delay_steps))
+        return j, float(self.delay_steps[j])
+
+
+def _split(delay: float, k: int) -> list[float]:
+    m = max(1, int(math.floor(delay / k + 0.5)))
+    rest = delay - (m - 1) * k
+    if rest < 1.0 and m > 1:
+        m, rest = m - 1, rest + k
+    return [float(k)] * (m - 1) + [rest]
+
+
+def _wall_integral(case, top_m: float, length_m: float) -> float:
+    """integral of sin(inclination) dx over [top, top + length] [m]."""
+    if length_m <= 0.0 or case.well_path.vertical:
+        return 0.0
+    x = top_m + (np.arange(QUADRATURE_POINTS) + 0.5) * (length_m / QUADRATURE_POINTS)
+    return float(np.sin(case.well_path.inclination_rad(x)).sum() * length_m / QUADRATURE_POINTS)
+
+
+def string_layout(case, dt_s: float) -> Layout:
+    c = case.wave_speed_m_s
+    k = max(1, int(round(case.friction_node_spacing_m / (c * dt_s))))
+    section, top, length, delay = [], [], [], []
+    for i, s in enumerate(case.sections):
+        at = s.top_depth_m
+        for d in _split(s.length_m / (c * dt_s), k):
+            section.append(i)
+            top.append(at)
+            length.append(d * c * dt_s)
+            delay.append(d)
+            at += d * c * dt_s
+        length[-1] = s.bottom_depth_m - top[-1]   # no round-off drift down the string
+    n = len(length)
+    sec = np.array(section)
+    z = np.array([case.sections[i].impedance_nm_s_rad for i in sec])
+    half = 0.5 * np.array(length)
+    # each line's upper and lower half: damping c*l/2, wall integral with its own section
+    damp = case.string_damping_nm_s_rad_m * half
+    q_r = np.array([case.sections[i].buoyed_weight_n_m * case.sections[i].outer_radius_m
+                    for i in sec])
+    upper = np.array([_wall_integral(case, top[j], half[j]) for j in range(n)]) * q_r
+    lower = np.array([_wall_integral(case, top[j] + half[j], half[j]) for j in range(n)]) * q_r
+    node_damp, node_wall = np.zeros(n), np.zeros(n)
+    node_damp[1:] = damp[:-1] + damp[1:]
+    node_wall[1:] = lower[:-1] + upper[1:]
+    bit_wall = lower[-1]
+    if n > 1:
+        node_wall[1] += upper[0]
+    else:
+        bit_wall += upper[0]
+    mu_s, mu_c = case.wall_static_friction_coefficient, case.wall_coulomb_friction_coefficient
+    return Layout(dt_s=dt_s, steps_per_node=k, section=sec, top_m=np.array(top),
+                  length_m=np.array(length), delay_steps=np.array(delay), impedance=z,
+                  node_damping=node_damp, node_static_nm=mu_s * node_wall,
+                  node_coulomb_nm=mu_c * node_wall, top_damping=float(damp[0]),
+                  bit_damping=float(damp[-1]), bit_static_nm=float(mu_s * bit_wall),
+                  bit_coulomb_nm=float(mu_c * bit_wall))
+
+
+def pack_parameters(case, layout: Layout) -> np.ndarray:
+    """The kernel's parameter vector (layout in :mod:`drill_twin.physics.multi_section`)."""
+    n = layout.n_lines
+    p = np.zeros(ms.N_HEADER + ms.N_BLOCKS * n)
+    p[ms.J_MS] = case.drive_inertia_kg_m2
+    p[ms.J_B] = case.bit_inertia_kg_m2
+    p[ms.C_TOP] = case.drive_damping_nm_s_rad + layout.top_damping
+    p[ms.C_BIT] = case.bha_damping_nm_s_rad + layout.bit_damping
+    p[ms.T_SB] = case.static_friction_torque_nm
+    p[ms.T_CB] = case.coulomb_friction_torque_nm
+    p[ms.GAMMA] = case.friction_decay_s_rad
+    p[ms.T_WS_BIT] = layout.bit_static_nm
+    p[ms.T_WC_BIT] = layout.bit_coulomb_nm
+    p[ms.N_LINES] = n
+    arriving = layout.delay_steps - 1.0       # arrival at t + dt, read from the row of t
+    i0 = np.floor(arriving)
+    z = layout.impedance
+    inv = np.zeros(n)
+    inv[1:] = 1.0 / (z[:-1] + z[1:] + layout.node_damping[1:])
+    for b, values in ((ms.B_I0, i0), (ms.B_F, arriving - i0), (ms.B_Z, z), (ms.B_INV, inv),
+                      (ms.B_TS, layout.node_static_nm), (ms.B_TC, layout.node_coulomb_nm),
+                      (ms.B_C, layout.node_damping)):
+        p[ms.block(b, n):ms.block(b, n) + n] = values
+    return p
+
+
+def history_rows(layout: Layout) -> int:
+    """Ring length that holds every sample up to age ``max D + 1``."""
+    return int(math.floor(float(layout.delay_steps.max()))) + 2
+
+
+def initial_state(layout: Layout) -> tuple[np.ndarray, np.ndarray]:
+    """At rest, untwisted, bit and every node stuck: zero waves everywhere."""
+    x = np.zeros(ms.MODES + layout.n_lines)
+    x[ms.STUCK] = 1.0
+    return x, np.zeros((history_rows(layout), 2 * layout.n_lines))
