@@ -26,7 +26,7 @@ Layouts (all float64):
 * state ``x``: ``W_RT, W_B, TH_RT, TH_B, STUCK, HEAD`` (as the D-L model), then one slide
   mode per line index ``j`` (``x[MODES + j]``: 0 stuck, +1/-1 sliding) for the node at the top
   of line ``j`` (``j = 1 .. n-1``; ``j = 0`` is the drive and unused);
-* parameters ``p``: the header ``J_MS .. N_LINES``, then blocks of ``n`` values each:
+* parameters ``p``: the header ``J_MS .. C_STRING_TOP``, then blocks of ``n`` values each:
   ``B_I0``/``B_F`` (the arriving-wave delay ``D - 1 = i0 + f`` steps of each line), ``B_Z``
   (impedance), and per node ``j``: ``B_INV = 1/(Z_{j-1} + Z_j + c_n)``, ``B_TS``/``B_TC``
   (static / Coulomb wall torque), ``B_C`` (damping ``c_n``);
@@ -44,8 +44,8 @@ from drill_twin.physics.distributed import _wrap
 W_RT, W_B, TH_RT, TH_B, STUCK, HEAD = range(6)
 MODES = 6
 # parameter header
-J_MS, J_B, C_TOP, C_BIT, T_SB, T_CB, GAMMA, T_WS_BIT, T_WC_BIT, N_LINES = range(10)
-N_HEADER = 10
+J_MS, J_B, C_TOP, C_BIT, T_SB, T_CB, GAMMA, T_WS_BIT, T_WC_BIT, N_LINES, C_STRING_TOP = range(11)
+N_HEADER = 11
 # per-line / per-node blocks, each N_LINES long
 B_I0, B_F, B_Z, B_INV, B_TS, B_TC, B_C = range(7)
 N_BLOCKS = 7
@@ -161,14 +161,17 @@ def multi_section_step(x, hist, p, table_torque_nm, dt_s):
 
 @njit
 def multi_section_outputs(x, hist, p):
-    """(surface torque T_1 = Z w_rt + a, torque on bit T_ab = b - (Z + C_bit) w_b) [N m].
+    """(surface pipe torque, torque on bit T_ab) [N m].
 
-    ``C_bit`` is the bit's viscous damping ``C_eb`` plus the string damping of the last half
-    sub-line, the torque the string applies to the bit net of both.
+    The surface torque is what the string takes from the table, ``a + (Z + c_top) w_rt``
+    (``c_top``: the string damping of the first half sub-line, lumped on the drive); the bit
+    torque is what the string applies to the bit, ``b - (Z + C_bit) w_b``, with ``C_bit`` the
+    bit's viscous damping ``C_eb`` plus the string damping of the last half sub-line (as
+    ``T_ab`` is net of ``C_eb`` in the D-L model).
     """
     n = int(p[N_LINES])
     head = int(x[HEAD])
     bi0, bf, bz = block(B_I0, n), block(B_F, n), block(B_Z, n)
     a = _arrival(hist, n, head, int(p[bi0]), p[bf], 1)
     b = _arrival(hist, n - 1, head, int(p[bi0 + n - 1]), p[bf + n - 1], 1)
-    return p[bz] * x[W_RT] + a, b - (p[bz + n - 1] + p[C_BIT]) * x[W_B]
+    return (p[bz] + p[C_STRING_TOP]) * x[W_RT] + a, b - (p[bz + n - 1] + p[C_BIT]) * x[W_B]

@@ -126,6 +126,7 @@ def pack_parameters(case, layout: Layout) -> np.ndarray:
     p[ms.T_WS_BIT] = layout.bit_static_nm
     p[ms.T_WC_BIT] = layout.bit_coulomb_nm
     p[ms.N_LINES] = n
+    p[ms.C_STRING_TOP] = layout.top_damping
     arriving = layout.delay_steps - 1.0       # arrival at t + dt, read from the row of t
     i0 = np.floor(arriving)
     z = layout.impedance
