@@ -123,7 +123,7 @@ def test_survey_depths_not_increasing(tmp_path, value):
                                  "wall_coulomb_friction_coefficient"])
 def test_negative_coefficients(tmp_path, key):
     msg = _error(tmp_path, _set(key, "-0.1"))
-    assert f"'{key}'" in msg and ("[0," in msg or ">= 0" in msg)
+    assert f"'{key}'" in msg and "must be in [0," in msg and "-0.1" in msg
 
 
 @pytest.mark.parametrize("key, value", [("section_lengths_m", "[4300.0, 0.0, 200.0]"),
@@ -132,7 +132,8 @@ def test_negative_coefficients(tmp_path, key):
                                         ("friction_node_spacing_m", "-10.0")])
 def test_non_positive_lengths_and_inertia(tmp_path, key, value):
     msg = _error(tmp_path, _set(key, value))
-    assert f"'{key}'" in msg and "must be > 0" in msg
+    assert f"'{key}'" in msg and "must be in [" in msg and value.strip("[]").split(", ")[
+        1 if "[" in value else 0] in msg
 
 
 def test_integer_array_gets_the_write_a_double_hint(tmp_path):

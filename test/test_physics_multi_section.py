@@ -117,12 +117,6 @@ def test_off_bottom_steady_speed_is_the_torque_balance(off_bottom):
                                                   rel=1e-4)
 
 
-def _copy(plant):
-    twin = Plant(plant.case, plant.model, plant.dt_s)
-    twin.state, twin.history, twin.steps = plant.state.copy(), plant.history.copy(), plant.steps
-    return twin
-
-
 @pytest.mark.parametrize("changes", [{"weight_on_bit_n": 60000.0},
                                      {"string_damping_nm_s_rad_m": 0.2},
                                      {"wall_coulomb_friction_coefficient": 0.15},
@@ -137,7 +131,7 @@ def test_friction_and_damping_changes_keep_every_wave_and_mode(changes):
     plant.set_case(case.with_changes(**changes))
     assert np.array_equal(plant.state, state) and np.array_equal(plant.history, history)
     top_share = plant.params[ms.C_STRING_TOP] \
-        - case.string_damping_nm_s_rad_m * 0.5 * plant.layout.length_m[0]
+        - case.string_damping_nm_s_rad_m * 0.5 * plant.string_layout.length_m[0]
     # the surface torque includes the damping of the first half sub-line, the only change
     assert plant.torques_nm()[0] == pytest.approx(torques[0] + top_share
                                                   * plant.table_speed_rad_s, rel=1e-12)
@@ -158,11 +152,11 @@ def test_drilling_ahead_keeps_a_steady_rotation_steady(length_m):
     speed = 9000.0 / (case.drive_damping_nm_s_rad + case.bha_damping_nm_s_rad)
     assert plant.bit_speed_rad_s == pytest.approx(speed, rel=1e-5)
     surface, bit = plant.torques_nm()
-    delays = plant.layout.delay_steps
+    delays = plant.string_layout.delay_steps
     plant.set_case(case.with_top_section_length(length_m))
     assert plant.case.sections[0].length_m == length_m == plant.case.pipe_length_m
-    assert plant.layout.length_m.sum() == pytest.approx(length_m + 400.0)
-    assert not np.array_equal(plant.layout.delay_steps, delays)    # new sub-lines
+    assert plant.string_layout.length_m.sum() == pytest.approx(length_m + 400.0)
+    assert not np.array_equal(plant.string_layout.delay_steps, delays)    # new sub-lines
     new_surface, new_bit = plant.torques_nm()
     assert abs(new_surface - surface) < 1e-9 * surface and abs(new_bit - bit) < 1e-9 * surface
     for _ in range(10):
@@ -175,7 +169,7 @@ def test_drilling_ahead_against_the_wall_does_not_kick(off_bottom):
     """With wall friction and damping the torques at both ends carry on through the change
     and the speed moves only by the small change of the steady state (30 m more pipe)."""
     case, plant, torque = off_bottom
-    live = _copy(plant)
+    live = plant.copy()
     surface, bit = live.torques_nm()
     speed = live.table_speed_rad_s
     live.set_case(case.with_top_section_length(4330.0))
@@ -191,13 +185,13 @@ def test_drilling_ahead_against_the_wall_does_not_kick(off_bottom):
 
 def test_a_change_to_another_number_of_sections_keeps_the_surface_torque(off_bottom):
     case, plant, torque = off_bottom
-    live = _copy(plant)
+    live = plant.copy()
     surface = live.torques_nm()[0]
     two = case.with_changes(section_names=["pipe", "collars"], section_lengths_m=[4500.0, 200.0],
                             section_outer_diameters_m=[0.127, 0.2032],
                             section_inner_diameters_m=[0.1086, 0.0714375])
     live.set_case(two)
-    assert live.layout.section.max() == 1
+    assert live.string_layout.section.max() == 1
     assert abs(live.torques_nm()[0] - surface) < 1e-3 * surface
     live.step(torque, 5000)
     assert live.table_speed_rad_s > 0.5 * plant.table_speed_rad_s

@@ -24,14 +24,17 @@ RATE_HZ = 10.0                  # 100 physics steps per state: 4 s of sim time i
 # open loop at 1.3 x the static bit torque: the bit breaks free at ~3.3 s and then slides
 MOTOR_NM = 1.3 * CASE.static_friction_torque_nm / CASE.gear_ratio
 
-RANGE = "out of range Min: 0.0"
+RANGE = "out of range Min:"
 BAD_CHANGES = [   # (parameter, value, words the reason must contain)
     ("weight_on_bit_n", -5000.0, f"weight_on_bit_n {RANGE}"),
     ("weight_on_bit_n", math.nan, f"weight_on_bit_n {RANGE}"),
     ("weight_on_bit_n", math.inf, f"weight_on_bit_n {RANGE}"),
     ("weight_on_bit_n", 60000, "Wrong parameter type"),
     ("motor_inertia_kg_m2", -1.0, f"motor_inertia_kg_m2 {RANGE}"),
-    ("rotary_table_inertia_kg_m2", 0.0, "'rotary_table_inertia_kg_m2' must be > 0.0"),
+    ("rotary_table_inertia_kg_m2", 0.0, f"rotary_table_inertia_kg_m2 {RANGE}"),
+    # issue 13: an OverflowError inside the callback, and a delay line that cannot be allocated
+    ("gear_ratio", 1e300, f"gear_ratio {RANGE}"),
+    ("pipe_length_m", 1e12, f"pipe_length_m {RANGE}"),
     ("pipe_inner_diameter_m", CASE.pipe_outer_diameter_m,
      "'pipe_inner_diameter_m' (0.127 m) must be smaller than 'pipe_outer_diameter_m'"),
     # a stiff drive damper the fixed dt_s = 1 ms can no longer integrate
@@ -48,7 +51,7 @@ BAD_CHANGES = [   # (parameter, value, words the reason must contain)
 
 def _set(env, client, name, value):
     future = client.set_parameters([Parameter(name, value=value)])
-    env.spin_until(future.done, f"the set_parameters answer for {name}")
+    env.spin_until_or_fail(future.done, f"the set_parameters answer for {name}")
     (result,) = future.result().results
     return result
 
@@ -58,7 +61,7 @@ def test_bad_changes_are_rejected_with_a_reason_and_a_good_one_takes_effect(env)
     stepper = Stepper(env, sim)
     client = AsyncParameterClient(env.add(Node("rig_test_params", context=env.context)),
                                   sim.get_name())
-    env.spin_until(client.services_are_ready, "the simulator's parameter services")
+    env.spin_until_or_fail(client.services_are_ready, "the simulator's parameter services")
     stepper.start()
     for _ in range(5):
         stepper.step(MOTOR_NM)
@@ -99,7 +102,7 @@ def test_live_timeout_parameters_are_applied(env):
          Parameter("command_timeout_policy", value="zero")])] == [True, True]
     assert (sim.command_timeout_s, sim.timeout_policy) == (0.5, "zero")
     (bad,) = sim.set_parameters([Parameter("command_timeout_s", value=0.0)])
-    assert not bad.successful and "command_timeout_s out of range" in bad.reason
+    assert not bad.successful and "command_timeout_s must be in [0.001, 3600] s" in bad.reason
     assert sim.command_timeout_s == 0.5
 
 
@@ -110,10 +113,38 @@ def test_live_timeout_parameters_are_applied(env):
     ({"dt_s": 0.1, "publish_rate_hz": 10.0}, DtError, "dt_s=0.1 s is too large for case2"),
     ({"dt_s": 3e-3}, ValueError, "must be a whole number of dt_s = 0.003 s steps"),
     ({"weight_on_bit_n": -1.0}, CaseError, "weight_on_bit_n"),
-    ({"motor_inertia_kg_m2": 0.0}, CaseError, "'motor_inertia_kg_m2' must be > 0.0"),
+    ({"motor_inertia_kg_m2": 0.0}, CaseError, "motor_inertia_kg_m2 out of range Min: 0.001"),
+    ({"pipe_length_m": 1e12}, CaseError, "pipe_length_m out of range"),
 ])
 def test_bad_start_up_parameters_are_refused_with_a_reason(env, changes, error, words):
     with pytest.raises(error) as info:
         SimulatorNode(context=env.context,
                       parameter_overrides=overrides(simulator_params(**changes)))
     assert words in str(info.value)
+
+
+@pytest.mark.parametrize("node", ["simulator", "controller"])
+def test_a_live_case_change_builds_the_new_case_once(env, monkeypatch, node):
+    from drill_twin.case import Case
+    from drill_twin.ros.controller_node import ControllerNode
+
+    built = []
+    real = Case.with_changes
+
+    def counting(self, **changes):
+        built.append(changes)
+        return real(self, **changes)
+
+    monkeypatch.setattr(Case, "with_changes", counting)
+    if node == "simulator":
+        n, other = make_simulator(env), ("command_timeout_s", 1.5)
+    else:
+        n = env.add(ControllerNode(context=env.context,
+                                   parameter_overrides=overrides({"case": "case2"})))
+        other = ("speed_setpoint_rpm", 40.0)
+    (result,) = n.set_parameters([Parameter("weight_on_bit_n", value=70000.0)])
+    assert result.successful and built == [{"weight_on_bit_n": 70000.0}]   # validated once
+    assert n.case.weight_on_bit_n == 70000.0
+    case, built[:] = n.case, []
+    (result,) = n.set_parameters([Parameter(other[0], value=other[1])])
+    assert result.successful and built == [] and n.case is case        # no case key: no case

@@ -1,7 +1,7 @@
 """The case object and every derived constant, computed from geometry in one place.
 
-MODEL_NOTES §1. Polar second moment of a tube ``Jp = pi/32 (do^4 - di^4)`` [m^4]; mass moment
-of inertia of a tube section ``rho * l * Jp`` [kg m^2].
+Polar second moment of a tube ``Jp = pi/32 (do^4 - di^4)`` [m^4]; mass moment of inertia of a
+tube section ``rho * l * Jp`` [kg m^2] (docs/model.md, Derived constants).
 """
 
 from __future__ import annotations
@@ -66,12 +66,15 @@ class Case:
         Python integers (``weight_on_bit_n=60000``) are taken as doubles here; only a YAML
         file must write doubles as ``1.0``, because ROS 2 types its parameters from the text.
         """
-        from drill_twin.case.loader import validate_parameters
+        from drill_twin.case.loader import range_error, validate_parameters
         from drill_twin.case.schema import KEYS_BY_NAME
 
-        def double(value):
+        def double(name, value):
             if isinstance(value, numbers.Integral) and not isinstance(value, bool):
-                return float(value)
+                try:
+                    return float(value)
+                except OverflowError:  # an integer beyond any double
+                    raise range_error(name, value, self.case_name) from None
             return value
 
         def as_double(name, value):
@@ -79,8 +82,8 @@ class Case:
             if key is None or key.kind is not float:
                 return value
             if key.array and not isinstance(value, (str, bytes)) and hasattr(value, "__iter__"):
-                return tuple(double(v) for v in value)
-            return double(value)
+                return tuple(double(name, v) for v in value)
+            return double(name, value)
 
         changes = {k: as_double(k, v) for k, v in changes.items()}
         params = validate_parameters({**self.to_dict(), **changes}, source=self.case_name)
@@ -91,7 +94,7 @@ class Case:
     def pipe_polar_moment_m4(self) -> float:
         return polar_moment_m4(self.pipe_outer_diameter_m, self.pipe_inner_diameter_m)
 
-    # --- Table A-1 / MODEL_NOTES §1 ---
+    # --- Table A-1 (docs/model.md, Derived constants) ---
     @property
     def pipe_stiffness_nm_rad(self) -> float:
         """K_dp = G Jp_dp / l_dp (Eq 5 without its stray 3)."""

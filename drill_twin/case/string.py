@@ -131,11 +131,14 @@ def _check_sections(p, source) -> None:
                 "collars) has"
             raise _error(source, f"'{key}' has {len(p[key])} entries but {what} {n}: give one "
                                  f"per section, surface first")
+    from drill_twin.case.schema import MIN_WALL_M
+
     for i, (do, di) in enumerate(zip(p["section_outer_diameters_m"],
                                      p["section_inner_diameters_m"])):
-        if di >= do:
+        if di > do - 2.0 * MIN_WALL_M:
             raise _error(source, f"'section_inner_diameters_m'[{i}] ({di} m) must be smaller "
-                                 f"than 'section_outer_diameters_m'[{i}] ({do} m)")
+                                 f"than 'section_outer_diameters_m'[{i}] ({do} m) by two "
+                                 f"walls of at least {MIN_WALL_M * 1e3:g} mm")
 
 
 def _check_survey(p, source) -> None:

@@ -37,12 +37,15 @@ Layouts (all float64):
 
 import math
 
-from drill_twin.physics._jit import njit
+from drill_twin.compiled import njit
 from drill_twin.physics.distributed import _wrap
+from drill_twin.physics.layout import StateLayout
 
 # state vector layout (the first six as in the D-L model)
 W_RT, W_B, TH_RT, TH_B, STUCK, HEAD = range(6)
 MODES = 6
+LAYOUT = StateLayout(table_speed_rad_s=W_RT, bit_speed_rad_s=W_B, table_angle_rad=TH_RT,
+                     bit_angle_rad=TH_B, bit_stuck=STUCK)
 # parameter header
 J_MS, J_B, C_TOP, C_BIT, T_SB, T_CB, GAMMA, T_WS_BIT, T_WC_BIT, N_LINES, C_STRING_TOP = range(11)
 N_HEADER = 11
@@ -62,6 +65,8 @@ def _arrival(hist, col, head, i0, f, extra):
     """Wave in ``col`` of age ``i0 + f + extra`` steps from the newest row (linear interp)."""
     m = hist.shape[0]
     j = _wrap(head - i0 - extra, m)
+    if f == 0.0:            # a whole number of steps: most sub-lines
+        return hist[j, col]
     return (1.0 - f) * hist[j, col] + f * hist[_wrap(j - 1, m), col]
 
 

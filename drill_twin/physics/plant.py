@@ -1,27 +1,36 @@
-"""One plant object over both models: the single step the live node and ``simulate()`` share.
+"""One plant object over the models: the single step the live node and ``simulate()`` share.
 
 :func:`plant_step` is the one compiled step; it dispatches on the model id to
-:func:`~drill_twin.physics.lumped.lumped_step` or
-:func:`~drill_twin.physics.distributed.distributed_step`. :class:`Plant` holds the state
+:func:`~drill_twin.physics.lumped.lumped_step`,
+:func:`~drill_twin.physics.distributed.distributed_step` or
+:func:`~drill_twin.physics.multi_section.multi_section_step`. :class:`Plant` holds the state
 vectors for one run and calls it; the compiled loops in :mod:`drill_twin.physics.simulate`
 call the very same function.
 """
 
 from __future__ import annotations
 
+import copy
 import math
+from typing import NamedTuple
 
 import numpy as np
 
+from drill_twin.compiled import njit
 from drill_twin.physics import distributed as dl
 from drill_twin.physics import lumped as lm
 from drill_twin.physics import multi_section as ms
 from drill_twin.physics import string_layout as sl
-from drill_twin.physics._jit import njit
+from drill_twin.physics.budget import MemoryNeed, check_memory, check_run_memory, run_memory
+from drill_twin.physics.layout import StateLayout
+from drill_twin.physics.remap import remap_waves
 
 LUMPED, DISTRIBUTED, MULTI_SECTION = 0, 1, 2
-MODEL_IDS = {"lumped": LUMPED, "distributed": DISTRIBUTED, "multi_section": MULTI_SECTION}
-MODELS = tuple(MODEL_IDS)
+MODEL_IDS = {"distributed": DISTRIBUTED, "lumped": LUMPED, "multi_section": MULTI_SECTION}
+MODELS = tuple(MODEL_IDS)          # the one list of model names (CLI choices, node parameter)
+DEFAULT_DT_S = 1e-3                # the default physics step [s] of every run
+LAYOUTS: dict[int, StateLayout] = {LUMPED: lm.LAYOUT, DISTRIBUTED: dl.LAYOUT,
+                                    MULTI_SECTION: ms.LAYOUT}
 
 
 class DtError(ValueError):
@@ -56,6 +65,17 @@ def plant_outputs(model, x, hist, p):
     return ms.multi_section_outputs(x, hist, p)
 
 
+def history_bytes(case, model: str, dt_s: float) -> float:
+    """Bytes of ``model``'s wave history for ``case`` at ``dt_s``: the hook through which each
+    model tells the memory budget (:mod:`drill_twin.physics.budget`) what it will allocate.
+    A new model adds its own ``history_bytes(case, dt_s)`` to :data:`HISTORY_BYTES`."""
+    return HISTORY_BYTES[model_id(model)](case, dt_s)
+
+
+HISTORY_BYTES = {LUMPED: lm.history_bytes, DISTRIBUTED: dl.history_bytes,
+                 MULTI_SECTION: sl.history_bytes}
+
+
 def model_id(model: str) -> int:
     if model not in MODEL_IDS:
         raise ValueError(f"model must be one of {', '.join(MODELS)}, got {model!r}")
@@ -75,14 +95,7 @@ def max_dt_s(case, model: str) -> float:
         * case.friction_decay_s_rad
     j_ms = case.drive_inertia_kg_m2
     if model_id(model) == MULTI_SECTION:
-        top, bottom = case.sections[0], case.sections[-1]
-        c = case.string_damping_nm_s_rad_m
-        # the ends' damping shares are at most half of the end section's damping
-        rates = [(case.drive_damping_nm_s_rad + top.impedance_nm_s_rad
-                  + 0.5 * c * top.length_m) / j_ms,
-                 (bottom.impedance_nm_s_rad + case.bha_damping_nm_s_rad
-                  + 0.5 * c * bottom.length_m + slope) / case.bit_inertia_kg_m2]
-        return min(0.5 / max(rates), min(s.wave_travel_time_s for s in case.sections))
+        return sl.max_dt_s(case, slope)
     if model_id(model) == LUMPED:
         j_b, k = case.lumped_bit_inertia_kg_m2, case.pipe_stiffness_nm_rad
         rates = [math.sqrt(k * (1 / j_ms + 1 / j_b)),
@@ -115,7 +128,7 @@ def check_dt(case, model: str, dt_s: float) -> float:
                           f"{limit:.4g} s")
     if dt > limit:
         raise DtError(f"dt_s={dt:g} s is too large for {case.case_name} with the {model} model: "
-                      f"it must be at most {limit:.4g} s (1e-3 s is a good default)")
+                      f"it must be at most {limit:.4g} s ({DEFAULT_DT_S:g} s is a good default)")
     return dt
 
 
@@ -127,34 +140,66 @@ def parameters(case, model: str, dt_s: float) -> np.ndarray:
     return dl.distributed_parameters(case, dt_s)
 
 
+class KernelArgs(NamedTuple):
+    """The leading arguments of every compiled plant function (:func:`plant_step`,
+    :func:`plant_steps`, :func:`plant_outputs`): the live arrays of a :class:`Plant`."""
+
+    model_id: int
+    state: np.ndarray
+    history: np.ndarray
+    params: np.ndarray
+
+
 class Plant:
     """The drill string of one run: state, wave history and parameters, stepped in place.
 
-    ``plant.step(table_torque_nm)`` advances one ``dt_s``; the reads are SI.
+    ``plant.step(table_torque_nm)`` advances one ``dt_s``; the reads are SI. A compiled loop
+    of its own (``simulate()``) steps ``plant.kernel_args()`` in place and reports the steps
+    it ran with ``plant.count_steps(n)``; ``plant.layout`` says where the state vector keeps
+    the speeds, angles and stuck flag.
     """
 
-    def __init__(self, case, model: str = "distributed", dt_s: float = 1e-3):
+    def __init__(self, case, model: str = "distributed", dt_s: float = DEFAULT_DT_S):
         self.model = model
         self.model_id = model_id(model)
         self.dt_s = check_dt(case, model, dt_s)
+        check_run_memory(case, model, self.dt_s, what=f"the {model} model of {case.case_name}",
+                         advice="use a larger dt_s")
         self.case = case
+        self.layout: StateLayout = LAYOUTS[self.model_id]
         self.params = parameters(case, model, self.dt_s)
         if self.model_id == LUMPED:
             self.state = lm.lumped_initial_state()
             self.history = np.zeros((2, 1))
         elif self.model_id == MULTI_SECTION:
-            self.layout = sl.string_layout(case, self.dt_s)
-            self.state, self.history = sl.initial_state(self.layout)
+            self.string_layout = sl.string_layout(case, self.dt_s)
+            self.state, self.history = sl.initial_state(self.string_layout)
         else:
             self.state, self.history = dl.distributed_initial_state(self.params[dl.DELAY_STEPS])
-        self.steps = 0
+        self._steps = 0
 
     # --- stepping ---
     def step(self, table_torque_nm: float, n_steps: int = 1) -> None:
         """Advance ``n_steps`` steps with the rotary-table torque held [N m]."""
         plant_steps(self.model_id, self.state, self.history, self.params,
                     float(table_torque_nm), self.dt_s, int(n_steps))
-        self.steps += n_steps
+        self._steps += n_steps
+
+    def kernel_args(self) -> KernelArgs:
+        """(model id, state, history, params) for the compiled plant functions.
+
+        The arrays are the plant's own (not copies), so a compiled loop advances this plant;
+        it must then call :meth:`count_steps`. Valid until :meth:`set_case`, which may swap
+        the history and parameters: take them again after a case change.
+        """
+        return KernelArgs(self.model_id, self.state, self.history, self.params)
+
+    def count_steps(self, n_steps: int) -> None:
+        """Account for ``n_steps`` steps a compiled loop ran on :meth:`kernel_args`."""
+        n = int(n_steps)
+        if n < 0 or n != n_steps:
+            raise ValueError(f"n_steps must be a whole number >= 0, got {n_steps!r}")
+        self._steps += n
 
     def load_kernels(self) -> None:
         """Load (or compile) the compiled step and outputs now, on scratch copies of the
@@ -163,34 +208,42 @@ class Plant:
                     self.dt_s, 1)
         plant_outputs(self.model_id, self.state, self.history, self.params)
 
+    def copy(self) -> "Plant":
+        """An independent plant in the same state, at the same step (say to run ahead)."""
+        twin = copy.copy(self)
+        twin.state, twin.history = self.state.copy(), self.history.copy()
+        twin.params = self.params.copy()
+        return twin
+
     # --- reads (SI) ---
     @property
-    def time_s(self) -> float:
-        return self.steps * self.dt_s
+    def steps(self) -> int:
+        """Steps done since t = 0."""
+        return self._steps
 
-    def _index(self, name):
-        mod = (lm, dl, ms)[self.model_id]
-        return getattr(mod, name)
+    @property
+    def time_s(self) -> float:
+        return self._steps * self.dt_s
 
     @property
     def table_speed_rad_s(self) -> float:
-        return float(self.state[self._index("W_RT")])
+        return float(self.state[self.layout.table_speed_rad_s])
 
     @property
     def bit_speed_rad_s(self) -> float:
-        return float(self.state[self._index("W_B")])
+        return float(self.state[self.layout.bit_speed_rad_s])
 
     @property
     def table_angle_rad(self) -> float:
-        return float(self.state[self._index("TH_RT")])
+        return float(self.state[self.layout.table_angle_rad])
 
     @property
     def bit_angle_rad(self) -> float:
-        return float(self.state[self._index("TH_B")])
+        return float(self.state[self.layout.bit_angle_rad])
 
     @property
     def bit_stuck(self) -> bool:
-        return bool(self.state[self._index("STUCK")])
+        return bool(self.state[self.layout.bit_stuck])
 
     def torques_nm(self) -> tuple[float, float]:
         """(surface pipe torque, torque on bit T_ab) [N m]."""
@@ -198,22 +251,30 @@ class Plant:
         return float(surface), float(bit)
 
     # --- live parameter change ---
+    def check_case(self, case) -> None:
+        """Raise DtError or MemoryBudgetError (both ValueErrors) if :meth:`set_case` would
+        refuse ``case``: for a parameter callback to reject a change before applying it."""
+        check_dt(case, self.model, self.dt_s)
+        need = run_memory(case, self.model, self.dt_s,
+                          what=f"the live change to {case.case_name}")
+        check_memory(MemoryNeed(need.what, need.parts + (
+            ("the current history, held during the swap", float(self.history.nbytes)),)),
+            advice="use a larger dt_s or a shorter pipe")
+
     def set_case(self, case) -> None:
         """Swap in new case constants (say a new WOB) and keep the motion going.
 
-        Both models keep the pipe torque, so a change of stiffness does not kick the string:
+        The models keep the pipe torque, so a change of stiffness does not kick the string:
         the lumped model keeps its speeds and rescales its twist to hold K_dp * twist; the D-L
         model keeps the torque and speed profiles along the pipe, re-sampled to the new wave
-        travel time and re-split into waves with the new impedance.
+        travel time and re-split into waves with the new impedance; the multi_section model
+        keeps every wave and node mode when its sub-lines stay (WOB, damping, wall friction),
+        and otherwise (drilling ahead, new sections) the torque and speed profiles along the
+        string (:mod:`drill_twin.physics.string_remap`).
         """
-        check_dt(case, self.model, self.dt_s)
+        self.check_case(case)
         if self.model_id == MULTI_SECTION:
-            from drill_twin.physics.string_remap import remap_string
-
-            layout = sl.string_layout(case, self.dt_s)
-            self.state, self.history = remap_string(self.case, self.layout, self.state,
-                                                    self.history, case, layout)
-            self.params, self.layout, self.case = sl.pack_parameters(case, layout), layout, case
+            self._set_string(case)
             return
         new = parameters(case, self.model, self.dt_s)
         if self.model_id == LUMPED:
@@ -225,31 +286,17 @@ class Plant:
         self.case = case
 
 
+    def _set_string(self, case) -> None:
+        from drill_twin.physics.string_remap import remap_string
+
+        lines = sl.string_layout(case, self.dt_s)
+        self.state, self.history = remap_string(self.case, self.string_layout, self.state,
+                                                self.history, case, lines)
+        self.params, self.string_layout, self.case = sl.pack_parameters(case, lines), lines, case
+
+
 def _remap_waves(hist, head, old, new):
-    """Wave history for new (xi, delay) that carries the same T(s), w(s) along the pipe."""
-    a_old, a_new = old[dl.DELAY_STEPS], new[dl.DELAY_STEPS]
-    if a_old == a_new and old[dl.XI] == new[dl.XI]:
-        return hist, head
-    m = hist.shape[1]
-    ages = np.arange(m)
-    ordered = hist[:, (head - ages) % m]           # column j = sample of age j
-
-    def at(row, age):
-        return np.interp(age, ages, ordered[row])
-
-    n_new = dl.history_length(a_new)
-    # down-wave of age j sits at s = j/A, up-wave of age j at 1 - j/A. The oldest sample is
-    # just past the far end (s > 1); it only partners the interpolation at age A, so take
-    # it from the old waves that already passed there rather than clamping it to s = 1,
-    # which would make the arriving wave jump by O(dt) times its slope.
-    s_down = np.arange(n_new) / a_new
-    ordered_new = np.empty((2, n_new))
-    for row, s in ((dl.DOWN, s_down), (dl.UP, 1.0 - s_down)):  # up-wave of age j at 1 - j/A
-        down = at(dl.DOWN, s * a_old)
-        up = at(dl.UP, (1.0 - s) * a_old)
-        torque, speed = 0.5 * (down + up), 0.5 * (down - up) / old[dl.XI]
-        sign = 1.0 if row == dl.DOWN else -1.0
-        ordered_new[row] = torque + sign * new[dl.XI] * speed
-    buf = np.empty_like(ordered_new)
-    buf[:, (-np.arange(n_new)) % n_new] = ordered_new   # head 0 holds age 0
-    return buf, 0
+    """Wave history for new (xi, delay) that carries the same T(s), w(s) along the pipe
+    (compiled: :func:`drill_twin.physics.remap.remap_waves`)."""
+    return remap_waves(hist, head, old[dl.DELAY_STEPS], old[dl.XI], new[dl.DELAY_STEPS],
+                       new[dl.XI])

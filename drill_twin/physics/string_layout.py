@@ -56,12 +56,52 @@ class Layout:
         return j, float(self.delay_steps[j])
 
 
-def _split(delay: float, k: int) -> list[float]:
+def _steps_per_node(case, dt_s: float) -> int:
+    return max(1, int(round(case.friction_node_spacing_m / (case.wave_speed_m_s * dt_s))))
+
+
+def _count(delay: float, k: int) -> tuple[int, float]:
+    """(sub-lines, delay of the last one) of a section of ``delay`` steps."""
     m = max(1, int(math.floor(delay / k + 0.5)))
     rest = delay - (m - 1) * k
     if rest < 1.0 and m > 1:
         m, rest = m - 1, rest + k
+    return m, rest
+
+
+def _split(delay: float, k: int) -> list[float]:
+    m, rest = _count(delay, k)
     return [float(k)] * (m - 1) + [rest]
+
+
+def history_bytes(case, dt_s: float) -> float:
+    """Bytes of the wave history, state and parameters at ``dt_s``, without building the
+    layout (a float, so the memory budget can refuse an absurd size first)."""
+    steps = [s.length_m / (case.wave_speed_m_s * dt_s) for s in case.sections]
+    if not all(math.isfinite(d) for d in steps):
+        return math.inf
+    k = _steps_per_node(case, dt_s)
+    lines, longest = 0, 0.0
+    for d in steps:
+        m, rest = _count(d, k)
+        lines += m
+        longest = max(longest, rest, float(k) if m > 1 else 0.0)
+    rows = math.floor(longest) + 2
+    return 8.0 * (rows * 2 * lines + (ms.MODES + lines) + ms.N_HEADER + ms.N_BLOCKS * lines)
+
+
+def max_dt_s(case, friction_slope: float) -> float:
+    """Largest step: every sub-line at least one step long (the shortest section's travel
+    time bounds it), and half the inverse of the ends' fastest rates (the drive's and the
+    bit's impedance and damping, the bit's with the steepest Stribeck slope ``friction_slope``;
+    an end's share of the string damping is at most half its section's)."""
+    top, bottom = case.sections[0], case.sections[-1]
+    c = case.string_damping_nm_s_rad_m
+    rates = [(case.drive_damping_nm_s_rad + top.impedance_nm_s_rad + 0.5 * c * top.length_m)
+             / case.drive_inertia_kg_m2,
+             (bottom.impedance_nm_s_rad + case.bha_damping_nm_s_rad + 0.5 * c * bottom.length_m
+              + friction_slope) / case.bit_inertia_kg_m2]
+    return min(0.5 / max(rates), min(s.wave_travel_time_s for s in case.sections))
 
 
 def _wall_integral(case, top_m: float, length_m: float) -> float:
@@ -74,7 +114,7 @@ def _wall_integral(case, top_m: float, length_m: float) -> float:
 
 def string_layout(case, dt_s: float) -> Layout:
     c = case.wave_speed_m_s
-    k = max(1, int(round(case.friction_node_spacing_m / (c * dt_s))))
+    k = _steps_per_node(case, dt_s)
     section, top, length, delay = [], [], [], []
     for i, s in enumerate(case.sections):
         at = s.top_depth_m

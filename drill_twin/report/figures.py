@@ -4,17 +4,36 @@
 * torque on bit vs time (and the surface pipe torque when recorded);
 * torque on bit vs bit speed over the metrics window, as the paper's Figs 12-13;
 * a phase portrait of the bit: speed vs twist (table angle - bit angle), or vs its
-  acceleration when the recording has no angles.
+  acceleration when the recording has no angles;
+* and :func:`plot_run`, the figure of an offline run (``SimResult.plot``).
+
+matplotlib is imported inside the functions only.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from drill_twin.metrics.stick_slip import RPM_PER_RAD_S
-from drill_twin.report.plots import _pyplot
+from drill_twin.units import RPM_PER_RAD_S
 
 DPI = 110
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save_figure(fig, path, dpi: int = DPI) -> None:
+    """``fig.savefig`` to exactly ``path``, in the format its extension names (none: PNG;
+    matplotlib would append ``.png`` instead, and /dev/null would become /dev/null.png)."""
+    from pathlib import Path
+
+    fig.savefig(path, dpi=dpi, format=Path(path).suffix[1:].lower() or "png")
 
 
 def _save(fig, path):
@@ -24,7 +43,7 @@ def _save(fig, path):
     fig.tight_layout()
     # Agg rasterises a long dense line in one piece unless chunked: 4x the memory
     with matplotlib.rc_context({"agg.path.chunksize": 10_000}):
-        fig.savefig(path, dpi=DPI)
+        save_figure(fig, path)
     plt.close(fig)
     return path
 
@@ -107,3 +126,30 @@ def phase_portrait(path, x, bit_rad_s, xlabel, title=""):
     ax.set(xlabel=xlabel, ylabel="bit speed [rpm]", title=title or "phase portrait of the bit")
     ax.grid(alpha=0.3)
     return _save(fig, path)
+
+
+def plot_run(res, path=None):
+    """Table and bit speed [rpm] and torque on bit [N m] against time; saved if ``path``.
+
+    ``res``: any :class:`~drill_twin.trajectory.Trajectory` (a simulation or a rig run).
+    """
+    plt = _pyplot()
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
+    t = res.time_s
+    ax1.plot(t, res.table_speed_rad_s * RPM_PER_RAD_S, label="rotary table", lw=1.2)
+    ax1.plot(t, res.bit_speed_rad_s * RPM_PER_RAD_S, label="bit", lw=1.0)
+    ax1.set_ylabel("speed [rpm]")
+    ax1.legend(loc="upper right")
+    ax1.grid(alpha=0.3)
+    ax2.plot(t, res.bit_torque_nm, color="tab:red", lw=1.0, label="torque on bit $T_{ab}$")
+    ax2.plot(t, res.surface_torque_nm, color="tab:gray", lw=0.8, label="surface pipe torque")
+    ax2.set_ylabel("torque [N m]")
+    ax2.set_xlabel("time [s]")
+    ax2.legend(loc="upper right")
+    ax2.grid(alpha=0.3)
+    fig.suptitle(res.title())
+    fig.tight_layout()
+    if path is not None:
+        save_figure(fig, path, dpi=110)
+        plt.close(fig)
+    return fig

@@ -8,8 +8,9 @@ whether a reliable, volatile sample is delivered), so nothing is lost at the sta
 from __future__ import annotations
 
 import time
+from collections import Counter
 
-from drill_twin.rig.config import RigConfig, RigError, RigResult
+from drill_twin.rig.config import RecordingStopped, RigConfig, RigError, RigResult
 
 DRAIN_S = 0.3      # after the last state: let the recorder take what is still queued
 
@@ -63,6 +64,8 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
 
     ``node_hook(sim, ctl, monitor, executor)`` (tests, benchmarks) is called once the nodes
     exist, before the start. Ctrl-C propagates as KeyboardInterrupt after a clean teardown.
+    A recorder that fails (disk full) stops recording and the run goes on to the end; then
+    :class:`RecordingStopped` says when and why.
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException
@@ -72,11 +75,19 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
     from drill_twin.ros.simulator_node import SimulatorNode
     from rclpy.signals import SignalHandlerOptions
 
-    from drill_twin.ros.spin import DEFAULT_EXECUTOR, StopSignals, make_executor, spin_until
+    from drill_twin.rig.live_view import drain_bridge, enable_rt, make_bridge, restore_rt
+    from drill_twin.ros.spin import (DEFAULT_EXECUTOR, StopSignals, make_executor, spin_for,
+                                     spin_until_complete)
 
+    rt = enable_rt(cfg)          # before rclpy.init: the middleware's threads inherit it
     context = rclpy.Context()
-    rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
-    nodes, executor = [], None
+    try:
+        rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
+    except BaseException:
+        restore_rt(rt)
+        raise
+    nodes, executor, recorder = [], None, None
+    stopped_at_s: list[float] = []          # sim time when the recorder stopped, if it did
     lockstep = cfg.clock == "lockstep"
     signals = StopSignals().__enter__()       # Ctrl-C / SIGTERM: finish cleanly, then raise
     try:
@@ -94,40 +105,60 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
         monitor = MonitorNode(cfg.expected_states, wait_for_commands=lockstep,
                               progress=progress, context=context)
         nodes.append(monitor)
+        bridge = make_bridge(context, cfg)
+        if bridge is not None:
+            nodes.append(bridge)
+        if recorder is not None:
+            recorder.stop_future.add_done_callback(
+                lambda _f: stopped_at_s.append(monitor.sim_time_s))
         executor = make_executor(cfg.executor or DEFAULT_EXECUTOR, context)
         for node in nodes:
             executor.add_node(node)
         if node_hook is not None:
             node_hook(sim, ctl, monitor, executor)
-        _wait_matched(executor, _checks(sim, ctl, rec_topics, lockstep), cfg.match_timeout_s,
+        readers = Counter(rec_topics) + Counter(_bridge_topics(bridge))
+        _wait_matched(executor, _checks(sim, ctl, readers, lockstep), cfg.match_timeout_s,
                       signals)
         sim.stop_future.add_done_callback(
             lambda f: monitor.done.done() or monitor.done.set_result("stalled"))
         start = time.monotonic()
         sim.start()
-        spin_until(executor, monitor.done, stop=signals)
+        spin_until_complete(executor, monitor.done, stop=signals)
         signals.raise_if_stopped()
         wall = time.monotonic() - start
         if sim.failure:
             raise RigError(sim.failure)
         if recorder is not None:
-            spin_until(executor, rclpy.task.Future(), DRAIN_S)
+            spin_for(executor, DRAIN_S)
+        drain_bridge(executor, bridge, monitor)
         counts = {**sim.gate.counts(), "timeouts": sim.timeouts, "bad_states": ctl.bad_states}
-        return RigResult.from_monitor(cfg, monitor, wall, counts)
+        result = RigResult.from_monitor(cfg, monitor, wall, counts)
     except ExternalShutdownException:
         raise KeyboardInterrupt from None
     finally:
         try:
-            _teardown(context, executor, nodes)
+            _teardown(context, executor, nodes)     # closes the recorder: its last chunk
         finally:
             signals.__exit__()       # after the teardown: a second Ctrl-C cannot cut it short
+            restore_rt(rt)
+    if recorder is not None and recorder.failed:
+        end_s = float(result.time_s[-1]) if len(result.time_s) else 0.0
+        raise RecordingStopped(result, stopped_at_s[0] if stopped_at_s else end_s,
+                               recorder.failed)
+    return result
 
 
-def _checks(sim, ctl, rec_topics: set, lockstep: bool) -> list:
+def _bridge_topics(bridge) -> set:
+    return set() if bridge is None else {t.topic for t in bridge.topics}
+
+
+def _checks(sim, ctl, readers: Counter, lockstep: bool) -> list:
+    """Subscriber counts each publisher must see; ``readers``: per topic, the recorder and
+    the Foxglove bridge that subscribe to it (each must see the run from its start)."""
     from drill_twin.ros import topics
 
     def rec(topic):
-        return 1 if topic in rec_topics else 0
+        return readers[topic]
 
     checks = [("/drill/joint_states", sim.state_pub, 2 + rec(topics.JOINT_STATES)),
               ("/drill/motor_torque_cmd", ctl.command_pub, 2 + rec(topics.MOTOR_TORQUE_CMD))]
