@@ -18,7 +18,8 @@ from drill_twin.case.schema import DIAMETER_PAIRS, MIN_WALL_M
 from drill_twin.physics import max_dt_s
 
 BASE = case_path("case2").read_text()
-NUMBER_KEYS = [k for k in CASE_KEYS if k.kind is float]
+NUMBER_KEYS = [k for k in CASE_KEYS if k.kind is float and not k.array]
+ARRAY_KEYS = [k for k in CASE_KEYS if k.kind is float and k.array]   # bounds per element
 
 
 def _set(key, value_text, text=BASE):
@@ -36,7 +37,7 @@ def _one_line_error(call) -> str:
 
 
 def test_every_number_has_both_bounds_and_a_reason():
-    for key in NUMBER_KEYS:
+    for key in NUMBER_KEYS + ARRAY_KEYS:
         assert key.minimum is not None and key.maximum is not None, key.name
         assert math.isfinite(key.minimum) and math.isfinite(key.maximum), key.name
         assert key.minimum < key.maximum, key.name
@@ -44,10 +45,22 @@ def test_every_number_has_both_bounds_and_a_reason():
 
 
 def test_the_shipped_cases_lie_inside_the_bounds():
-    for name in ("case1", "case2", "case3"):
+    for name in ("case1", "case2", "case3", "case4"):
         case = load_case(name)
         for key in NUMBER_KEYS:
             assert key.minimum <= getattr(case, key.name) <= key.maximum, (name, key.name)
+        for key in ARRAY_KEYS:
+            assert all(key.minimum <= v <= key.maximum for v in getattr(case, key.name)), \
+                (name, key.name)
+
+
+@pytest.mark.parametrize("key", ARRAY_KEYS, ids=lambda k: k.name)
+@pytest.mark.parametrize("side", ["above", "below"])
+def test_an_array_element_outside_the_bounds_names_key_index_and_range(key, side):
+    bad = key.maximum * 10.0 + 1.0 if side == "above" else key.minimum - 1.0
+    msg = _one_line_error(lambda: load_case("case4").with_changes(**{key.name: [
+        *getattr(load_case("case4"), key.name)[:1], bad]}))
+    assert f"'{key.name}'[1] must be in {range_text(key)}" in msg and key.why in msg
 
 
 @pytest.mark.parametrize("key, value", [("gear_ratio", "1.0e+300"), ("pipe_length_m", "1.0e+12"),
@@ -99,12 +112,16 @@ def _corner_case(values: dict) -> Case:
         params[inner] = min(params[inner], params[outer] - 2 * MIN_WALL_M)
     params["coulomb_friction_coefficient"] = min(params["coulomb_friction_coefficient"],
                                                  params["static_friction_coefficient"])
+    params["wall_coulomb_friction_coefficient"] = min(
+        params["wall_coulomb_friction_coefficient"], params["wall_static_friction_coefficient"])
+    params["mud_density_kg_m3"] = min(params["mud_density_kg_m3"],
+                                      0.5 * params["density_kg_m3"])
     return load_case("case2").with_changes(**params)
 
 
 def test_every_corner_of_the_box_has_finite_positive_derived_constants():
     """The bounds keep K_dp, the inertias, xi and tau finite and positive at the extremes, and
-    max_dt_s a finite positive number for both models (no division by an underflowed zero)."""
+    max_dt_s a finite positive number for every model (no division by an underflowed zero)."""
     rng = random.Random(13)
     corners = [{k.name: rng.choice((k.minimum, k.maximum)) for k in NUMBER_KEYS}
                for _ in range(300)]
@@ -118,7 +135,7 @@ def test_every_corner_of_the_box_has_finite_positive_derived_constants():
                      "lumped_bit_inertia_kg_m2", "pipe_impedance_nm_s_rad",
                      "wave_travel_time_s"):
             assert getattr(case, name) > 0.0, (name, values)
-        for model in ("lumped", "distributed"):
+        for model in ("lumped", "distributed", "multi_section"):
             limit = max_dt_s(case, model)
             assert math.isfinite(limit) and limit > 0.0, (model, values)
 

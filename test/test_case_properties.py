@@ -24,7 +24,7 @@ BASE_CASE = load_case("case2")
 BASE_PARAMS = BASE_CASE.to_dict()
 BASE_TEXT = case_path("case2").read_text()
 NAMES = [k.name for k in CASE_KEYS]
-NUMBER_KEYS = [k for k in CASE_KEYS if k.kind is float]
+NUMBER_KEYS = [k for k in CASE_KEYS if k.kind is float and not k.array]
 
 # --- values: every type a YAML file or a Python caller can hand over ---
 EXTREME_FLOATS = [0.0, -0.0, 1e-320, 5e-324, 1e-300, 1e300, 1.7976931348623157e308, -1e300,
@@ -67,7 +67,7 @@ def _check_valid(case: Case) -> None:
     assert case.case_name.isprintable() and 1 <= len(case.case_name) <= 100
     for name, value in case.derived().items():
         assert math.isfinite(value) and value >= 0.0, (name, value)
-    for model in ("lumped", "distributed"):
+    for model in ("lumped", "distributed", "multi_section"):
         limit = max_dt_s(case, model)
         assert math.isfinite(limit) and limit > 0.0, (model, limit)
 
@@ -197,6 +197,10 @@ def _legal(values, fractions):
     for (inner, outer), f in zip(DIAMETER_PAIRS, fractions):
         out[inner] = f * max(0.0, out[outer] - 2 * MIN_WALL_M)
     out["coulomb_friction_coefficient"] = fractions[3] * out["static_friction_coefficient"]
+    out["wall_coulomb_friction_coefficient"] = fractions[3] * out[
+        "wall_static_friction_coefficient"]
+    out["mud_density_kg_m3"] = fractions[3] * min(out["mud_density_kg_m3"],
+                                                  0.99 * out["density_kg_m3"])
     return out
 
 
@@ -205,8 +209,8 @@ legal_cases = st.builds(_legal, inside_box, st.lists(st.floats(0.0, 1.0), min_si
                                                      max_size=4))
 
 
-@given(st.one_of(inside_box, legal_cases, legal_cases), st.sampled_from(["lumped",
-                                                                          "distributed"]))
+@given(st.one_of(inside_box, legal_cases, legal_cases),
+       st.sampled_from(["lumped", "distributed", "multi_section"]))
 @example({**{k.name: k.minimum for k in NUMBER_KEYS}, "pipe_inner_diameter_m": 0.0,
           "hwdp_inner_diameter_m": 0.0, "collar_inner_diameter_m": 0.0}, "distributed")
 @example({**{k.name: k.maximum for k in NUMBER_KEYS}, "pipe_inner_diameter_m": 0.0,

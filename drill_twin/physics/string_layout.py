@@ -104,12 +104,13 @@ def max_dt_s(case, friction_slope: float) -> float:
     return min(0.5 / max(rates), min(s.wave_travel_time_s for s in case.sections))
 
 
-def _wall_integral(case, top_m: float, length_m: float) -> float:
-    """integral of sin(inclination) dx over [top, top + length] [m]."""
-    if length_m <= 0.0 or case.well_path.vertical:
-        return 0.0
-    x = top_m + (np.arange(QUADRATURE_POINTS) + 0.5) * (length_m / QUADRATURE_POINTS)
-    return float(np.sin(case.well_path.inclination_rad(x)).sum() * length_m / QUADRATURE_POINTS)
+def _wall_integral(case, top_m: np.ndarray, length_m: np.ndarray) -> np.ndarray:
+    """integral of sin(inclination) dx over each [top, top + length] [m]."""
+    if case.well_path.vertical:
+        return np.zeros(len(top_m))
+    frac = (np.arange(QUADRATURE_POINTS) + 0.5) / QUADRATURE_POINTS
+    x = top_m[:, None] + frac[None, :] * length_m[:, None]
+    return np.sin(case.well_path.inclination_rad(x)).mean(axis=1) * length_m
 
 
 def string_layout(case, dt_s: float) -> Layout:
@@ -127,14 +128,14 @@ def string_layout(case, dt_s: float) -> Layout:
         length[-1] = s.bottom_depth_m - top[-1]   # no round-off drift down the string
     n = len(length)
     sec = np.array(section)
-    z = np.array([case.sections[i].impedance_nm_s_rad for i in sec])
+    z = np.array([s.impedance_nm_s_rad for s in case.sections])[sec]
     half = 0.5 * np.array(length)
     # each line's upper and lower half: damping c*l/2, wall integral with its own section
     damp = case.string_damping_nm_s_rad_m * half
-    q_r = np.array([case.sections[i].buoyed_weight_n_m * case.sections[i].outer_radius_m
-                    for i in sec])
-    upper = np.array([_wall_integral(case, top[j], half[j]) for j in range(n)]) * q_r
-    lower = np.array([_wall_integral(case, top[j] + half[j], half[j]) for j in range(n)]) * q_r
+    q_r = np.array([s.buoyed_weight_n_m * s.outer_radius_m for s in case.sections])[sec]
+    top = np.array(top)
+    upper = _wall_integral(case, top, half) * q_r
+    lower = _wall_integral(case, top + half, half) * q_r
     node_damp, node_wall = np.zeros(n), np.zeros(n)
     node_damp[1:] = damp[:-1] + damp[1:]
     node_wall[1:] = lower[:-1] + upper[1:]
@@ -144,7 +145,7 @@ def string_layout(case, dt_s: float) -> Layout:
     else:
         bit_wall += upper[0]
     mu_s, mu_c = case.wall_static_friction_coefficient, case.wall_coulomb_friction_coefficient
-    return Layout(dt_s=dt_s, steps_per_node=k, section=sec, top_m=np.array(top),
+    return Layout(dt_s=dt_s, steps_per_node=k, section=sec, top_m=top,
                   length_m=np.array(length), delay_steps=np.array(delay), impedance=z,
                   node_damping=node_damp, node_static_nm=mu_s * node_wall,
                   node_coulomb_nm=mu_c * node_wall, top_damping=float(damp[0]),
