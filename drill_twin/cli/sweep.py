@@ -13,6 +13,8 @@ from drill_twin.cli.options import add_options, check_options
 from drill_twin.run.exits import EXIT_FAILED, EXIT_OK
 from drill_twin.physics.plant import MODELS
 
+PAPER_MODELS = ("distributed", "lumped")     # --model both: the paper's two, as before
+
 # rows of drill_twin.run.schema checked (the duration: by the memory budget, not the node's cap)
 GRID_OPTIONS = ("case", "dt_s")
 
@@ -24,14 +26,16 @@ def add_parser(sub) -> None:
                     "the range, run the case from rest at that constant torque, judge the "
                     "steady state after the transient (smooth, stick_slip or stopped) and "
                     "write one CSV row per level: table_torque_nm,mean_table_speed_rpm,"
-                    "regime,ssi,stick_fraction,peak_bit_speed_rpm (with --model both, a "
-                    "leading model column). Prints 'critical speed: <rpm> rpm at <torque> N·m' "
+                    "regime,ssi,stick_fraction,peak_bit_speed_rpm (with --model both or all, "
+                    "a leading model column). Prints 'critical speed: <rpm> rpm at <torque> N·m' "
                     "(the level just above the highest torque that stick-slips) and 'minimum "
                     "speed: ...' (the level just above the highest torque at which the string "
                     "stops). Levels run in parallel over all cores, or on a Dask cluster.",
         formatter_class=HelpFormatter)
     add_options(p, ("case", "model"), {"model": {
-        "choices": MODELS + ("both",), "help": "drill-string model; 'both' runs every one"}})
+        "choices": MODELS + ("both", "all"),
+        "help": "drill-string model; 'both' runs the paper's two (distributed, lumped), "
+                "'all' every model"}})
     p.add_argument("--torque-range", default="7000:16000:50", metavar="START:STOP:STEP",
                    help="rotary-table torque levels T_rt [N m], STOP included")
     add_grid_options(p)
@@ -142,7 +146,7 @@ def run(args) -> int:
 
     csv, png = check_outputs(args)
     check_options(args, GRID_OPTIONS)
-    models = MODELS if args.model == "both" else (args.model,)
+    models = {"both": PAPER_MODELS, "all": MODELS}.get(args.model, (args.model,))
     with bad_input_from(CaseError, DtError, RangeError):
         case = load_case(args.case)
         torques = parse_range(args.torque_range, "--torque-range", "N m")

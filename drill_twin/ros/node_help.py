@@ -8,6 +8,8 @@ USAGE = ("Set parameters with --ros-args --params-file config/case2_2000m.yaml (
 
 
 def _value_text(value) -> str:
+    if value is None:
+        return "unset (the default)"
     if isinstance(value, float):
         return f"{value:g}"
     if isinstance(value, (list, tuple)):
@@ -42,6 +44,16 @@ def _quietly(node_class, context):
         os.close(devnull)
 
 
+def _value_or_none(node, name):
+    """The parameter's value; None for one declared typed but unset (an empty array key)."""
+    from rclpy.exceptions import ParameterUninitializedException
+
+    try:
+        return node.get_parameter(name).value
+    except ParameterUninitializedException:
+        return None
+
+
 def parameter_help(node_class) -> str:
     """The parameter table of ``node_class`` as an argparse epilog."""
     import rclpy
@@ -57,7 +69,7 @@ def parameter_help(node_class) -> str:
         names = sorted(n for n in listed if n != "use_sim_time")
         lines = [USAGE, "", "ROS parameters (name = default: description):"]
         for name, desc in zip(names, node.describe_parameters(names)):
-            value = _value_text(node.get_parameter(name).value)
+            value = _value_text(_value_or_none(node, name))
             ro = "; read-only after start" if desc.read_only else ""
             lines.append(f"  {name} = {value}: {desc.description or '-'}{_range_text(desc)}{ro}")
         return "\n".join(lines)

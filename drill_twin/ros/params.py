@@ -97,6 +97,9 @@ def declare_case_parameters(node) -> Case:
     base = load_case(name).to_dict()
     values = {}
     for key in CASE_KEYS:
+        if key.array:
+            values[key.name] = _declare_array(node, key, base[key.name])
+            continue
         if key.kind is str:
             desc = str_descriptor(key.description)
         else:
@@ -108,6 +111,22 @@ def declare_case_parameters(node) -> Case:
         except Exception as exc:  # rclpy raises its own types for range and type errors
             raise CaseError(f"parameter {key.name!r}: {exc}") from None
     return Case(**validate_parameters(values, source=f"node {node.get_name()}"))
+
+
+def _declare_array(node, key, default: tuple):
+    """A double or string array key. rclpy cannot type an empty list (it would make ``()`` a
+    byte array), so a key at its default (empty) is declared typed but unset, and a
+    parameter file or ``-p`` can still set it; unset reads as the default, ``()``."""
+    from rclpy.parameter import Parameter
+
+    kind = Parameter.Type.STRING_ARRAY if key.kind is str else Parameter.Type.DOUBLE_ARRAY
+    unit = "" if key.kind is str else f" [{key.unit}]"
+    desc = ParameterDescriptor(description=f"{key.description}{unit}; empty: the default")
+    try:
+        value = node.declare_parameter(key.name, list(default) if default else kind, desc).value
+    except Exception as exc:  # rclpy raises its own types for type errors
+        raise CaseError(f"parameter {key.name!r}: {exc}") from None
+    return () if value is None else value
 
 
 def changed_case(case: Case, parameters) -> Case | None:

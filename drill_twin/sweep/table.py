@@ -80,9 +80,10 @@ class ResultTable:
             old = json.loads(mp.read_text(encoding="utf-8"))
         except (OSError, ValueError) as exc:
             raise TableError(f"cannot read {mp}: {exc}") from None
-        diffs = [k for k in sorted(set(old) | set(self.settings)) if old.get(k) != self.settings.get(k)]
+        now = json.loads(json.dumps(self.settings))   # as stored: tuples become lists
+        diffs = [k for k in sorted(set(old) | set(now)) if old.get(k) != now.get(k)]
         if diffs:
-            detail = "; ".join(f"{k}: {old.get(k)!r} there, {self.settings.get(k)!r} now"
+            detail = "; ".join(f"{k}: {old.get(k)!r} there, {now.get(k)!r} now"
                                for k in diffs)
             raise TableError(f"{self.path} was written with other settings ({detail}); "
                              f"resume with the same options or write a new file")
