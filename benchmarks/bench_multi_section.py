@@ -7,14 +7,18 @@ run (a check that the benchmark works, not a figure).
   at dt = 1 ms: median of 3 (target: at most 5 s on one core), beside the D-L model's hour of
   case 3 as the same-run baseline.
 * Matched accuracy against the peers' method, first-order upwind on the Riemann invariants
-  (``benchmarks/_upwind.py``), on the same string and run: 20 s of stick-slip from rest at
-  26 kN m. Accuracy is the RMS bit-speed error over the run, divided by the mean table
-  speed, against a fine reference: the independent lumped chain of the tests
+  (``benchmarks/_upwind.py``), on the same string: 60 s of case 4 from rest at 26 kN m, a
+  stick-slip run. Accuracy is what a drilling engineer reads off such a run: the stick
+  fraction, the peak bit speed, the stick-slip period (of the sticks longer than 0.1 s) and
+  the mean table speed of the second half; the error is the largest relative error of the
+  four against a fine reference, the independent lumped chain of the tests
   (``test/chain_reference.py``, 544 segments, converged in its step). The upwind scheme runs
-  at the largest step up to 1 ms that its Courant number allows, with 250 to 8000 cells; its
-  cell count at the multi_section model's accuracy is interpolated (log-log) between the two
-  counts around it, and so is its cost per simulated hour. Target: at least 20x faster than
-  the upwind scheme at matched accuracy.
+  at the largest step up to 1 ms that its Courant number allows, with 250 to 16 000 cells.
+  Matched accuracy is bracketed: the most expensive upwind run still less accurate than the
+  model bounds the speed-up below, the cheapest one as accurate bounds it above. Target: at
+  least 20x faster than the upwind scheme. The reference's own uncertainty (the chain of half
+  as many segments) and the RMS gap of the bit speed over the first 20 s are printed too
+  (the RMS gap hides the stick fraction: the first stick, from rest, is the same for all).
 """
 
 from __future__ import annotations
@@ -33,9 +37,10 @@ from drill_twin.physics import load_case, simulate
 
 QUICK = os.environ.get("BENCH_QUICK", "") not in ("", "0")
 HOUR_S = 60.0 if QUICK else 3600.0
-ACCURACY_S = 10.0 if QUICK else 20.0
+ACCURACY_S = 45.0 if QUICK else 60.0
+RMS_S = 20.0                                # the window of the secondary RMS measure
 TORQUE_NM = 26000.0
-CELLS = (250, 500, 1000) if QUICK else (250, 500, 1000, 2000, 4000, 8000)
+CELLS = (250, 1000) if QUICK else (250, 500, 1000, 2000, 4000, 8000, 16000)
 CHAIN_LEVEL = 3 if QUICK else 5            # 136 / 544 segments
 REPEATS = 1 if QUICK else 3
 
@@ -71,64 +76,93 @@ def one_hour() -> float:
     return ms * scale
 
 
-def _reference(case):
+def _reference(case, level=CHAIN_LEVEL):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "test"))
     from chain_reference import chain_speeds, segment_counts
 
-    counts = segment_counts(case, 16, CHAIN_LEVEL)
+    counts = segment_counts(case, 16, level)
     shortest = min(s.length_m / m for s, m in zip(case.sections, counts))
     h = 1e-3 / math.ceil(1e-3 / min(2.5e-4, 0.03 * shortest / case.wave_speed_m_s))
     t0 = time.perf_counter()
     speeds, _ = chain_speeds(case, counts, TORQUE_NM, ACCURACY_S, h, int(round(1e-3 / h)))
     print(f"  reference: lumped chain of {sum(counts)} segments, step {h * 1e6:.0f} us "
-          f"({time.perf_counter() - t0:.1f} s)")
-    return speeds
+          f"({time.perf_counter() - t0:.0f} s)")
+    return speeds[:, 0], speeds[:, 1]
 
 
-def _error(bit, ref):
-    return float(np.sqrt(np.mean((bit - ref[:, 1]) ** 2)) / np.mean(ref[:, 0]))
+def _figures(w_rt, w_b):
+    """(stick fraction, peak bit speed, period of the long sticks, mean table speed) of the
+    second half of a run sampled every 1 ms."""
+    from drill_twin.metrics import summarize
+
+    t = np.arange(len(w_b)) * 1e-3
+    s = summarize(t, w_rt, w_b)
+    stuck = np.concatenate([[False], w_b == 0.0, [False]])
+    edges = np.flatnonzero(np.diff(stuck.astype(int)))
+    starts, ends = edges[::2], edges[1::2]
+    keep = (t[np.minimum(ends, len(t) - 1)] - t[starts] > 0.1) & (t[starts] >= t[-1] / 2)
+    period = float(np.diff(t[starts[keep]]).mean()) if keep.sum() > 1 else math.nan
+    return np.array([s.stick_fraction, s.bit_speed_max_rad_s, period, s.mean_table_speed_rad_s])
 
 
-def _interpolate(x, pairs):
-    """log-log interpolation of y at error x between the (error, y) pairs bracketing it."""
-    for (e1, y1), (e2, y2) in zip(pairs, pairs[1:]):
-        if min(e1, e2, x) > 0.0 and e2 <= x <= e1 and e1 != e2:
-            f = math.log(x / e1) / math.log(e2 / e1)
-            return math.exp(math.log(y1) + f * (math.log(y2) - math.log(y1)))
-    return None
+def _errors(w_rt, w_b, ref):
+    """(largest relative figure error, RMS bit-speed gap of the first RMS_S / mean speed)."""
+    rel = np.abs(_figures(w_rt, w_b) / ref["figures"] - 1.0)
+    worst = float(np.nanmax(rel)) if not np.isnan(rel).all() else math.inf
+    if np.isnan(rel).any():
+        worst = math.inf                    # no stick-slip period: the figures are wrong
+    n = int(round(RMS_S * 1e3)) + 1
+    rms = float(np.sqrt(np.mean((w_b[:n] - ref["w_b"][:n]) ** 2)) / np.mean(ref["w_rt"][:n]))
+    return worst, rms
+
+
+def _text(err: float) -> str:
+    return f"{err:.2e}" if math.isfinite(err) else "inf (no two long sticks: no period)"
 
 
 def matched_accuracy(multi_hour_s: float) -> None:
     case = load_case("case4")
-    ref = _reference(case)
+    w_rt, w_b = _reference(case)
+    ref = {"w_rt": w_rt, "w_b": w_b, "figures": _figures(w_rt, w_b)}
+    f = ref["figures"]
+    print(f"  reference figures: stick fraction {f[0]:.4f}, peak bit speed {f[1] * 9.5493:.1f} "
+          f"rpm, period {f[2]:.3f} s, mean table speed {f[3] * 9.5493:.2f} rpm")
     res = simulate(case, model="multi_section", table_torque_nm=TORQUE_NM,
                    duration_s=ACCURACY_S, dt_s=1e-3)
-    target = _error(res.bit_speed_rad_s, ref)
-    print(f"  multi_section, default spacing, dt 1 ms: error {target:.2e}, "
-          f"{multi_hour_s:.2f} s per hour")
+    target, rms = _errors(res.table_speed_rad_s, res.bit_speed_rad_s, ref)
+    print(f"  multi_section, default spacing, dt 1 ms: figure error {target:.2e} (RMS "
+          f"{rms:.2e}), {multi_hour_s:.2f} s per hour")
     rows = []
     for n in CELLS:
         dt = largest_step_s(case, n)
-        every = int(round(1e-3 / dt))
-        bit = upwind_speeds(case, n, TORQUE_NM, ACCURACY_S, dt, every)[:, 1]
-        err = _error(bit, ref)
-        timed_s = min(60.0, HOUR_S)
-        cost = _median_time(lambda: upwind_speeds(case, n, TORQUE_NM, timed_s, dt, every),
-                            repeats=1) * 3600.0 / timed_s
+        t0 = time.perf_counter()
+        speeds = upwind_speeds(case, n, TORQUE_NM, ACCURACY_S, dt, int(round(1e-3 / dt)))
+        cost = (time.perf_counter() - t0) * 3600.0 / ACCURACY_S
+        err, rms = _errors(speeds[:, 0], speeds[:, 1], ref)
+        stick = _figures(speeds[:, 0], speeds[:, 1])[0]
         rows.append((err, cost))
-        print(f"  upwind, {n} cells, dt {dt * 1e3:.3f} ms: error {err:.2e}, "
-              f"{cost:.1f} s per hour ({cost / multi_hour_s:.0f}x multi_section)")
-    cost = _interpolate(target, rows)
-    if cost is None:
-        best = min(rows)
-        side = "more accurate than every upwind run" if target < best[0] else \
-            "less accurate than every upwind run"
-        print(f"  matched accuracy: multi_section is {side}; no interpolation")
+        print(f"  upwind, {n} cells, dt {dt * 1e3:.3f} ms: figure error {_text(err)} (stick "
+              f"fraction {stick:.4f}; RMS {rms:.2e}), {cost:.1f} s per hour "
+              f"({cost / multi_hour_s:.0f}x multi_section)")
+    coarse = _figures(*_reference(case, CHAIN_LEVEL - 1))
+    spread = float(np.nanmax(np.abs(coarse / ref["figures"] - 1.0)))
+    print(f"  the reference's own uncertainty: the chain of half as many segments differs by "
+          f"{spread:.2e} in the figures")
+    worse = [(n, err, cost) for n, (err, cost) in zip(CELLS, rows) if err > target]
+    better = [(n, err, cost) for n, (err, cost) in zip(CELLS, rows) if err <= target]
+    if not worse:
+        print(f"  matched accuracy: every upwind run is as accurate; the cheapest, "
+              f"{CELLS[0]} cells, costs {rows[0][1] / multi_hour_s:.1f}x multi_section")
         return
-    ratio = cost / multi_hour_s
-    print(f"  matched accuracy (upwind interpolated to error {target:.2e}): {cost:.1f} s per "
-          f"hour, {ratio:.0f}x multi_section; target >= 20x: "
-          f"{'met' if ratio >= 20.0 else 'MISSED'}")
+    n, err, cost = worse[-1]
+    bound = cost / multi_hour_s
+    text = (f"more than {n} cells (still {_text(err)} off there, at {bound:.0f}x the model's "
+            f"cost)")
+    if better:
+        text += f", at most {better[0][0]} cells ({better[0][2] / multi_hour_s:.0f}x)"
+    print(f"  matched accuracy (figure error {target:.2e}): the upwind scheme needs {text}; "
+          f"multi_section is at least {bound:.0f}x faster; target >= 20x: "
+          f"{'met' if bound >= 20.0 else 'MISSED'}")
 
 
 def main() -> None:
@@ -136,7 +170,7 @@ def main() -> None:
           f"load average {os.getloadavg()[0]:.1f}")
     print("one hour at dt = 1 ms:")
     hour = one_hour()
-    print(f"matched accuracy, {ACCURACY_S:g} s of stick-slip from rest, case 4, 26 kN m:")
+    print(f"matched accuracy, {ACCURACY_S:g} s of case 4 from rest at 26 kN m (stick-slip):")
     matched_accuracy(hour)
 
 

@@ -189,3 +189,18 @@ def test_dt_above_the_shortest_sub_line_names_the_section_and_the_limit():
     msg = str(info.value)
     assert "\n" not in msg and "section 'jar'" in msg and "2 m" in msg
     assert f"{tau:.4g} s" in msg and "at most" in msg
+
+
+def test_a_new_pipe_length_drills_ahead_in_both_descriptions():
+    """Scenarios drill ahead by changing pipe_length_m; case 4's top section is that pipe."""
+    case = load_case("case4")
+    deeper = case.with_changes(pipe_length_m=4350.0)
+    assert deeper.section_lengths_m == (4350.0, 200.0, 200.0)
+    assert deeper.string_length_m == 4750.0
+    assert case.with_top_section_length(4350.0) == deeper
+    # a top section that is not the pipe (its length differs) is left alone
+    other = case.with_changes(section_lengths_m=[4000.0, 300.0, 200.0, 200.0],
+                              section_outer_diameters_m=[0.127, 0.127, 0.127, 0.2032],
+                              section_inner_diameters_m=[0.1086, 0.1086, 0.0762, 0.0714375],
+                              section_names=["DP top", "DP", "HWDP", "DC"])
+    assert other.with_changes(pipe_length_m=4350.0).section_lengths_m[0] == 4000.0

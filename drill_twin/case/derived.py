@@ -65,6 +65,8 @@ class Case:
 
         Python integers (``weight_on_bit_n=60000``) are taken as doubles here; only a YAML
         file must write doubles as ``1.0``, because ROS 2 types its parameters from the text.
+        If the first of ``section_lengths_m`` is the drill pipe (equal to ``pipe_length_m``),
+        a new ``pipe_length_m`` lengthens it too (drilling ahead).
         """
         from drill_twin.case.loader import range_error, validate_parameters
         from drill_twin.case.schema import KEYS_BY_NAME
@@ -86,6 +88,14 @@ class Case:
             return double(name, value)
 
         changes = {k: as_double(k, v) for k, v in changes.items()}
+        if "pipe_length_m" in changes and "section_lengths_m" not in changes \
+                and self.section_lengths_m and self.section_lengths_m[0] == self.pipe_length_m:
+            # the top section is the drill pipe: drilling ahead (a new pipe_length_m, as the
+            # scenarios write it) lengthens both descriptions of it
+            delta = changes["pipe_length_m"] - self.pipe_length_m \
+                if isinstance(changes["pipe_length_m"], float) else 0.0
+            changes["section_lengths_m"] = (self.section_lengths_m[0] + delta,) \
+                + self.section_lengths_m[1:]
         params = validate_parameters({**self.to_dict(), **changes}, source=self.case_name)
         return replace(self, **params)
 
