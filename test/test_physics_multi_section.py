@@ -219,3 +219,25 @@ def test_at_rest_stays_at_rest_through_a_change():
     plant.step(0.0, 2000)
     assert plant.table_speed_rad_s == plant.bit_speed_rad_s == 0.0
     assert plant.torques_nm() == (0.0, 0.0) and not plant.history.any()
+
+
+@pytest.mark.parametrize("spacing_m, dt_s", [(100.0, 1e-3), (3.0, 1e-3), (1e4, 1e-3),
+                                             (10.0, 2.5e-4)])
+def test_the_memory_budget_hears_the_exact_size(spacing_m, dt_s):
+    """multi_section reports its history (and state and parameters) to the memory budget
+    without building it: the estimate is the bytes the plant then allocates."""
+    from drill_twin.physics.plant import history_bytes
+
+    case = load_case("case4").with_changes(friction_node_spacing_m=spacing_m)
+    plant = Plant(case, "multi_section", dt_s)
+    allocated = plant.history.nbytes + plant.state.nbytes + plant.params.nbytes
+    assert history_bytes(case, "multi_section", dt_s) == allocated
+
+
+def test_a_string_too_fine_for_the_budget_is_refused_before_it_is_built(monkeypatch):
+    from drill_twin.physics.budget import MemoryBudgetError
+
+    monkeypatch.setenv("DRILL_TWIN_MEMORY_BUDGET", "64MiB")
+    case = load_case("case4").with_changes(friction_node_spacing_m=0.1)
+    with pytest.raises(MemoryBudgetError, match="multi_section model history"):
+        Plant(case, "multi_section", 1e-7)      # 47 000 sub-lines, ~480 MB of history
