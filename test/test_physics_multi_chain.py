@@ -39,22 +39,27 @@ def chain_step_s(case, counts):
 
 @pytest.fixture(scope="module", params=list(RUNS))
 def run(request):
+    """The run, the model at a fine spacing, and the chain at every level (kept for both
+    tests: the chains are the expensive part)."""
     damping, torque, _ = RUNS[request.param]
     case = load_case("case4").with_changes(string_damping_nm_s_rad_m=damping)
     fine = simulate(case.with_changes(friction_node_spacing_m=1.5), model="multi_section",
                     table_torque_nm=torque, duration_s=DURATION_S, dt_s=5e-4, output_dt_s=1e-3)
-    return request.param, case, torque, fine
-
-
-def test_chain_converges_to_the_multi_section_model(run):
-    regime, case, torque, fine = run
-    assert fine.summary().regime == regime
-    scale = float(np.mean(fine.table_speed_rad_s))
-    bit, table, sizes = [], [], []
+    chains = []
     for level in LEVELS:
         counts = segment_counts(case, 16, level)
         h = chain_step_s(case, counts)
-        speeds, _ = chain_speeds(case, counts, torque, DURATION_S, h, int(round(OUT_DT_S / h)))
+        chains.append((counts, h) + chain_speeds(case, counts, torque, DURATION_S, h,
+                                                 int(round(OUT_DT_S / h))))
+    return request.param, case, torque, fine, chains
+
+
+def test_chain_converges_to_the_multi_section_model(run):
+    regime, case, torque, fine, chains = run
+    assert fine.summary().regime == regime
+    scale = float(np.mean(fine.table_speed_rad_s))
+    bit, table, sizes = [], [], []
+    for counts, _, speeds, _ in chains:
         sizes.append(sum(counts))
         table.append(_rms(speeds[:, 0], fine.table_speed_rad_s, scale))
         bit.append(_rms(speeds[:, 1], fine.bit_speed_rad_s, scale))
@@ -68,11 +73,9 @@ def test_chain_converges_to_the_multi_section_model(run):
 
 def test_chain_itself_is_converged_in_its_time_step(run):
     """The reference must not carry its own integration error into the comparison."""
-    regime, case, torque, fine = run
-    counts = segment_counts(case, 16, LEVELS[-1])
-    h = chain_step_s(case, counts)
+    regime, case, torque, fine, chains = run
+    counts, h, coarse, n_coarse = chains[-1]
     every = int(round(OUT_DT_S / h))
-    coarse, n_coarse = chain_speeds(case, counts, torque, DURATION_S, h, every)
     half, n_half = chain_speeds(case, counts, torque, DURATION_S, h / 2, 2 * every)
     gap = _rms(coarse[:, 1], half[:, 1], float(np.mean(half[:, 0])))
     assert n_coarse > 100, "the run must switch modes: it checks the event handling"
