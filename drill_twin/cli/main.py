@@ -13,7 +13,8 @@ import sys
 
 from drill_twin.run.exits import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK
 
-SUBCOMMANDS = ("simulate", "demo", "rig", "replay", "report", "sweep", "map", "paper")
+SUBCOMMANDS = ("simulate", "observe", "identify", "demo", "rig", "replay", "report", "sweep", "map",
+               "paper")
 
 
 def build_parser() -> argparse.ArgumentParser:

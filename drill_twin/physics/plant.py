@@ -1,9 +1,8 @@
-"""One plant object over the models: the single step the live node and ``simulate()`` share.
+"""One plant object over both models: the single step the live node and ``simulate()`` share.
 
 :func:`plant_step` is the one compiled step; it dispatches on the model id to
-:func:`~drill_twin.physics.lumped.lumped_step`,
-:func:`~drill_twin.physics.distributed.distributed_step` or
-:func:`~drill_twin.physics.multi_section.multi_section_step`. :class:`Plant` holds the state
+:func:`~drill_twin.physics.lumped.lumped_step` or
+:func:`~drill_twin.physics.distributed.distributed_step`. :class:`Plant` holds the state
 vectors for one run and calls it; the compiled loops in :mod:`drill_twin.physics.simulate`
 call the very same function.
 """
@@ -22,6 +21,7 @@ from drill_twin.physics import lumped as lm
 from drill_twin.physics import multi_section as ms
 from drill_twin.physics import string_layout as sl
 from drill_twin.physics.budget import MemoryNeed, check_memory, check_run_memory, run_memory
+from drill_twin.physics.drive import TABLE_TORQUE, drive_code
 from drill_twin.physics.layout import StateLayout
 from drill_twin.physics.remap import remap_waves
 
@@ -38,21 +38,26 @@ class DtError(ValueError):
 
 
 @njit
-def plant_step(model, x, hist, p, table_torque_nm, dt_s):
-    """Advance one fixed step of either model in place."""
+def plant_step(model, x, hist, p, drive_input, dt_s):
+    """Advance one fixed step of either model in place.
+
+    ``drive_input`` is what the top boundary takes (:mod:`~drill_twin.physics.drive`, its
+    mode is in ``p``): the table torque T_rt [N m], or the table speed at the end of the step
+    [rad/s] when the table speed is prescribed.
+    """
     if model == LUMPED:
-        lm.lumped_step(x, p, table_torque_nm, dt_s)
+        lm.lumped_step(x, p, drive_input, dt_s)
     elif model == DISTRIBUTED:
-        dl.distributed_step(x, hist, p, table_torque_nm, dt_s)
+        dl.distributed_step(x, hist, p, drive_input, dt_s)
     else:
-        ms.multi_section_step(x, hist, p, table_torque_nm, dt_s)
+        ms.multi_section_step(x, hist, p, drive_input, dt_s)
 
 
 @njit
-def plant_steps(model, x, hist, p, table_torque_nm, dt_s, n_steps):
-    """``n_steps`` of :func:`plant_step` with the table torque held, in one compiled call."""
+def plant_steps(model, x, hist, p, drive_input, dt_s, n_steps):
+    """``n_steps`` of :func:`plant_step` with the drive input held, in one compiled call."""
     for _ in range(n_steps):
-        plant_step(model, x, hist, p, table_torque_nm, dt_s)
+        plant_step(model, x, hist, p, drive_input, dt_s)
 
 
 @njit
@@ -132,12 +137,13 @@ def check_dt(case, model: str, dt_s: float) -> float:
     return dt
 
 
-def parameters(case, model: str, dt_s: float) -> np.ndarray:
+def parameters(case, model: str, dt_s: float, drive: str = "table_torque") -> np.ndarray:
+    code = drive_code(drive)
     if model_id(model) == LUMPED:
-        return lm.lumped_parameters(case)
+        return lm.lumped_parameters(case, code)
     if model_id(model) == MULTI_SECTION:
-        return sl.pack_parameters(case, sl.string_layout(case, dt_s))
-    return dl.distributed_parameters(case, dt_s)
+        return sl.pack_parameters(case, sl.string_layout(case, dt_s), code)
+    return dl.distributed_parameters(case, dt_s, code)
 
 
 class KernelArgs(NamedTuple):
@@ -156,10 +162,13 @@ class Plant:
     ``plant.step(table_torque_nm)`` advances one ``dt_s``; the reads are SI. A compiled loop
     of its own (``simulate()``) steps ``plant.kernel_args()`` in place and reports the steps
     it ran with ``plant.count_steps(n)``; ``plant.layout`` says where the state vector keeps
-    the speeds, angles and stuck flag.
+    the speeds, angles and stuck flag. ``drive="table_speed"`` prescribes the table speed
+    instead (a field replay): ``plant.step_table_speed(w_rt)`` then advances one step to
+    that table speed.
     """
 
-    def __init__(self, case, model: str = "distributed", dt_s: float = DEFAULT_DT_S):
+    def __init__(self, case, model: str = "distributed", dt_s: float = DEFAULT_DT_S,
+                 drive: str = "table_torque"):
         self.model = model
         self.model_id = model_id(model)
         self.dt_s = check_dt(case, model, dt_s)
@@ -167,7 +176,8 @@ class Plant:
                          advice="use a larger dt_s")
         self.case = case
         self.layout: StateLayout = LAYOUTS[self.model_id]
-        self.params = parameters(case, model, self.dt_s)
+        self.drive = drive
+        self.params = parameters(case, model, self.dt_s, drive)
         if self.model_id == LUMPED:
             self.state = lm.lumped_initial_state()
             self.history = np.zeros((2, 1))
@@ -181,6 +191,8 @@ class Plant:
     # --- stepping ---
     def step(self, table_torque_nm: float, n_steps: int = 1) -> None:
         """Advance ``n_steps`` steps with the rotary-table torque held [N m]."""
+        if self.params[-1] != TABLE_TORQUE:      # the drive mode: last slot (drive.py)
+            raise ValueError("this plant's table speed is prescribed: use step_table_speed()")
         plant_steps(self.model_id, self.state, self.history, self.params,
                     float(table_torque_nm), self.dt_s, int(n_steps))
         self._steps += n_steps
@@ -200,6 +212,15 @@ class Plant:
         if n < 0 or n != n_steps:
             raise ValueError(f"n_steps must be a whole number >= 0, got {n_steps!r}")
         self._steps += n
+
+    def step_table_speed(self, table_speed_rad_s: float, n_steps: int = 1) -> None:
+        """Advance ``n_steps`` steps, each ending at the table speed ``table_speed_rad_s``
+        [rad/s] (a plant made with ``drive="table_speed"``)."""
+        if self.params[-1] == TABLE_TORQUE:
+            raise ValueError("this plant is driven by the table torque: use step()")
+        plant_steps(self.model_id, self.state, self.history, self.params,
+                    float(table_speed_rad_s), self.dt_s, int(n_steps))
+        self._steps += n_steps
 
     def load_kernels(self) -> None:
         """Load (or compile) the compiled step and outputs now, on scratch copies of the
@@ -276,7 +297,7 @@ class Plant:
         if self.model_id == MULTI_SECTION:
             self._set_string(case)
             return
-        new = parameters(case, self.model, self.dt_s)
+        new = parameters(case, self.model, self.dt_s, self.drive)
         if self.model_id == LUMPED:
             self.state[lm.TWIST] *= self.params[lm.K_DP] / new[lm.K_DP]
         else:
@@ -292,7 +313,8 @@ class Plant:
         lines = sl.string_layout(case, self.dt_s)
         self.state, self.history = remap_string(self.case, self.string_layout, self.state,
                                                 self.history, case, lines)
-        self.params, self.string_layout, self.case = sl.pack_parameters(case, lines), lines, case
+        self.params = sl.pack_parameters(case, lines, drive_code(self.drive))
+        self.string_layout, self.case = lines, case
 
 
 def _remap_waves(hist, head, old, new):
