@@ -241,3 +241,19 @@ def test_a_string_too_fine_for_the_budget_is_refused_before_it_is_built(monkeypa
     case = load_case("case4").with_changes(friction_node_spacing_m=0.1)
     with pytest.raises(MemoryBudgetError, match="multi_section model history"):
         Plant(case, "multi_section", 1e-7)      # 47 000 sub-lines, ~480 MB of history
+
+
+def test_driven_by_its_own_recorded_table_speed_it_gives_the_run_back_bit_for_bit():
+    """The prescribed-table-speed boundary (drill_twin.physics.drive) on multi_section: the
+    top emits the wave its given speed makes, so replaying a run's own table speed gives
+    that run back exactly (nodes, junctions, wall friction and bit alike)."""
+    from drill_twin.physics.replay import replay_table_speed, speed_drive
+
+    case = load_case("case4")
+    res = simulate(case, "multi_section", table_torque_nm=26000.0, duration_s=20.0, dt_s=DT_S)
+    rep = replay_table_speed(case, "multi_section",
+                             speed_drive(res.time_s, res.table_speed_rad_s, DT_S))
+    assert res.summary().regime == "stick_slip"
+    for name in ("time_s", "table_speed_rad_s", "bit_speed_rad_s", "bit_torque_nm",
+                 "surface_torque_nm", "table_angle_rad", "bit_angle_rad"):
+        assert np.array_equal(getattr(rep, name), getattr(res, name)), name
