@@ -30,14 +30,28 @@ def format_double(value: float, digits: int | None = None) -> str:
 
 
 def _value_text(key, value, digits: int | None = None) -> str:
+    if key.array:        # a ROS 2 double or string array (never empty: left out instead)
+        return "[" + ", ".join(_value_text(_ITEM[key.kind], v, digits) for v in value) + "]"
     if key.kind is str:
         return '"' + str(value).replace('"', '\\"') + '"'
     return format_double(value, digits)
 
 
+class _Item:
+    """One element of an array key, for :func:`_value_text`."""
+
+    def __init__(self, kind):
+        self.kind, self.array = kind, False
+
+
+_ITEM = {str: _Item(str), float: _Item(float)}
+
+
 def _from_schema(values: dict, notes: dict) -> list[str]:
     lines = ["/**:", "  ros__parameters:"]
     for key in CASE_KEYS:
+        if key.array and not values[key.name]:
+            continue     # an empty array is the key's default, and ROS 2 cannot type it
         note = f"; {notes[key.name]}" if key.name in notes else ""
         lines.append(f"    {key.name}: {_value_text(key, values[key.name])}"
                      f"    # {key.description} [{key.unit}]{note}")
@@ -76,7 +90,10 @@ def case_yaml(case, source_text: str | None = None, header: list[str] = (),
         old = _ros_parameters(yaml.load(source_text, Loader=_strict_loader()), "source")
         changed = {}
         for key in CASE_KEYS:
-            if old.get(key.name) != values[key.name]:
+            before = old.get(key.name, key.default if key.optional else None)
+            if isinstance(before, list):
+                before = tuple(before)
+            if before != values[key.name]:
                 changed[key.name] = _value_text(key, values[key.name], digits)
         lines = _replace_values(source_text, changed, notes)
     if lines is None:
