@@ -132,6 +132,7 @@ def matched_accuracy(multi_hour_s: float) -> None:
     target, rms = _errors(res.table_speed_rad_s, res.bit_speed_rad_s, ref)
     print(f"  multi_section, default spacing, dt 1 ms: figure error {target:.2e} (RMS "
           f"{rms:.2e}), {multi_hour_s:.2f} s per hour")
+    upwind_speeds(case, CELLS[0], TORQUE_NM, 0.01, largest_step_s(case, CELLS[0]), 1)  # compile
     rows = []
     for n in CELLS:
         dt = largest_step_s(case, n)

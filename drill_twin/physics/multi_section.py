@@ -29,7 +29,8 @@ Layouts (all float64):
 * parameters ``p``: the header ``J_MS .. C_STRING_TOP``, then blocks of ``n`` values each:
   ``B_I0``/``B_F`` (the arriving-wave delay ``D - 1 = i0 + f`` steps of each line), ``B_Z``
   (impedance), and per node ``j``: ``B_INV = 1/(Z_{j-1} + Z_j + c_n)``, ``B_TS``/``B_TC``
-  (static / Coulomb wall torque), ``B_C`` (damping ``c_n``);
+  (static / Coulomb wall torque), ``B_C`` (damping ``c_n``); and last the drive mode (a
+  :mod:`~drill_twin.physics.drive` code, ``p[-1]``, the convention of every model);
 * history ``hist[slot, column]``: a ring over time (row ``HEAD`` is the newest sample), column
   ``j`` the down-wave emitted at the top of line ``j``, column ``n + j`` the up-wave emitted
   at its bottom.
@@ -39,6 +40,7 @@ import math
 
 from drill_twin.compiled import njit
 from drill_twin.physics.distributed import _wrap
+from drill_twin.physics.drive import TABLE_TORQUE
 from drill_twin.physics.layout import StateLayout
 
 # state vector layout (the first six as in the D-L model)
@@ -95,12 +97,15 @@ def _bit_rate(p, direction, w_b, applied):
 
 
 @njit
-def _drive_speed(p, table_torque_nm, w_rt, a0, a1, z_top, dt_s):
-    """Heun step of the drive inertia: J dw/dt = T_rt - (C + Z) w - a (a: arriving up-wave).
-
-    A prescribed-speed top (a recorded table speed) would replace this function only: the
-    emitted down-wave ``a1 + 2 Z w`` follows from whatever speed the top has.
+def _drive_speed(p, drive_input, w_rt, a0, a1, z_top, dt_s):
+    """The table speed at the end of the step. With the table torque as input, a Heun step
+    of the drive inertia, J dw/dt = T_rt - (C + Z) w - a (a: the arriving up-wave); with a
+    prescribed table speed (``p[-1]``), the input itself. The down-wave the top emits,
+    ``a1 + 2 Z w``, follows from whatever speed the top has.
     """
+    if p[p.size - 1] != TABLE_TORQUE:
+        return drive_input
+    table_torque_nm = drive_input
     damp = p[C_TOP] + z_top
     r1 = (table_torque_nm - damp * w_rt - a0) / p[J_MS]
     r2 = (table_torque_nm - damp * (w_rt + dt_s * r1) - a1) / p[J_MS]
@@ -108,8 +113,11 @@ def _drive_speed(p, table_torque_nm, w_rt, a0, a1, z_top, dt_s):
 
 
 @njit
-def multi_section_step(x, hist, p, table_torque_nm, dt_s):
-    """Advance the state ``x`` and the wave history ``hist`` in place by one step."""
+def multi_section_step(x, hist, p, drive_input, dt_s):
+    """Advance the state ``x`` and the wave history ``hist`` in place by one step.
+
+    ``drive_input``: the table torque T_rt [N m], or with a prescribed table speed (the drive
+    mode, ``p[-1]``) the table speed at the end of the step [rad/s]."""
     n = int(p[N_LINES])
     bi0, bf, bz = block(B_I0, n), block(B_F, n), block(B_Z, n)
     binv, bts, btc = block(B_INV, n), block(B_TS, n), block(B_TC, n)
@@ -134,7 +142,7 @@ def multi_section_step(x, hist, p, table_torque_nm, dt_s):
     # drive (top)
     z_top, z_bit = p[bz], p[bz + last]
     w_rt = x[W_RT]
-    w_rt_n = _drive_speed(p, table_torque_nm, w_rt, a0, a1, z_top, dt_s)
+    w_rt_n = _drive_speed(p, drive_input, w_rt, a0, a1, z_top, dt_s)
     # bit (bottom): Heun with the friction mode frozen, stick detection at the end
     w_b = x[W_B]
     damp = z_bit + p[C_BIT]

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drill_twin.physics import multi_section as ms
+from drill_twin.physics.drive import TABLE_TORQUE
 
 QUADRATURE_POINTS = 16
 
@@ -87,7 +88,7 @@ def history_bytes(case, dt_s: float) -> float:
         lines += m
         longest = max(longest, rest, float(k) if m > 1 else 0.0)
     rows = math.floor(longest) + 2
-    return 8.0 * (rows * 2 * lines + (ms.MODES + lines) + ms.N_HEADER + ms.N_BLOCKS * lines)
+    return 8.0 * (rows * 2 * lines + (ms.MODES + lines) + ms.N_HEADER + ms.N_BLOCKS * lines + 1)
 
 
 def max_dt_s(case, friction_slope: float) -> float:
@@ -153,10 +154,12 @@ def string_layout(case, dt_s: float) -> Layout:
                   bit_coulomb_nm=float(mu_c * bit_wall))
 
 
-def pack_parameters(case, layout: Layout) -> np.ndarray:
-    """The kernel's parameter vector (layout in :mod:`drill_twin.physics.multi_section`)."""
+def pack_parameters(case, layout: Layout, drive: float = TABLE_TORQUE) -> np.ndarray:
+    """The kernel's parameter vector (layout in :mod:`drill_twin.physics.multi_section`);
+    ``drive``: a :mod:`~drill_twin.physics.drive` code, kept in the last slot."""
     n = layout.n_lines
-    p = np.zeros(ms.N_HEADER + ms.N_BLOCKS * n)
+    p = np.zeros(ms.N_HEADER + ms.N_BLOCKS * n + 1)
+    p[-1] = drive
     p[ms.J_MS] = case.drive_inertia_kg_m2
     p[ms.J_B] = case.bit_inertia_kg_m2
     p[ms.C_TOP] = case.drive_damping_nm_s_rad + layout.top_damping
