@@ -15,11 +15,15 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from drill_twin.case.schema import CASE_KEYS, DIAMETER_PAIRS, KEYS_BY_NAME, MIN_WALL_M
+from drill_twin.case.string import check_string
+
+MAX_ARRAY = 1000   # sections or survey stations in one case
 
 SHIPPED_ALIASES = {
     "case1": "case1_500m",
     "case2": "case2_2000m",
     "case3": "case3_5700m",
+    "case4": "case4_deviated_4700m",
 }
 
 
@@ -108,11 +112,14 @@ def range_text(key) -> str:
            f"{')' if key.maximum is None else ']'}{unit}"
 
 
-def range_error(name: str, value: Any, source: str) -> CaseError:
-    """The one out-of-range message: key, interval with unit, why, and the value given."""
+def range_error(name: str, value: Any, source: str, what: str | None = None) -> CaseError:
+    """The one out-of-range message: key, interval with unit, why, and the value given.
+
+    ``what`` names an array element (``'section_lengths_m'[2]``) instead of the key."""
     key = KEYS_BY_NAME[name]
     why = f" ({key.why})" if key.why else ""
-    return CaseError(f"{source}: '{name}' must be in {range_text(key)}{why}, got {shown(value)}")
+    return CaseError(f"{source}: {what or repr(name)} must be in {range_text(key)}{why}, "
+                     f"got {shown(value)}")
 
 
 def _in_range(key, value: float) -> bool:
@@ -122,30 +129,58 @@ def _in_range(key, value: float) -> bool:
     return key.maximum is None or value <= key.maximum
 
 
-def _check_string(key, value: Any, source: str) -> str:
+def _check_string(key, value: Any, source: str, what: str) -> str:
     if not isinstance(value, str):
-        raise CaseError(f"{source}: '{key.name}' must be a string, got {shown(value)}")
+        raise CaseError(f"{source}: {what} must be a string, got {shown(value)}")
     if not value.isprintable() or not _in_range(key, len(value)):
-        raise CaseError(f"{source}: '{key.name}' must be {key.why or 'a printable string'}, "
+        raise CaseError(f"{source}: {what} must be {key.why or 'a printable string'}, "
                         f"got {shown(value)}")
     return value
 
 
-def _check_value(name: str, value: Any, source: str) -> Any:
-    key = KEYS_BY_NAME[name]
+def _check_item(key, value: Any, source: str, what: str) -> Any:
     if key.kind is str:
-        return _check_string(key, value, source)
+        return _check_string(key, value, source, what)
     if isinstance(value, bool) or not isinstance(value, float):
         hint = ""
         if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() <= 64:
             hint = f" (write {value}.0, not {value}: ROS 2 reads it as an integer)"
-        raise CaseError(f"{source}: '{name}' must be a double [{key.unit}], "
+        raise CaseError(f"{source}: {what} must be a double [{key.unit}], "
                         f"got {type(value).__name__} {shown(value)}{hint}")
     if not math.isfinite(value):
-        raise CaseError(f"{source}: '{name}' must be finite, got {value!r}")
+        raise CaseError(f"{source}: {what} must be finite, got {value!r}")
     if not _in_range(key, value):
-        raise range_error(name, value, source)
+        raise range_error(key.name, value, source, what)
     return float(value)   # a plain float, also for a numpy double
+
+
+def _check_array(key, value: Any, source: str) -> tuple:
+    """A ROS 2 double or string array: a YAML list, a tuple, an ``array.array`` or a numpy
+    array. Empty is the key's default (what ``to_dict()`` gives back for a key left out)."""
+    if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__len__") \
+            or not hasattr(value, "__iter__"):
+        kind, example = ("string", '"a", "b"') if key.kind is str else ("double", "1.0, 2.0")
+        raise CaseError(f"{source}: '{key.name}' must be an array of {kind}s [{key.unit}] "
+                        f"such as [{example}], got {type(value).__name__} {shown(value)}")
+    items = list(value)
+    if len(items) > MAX_ARRAY:
+        raise CaseError(f"{source}: '{key.name}' has {len(items)} entries; at most "
+                        f"{MAX_ARRAY} (one per section or survey station)")
+    if key.kind is float:
+        ints = [v for v in items if isinstance(v, int) and not isinstance(v, bool)]
+        if ints and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in items) \
+                and ints[0].bit_length() <= 64:
+            raise CaseError(f"{source}: '{key.name}' must be an array of doubles [{key.unit}], "
+                            f"got integer {ints[0]} (write {ints[0]}.0, not {ints[0]}: ROS 2 "
+                            f"reads a list of integers as an integer array)")
+    return tuple(_check_item(key, v, source, f"'{key.name}'[{i}]") for i, v in enumerate(items))
+
+
+def _check_value(name: str, value: Any, source: str) -> Any:
+    key = KEYS_BY_NAME[name]
+    if key.array:
+        return _check_array(key, value, source)
+    return _check_item(key, value, source, repr(name))
 
 
 def validate_parameters(params: Mapping[str, Any], source: str = "case") -> dict[str, Any]:
@@ -160,10 +195,11 @@ def validate_parameters(params: Mapping[str, Any], source: str = "case") -> dict
             close = get_close_matches(u, KEYS_BY_NAME, n=1) if isinstance(u, str) else []
             hints.append(shown(u) + (f" (did you mean '{close[0]}'?)" if close else ""))
         raise CaseError(f"{source}: unknown key(s) {', '.join(hints)}")
-    missing = [k.name for k in CASE_KEYS if k.name not in params]
+    missing = [k.name for k in CASE_KEYS if k.name not in params and not k.optional]
     if missing:
         raise CaseError(f"{source}: missing key(s) {', '.join(repr(m) for m in missing)}")
-    clean = {k.name: _check_value(k.name, params[k.name], source) for k in CASE_KEYS}
+    clean = {k.name: _check_value(k.name, params[k.name], source) if k.name in params
+             else k.default for k in CASE_KEYS}
     for inner, outer in DIAMETER_PAIRS:
         if clean[inner] > clean[outer] - 2.0 * MIN_WALL_M:
             raise CaseError(f"{source}: '{inner}' ({clean[inner]} m) must be smaller than "
@@ -173,6 +209,7 @@ def validate_parameters(params: Mapping[str, Any], source: str = "case") -> dict
         raise CaseError(f"{source}: 'coulomb_friction_coefficient' "
                         f"({clean['coulomb_friction_coefficient']}) must not exceed "
                         f"'static_friction_coefficient' ({clean['static_friction_coefficient']})")
+    check_string(clean, source)
     return clean
 
 

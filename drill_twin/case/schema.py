@@ -13,13 +13,22 @@ time step is the memory budget's business: :mod:`drill_twin.physics.budget`.)
 
 from dataclasses import dataclass
 
+REQUIRED = object()   # marks a key that every case file must give
+# defaults of the optional multi_section keys (not paper values: docs/multi_section.md)
+DEFAULT_BIT_INERTIA_KG_M2 = 25.0
+DEFAULT_FRICTION_NODE_SPACING_M = 100.0
+
 
 @dataclass(frozen=True)
 class Key:
     """One case parameter.
 
     ``minimum``/``maximum`` bound the value (for a string key: its length); ``exclusive_min``
-    makes the minimum strict. ``why`` says where the bounds come from.
+    makes the minimum strict. ``why`` says where the bounds come from. ``array`` makes the
+    value a ROS 2 array of ``kind`` (double or string array; the bounds hold for each
+    element; an empty array is the default). A key with a ``default`` is optional: a file
+    without it gets the default (``()`` for an array: :mod:`drill_twin.case.string` says what
+    that means).
     """
 
     name: str
@@ -30,6 +39,12 @@ class Key:
     maximum: float | None = None
     exclusive_min: bool = False
     why: str = ""
+    array: bool = False
+    default: object = REQUIRED
+
+    @property
+    def optional(self) -> bool:
+        return self.default is not REQUIRED
 
 
 def _num(name, unit, description, lo, hi, why):
@@ -104,10 +119,63 @@ CASE_KEYS: tuple[Key, ...] = (
          0.0, 100.0, "at 100 s/rad the friction drop is over by 0.1 rpm"),
 )
 
+
+def _opt(name, unit, description, lo, hi, why, default, kind=float, array=False,
+         exclusive_min=False):
+    return Key(name, kind, unit, description, minimum=lo, maximum=hi, why=why, array=array,
+               default=default, exclusive_min=exclusive_min)
+
+
+# --- the multi_section string (issue 8): all optional, so the paper's files load unchanged.
+# Without section_* keys the sections are the drill pipe, HWDP and collars above.
+STRING_KEYS: tuple[Key, ...] = (
+    _opt("section_names", "-", "names of the string's sections, surface first (default "
+         "'section 1', ...; without section_lengths_m it names pipe, HWDP, collars)", 1, 100,
+         "a name of 1 to 100 printable characters on one line", (), kind=str, array=True),
+    _opt("section_lengths_m", "m", "lengths of the string's sections, surface first (default: "
+         "the drill pipe, HWDP and collars of the keys above)", *LENGTH_M, (), array=True),
+    _opt("section_outer_diameters_m", "m", "outer diameters of the sections, surface first",
+         *OUTER_M, (), array=True),
+    _opt("section_inner_diameters_m", "m", "inner diameters of the sections, surface first",
+         *INNER_M, (), array=True),
+    # a 6 in bit alone has ~0.3 kg m^2; a lump of 1e4 is ten collars' worth, not a bit
+    _opt("bit_inertia_kg_m2", "kg m^2", "lumped inertia at the bottom of the multi_section "
+         f"string: bit and near-bit subs (default {DEFAULT_BIT_INERTIA_KG_M2:g}, an estimate, "
+         "not a paper value)", 0.01, 1.0e4, "a bit has ~0.3 to ~10 kg m^2; 1e4 is a whole BHA",
+         DEFAULT_BIT_INERTIA_KG_M2),
+    # over 20 km of string, 500 per metre is the 1e7 N m s/rad bound of the lumped dampers
+    _opt("string_damping_nm_s_rad_m", "N m s/rad per m", "viscous damping along the string: "
+         "a torque per metre of c * w(x) (default 0)", 0.0, 500.0,
+         "over a 20 km string, the 1e7 N m s/rad bound of the lumped dampers", 0.0),
+    _opt("survey_measured_depths_m", "m", "well path: measured depths of the survey stations, "
+         "increasing (default: a vertical well)", 0.0, LENGTH_M[1], LENGTH_M[2], (),
+         array=True),
+    _opt("survey_inclinations_deg", "deg", "well path: inclination at each survey station, "
+         "linear in measured depth between them; the first holds above the first station, "
+         "the last below the last", 0.0, 180.0,
+         "0 is vertical down, 90 horizontal, 180 vertical up", (), array=True),
+    # the heaviest drilling muds are ~2.6 SG (2600 kg/m^3); 0 means no mud (air)
+    _opt("mud_density_kg_m3", "kg/m^3", "drilling-fluid density, for the string's buoyed "
+         "weight (default 0: no mud)", 0.0, 3000.0, "the heaviest muds are ~2600 kg/m^3", 0.0),
+    # torque-and-drag friction factors lie within ~0.1-0.5 (Johancsik et al., SPE 11380)
+    _opt("wall_static_friction_coefficient", "-", "string-wall static friction coefficient "
+         "(soft string: normal force = buoyed weight per metre * sin(inclination); default 0)",
+         *MU[:2], "string-wall friction factors are ~0.1-0.5", 0.0),
+    _opt("wall_coulomb_friction_coefficient", "-", "string-wall sliding (Coulomb) friction "
+         "coefficient, at most the static one (default 0)", *MU[:2],
+         "string-wall friction factors are ~0.1-0.5", 0.0),
+    # the nodes lie a whole number of wave-travel steps apart (c dt = 3.2 m at 1 ms) anyway
+    _opt("friction_node_spacing_m", "m", "spacing of the nodes that carry the string damping "
+         f"and the wall friction (default {DEFAULT_FRICTION_NODE_SPACING_M:g}; rounded to whole "
+         "steps of wave travel, at least one)", 0.1, LENGTH_M[1],
+         "no finer than 0.1 m; no coarser than a string", DEFAULT_FRICTION_NODE_SPACING_M),
+)
+CASE_KEYS = CASE_KEYS + STRING_KEYS
+
 KEYS_BY_NAME = {k.name: k for k in CASE_KEYS}
 
 # The case keys a running simulation may change (scenario events, live parameters): the
-# bit-rock interaction and the damping. Geometry, material and the drive are fixed for a run;
+# bit-rock interaction, the damping and the wall friction (with the mud's buoyancy). Geometry, material and the drive are fixed for a run;
 # the pipe length changes only by drilling ahead (a scenario's rate of penetration).
 LIVE_KEYS: tuple[str, ...] = (
     "weight_on_bit_n",
@@ -117,6 +185,10 @@ LIVE_KEYS: tuple[str, ...] = (
     "drive_damping_nm_s_rad",
     "pipe_damping_nm_s_rad",
     "bha_damping_nm_s_rad",
+    "string_damping_nm_s_rad_m",
+    "wall_static_friction_coefficient",
+    "wall_coulomb_friction_coefficient",
+    "mud_density_kg_m3",
 )
 
 # (inner, outer) pairs: the inner diameter must be below the outer one by two walls.

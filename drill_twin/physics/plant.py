@@ -18,16 +18,19 @@ import numpy as np
 from drill_twin.compiled import njit
 from drill_twin.physics import distributed as dl
 from drill_twin.physics import lumped as lm
+from drill_twin.physics import multi_section as ms
+from drill_twin.physics import string_layout as sl
 from drill_twin.physics.budget import MemoryNeed, check_memory, check_run_memory, run_memory
 from drill_twin.physics.drive import TABLE_TORQUE, drive_code
 from drill_twin.physics.layout import StateLayout
 from drill_twin.physics.remap import remap_waves
 
-LUMPED, DISTRIBUTED = 0, 1
-MODEL_IDS = {"distributed": DISTRIBUTED, "lumped": LUMPED}
+LUMPED, DISTRIBUTED, MULTI_SECTION = 0, 1, 2
+MODEL_IDS = {"distributed": DISTRIBUTED, "lumped": LUMPED, "multi_section": MULTI_SECTION}
 MODELS = tuple(MODEL_IDS)          # the one list of model names (CLI choices, node parameter)
 DEFAULT_DT_S = 1e-3                # the default physics step [s] of every run
-LAYOUTS: dict[int, StateLayout] = {LUMPED: lm.LAYOUT, DISTRIBUTED: dl.LAYOUT}
+LAYOUTS: dict[int, StateLayout] = {LUMPED: lm.LAYOUT, DISTRIBUTED: dl.LAYOUT,
+                                    MULTI_SECTION: ms.LAYOUT}
 
 
 class DtError(ValueError):
@@ -44,8 +47,10 @@ def plant_step(model, x, hist, p, drive_input, dt_s):
     """
     if model == LUMPED:
         lm.lumped_step(x, p, drive_input, dt_s)
-    else:
+    elif model == DISTRIBUTED:
         dl.distributed_step(x, hist, p, drive_input, dt_s)
+    else:
+        ms.multi_section_step(x, hist, p, drive_input, dt_s)
 
 
 @njit
@@ -60,7 +65,9 @@ def plant_outputs(model, x, hist, p):
     """(surface pipe torque, torque on bit T_ab) [N m]."""
     if model == LUMPED:
         return lm.lumped_outputs(x, p)
-    return dl.distributed_outputs(x, hist, p)
+    if model == DISTRIBUTED:
+        return dl.distributed_outputs(x, hist, p)
+    return ms.multi_section_outputs(x, hist, p)
 
 
 def history_bytes(case, model: str, dt_s: float) -> float:
@@ -70,7 +77,8 @@ def history_bytes(case, model: str, dt_s: float) -> float:
     return HISTORY_BYTES[model_id(model)](case, dt_s)
 
 
-HISTORY_BYTES = {LUMPED: lm.history_bytes, DISTRIBUTED: dl.history_bytes}
+HISTORY_BYTES = {LUMPED: lm.history_bytes, DISTRIBUTED: dl.history_bytes,
+                 MULTI_SECTION: sl.history_bytes}
 
 
 def model_id(model: str) -> int:
@@ -84,11 +92,15 @@ def max_dt_s(case, model: str) -> float:
 
     Half the inverse of the fastest rate in the model: the lumped natural frequency, each
     inertia's damping rate including the steepest (negative) slope of the Stribeck law, and,
-    for the D-L model, the wave travel time (both Heun stages must read known history).
+    for the D-L model, the wave travel time (both Heun stages must read known history); for
+    the multi_section model the shortest section's travel time (every sub-line must be at
+    least one step long) and the rates of its two ends.
     """
     slope = (case.static_friction_torque_nm - case.coulomb_friction_torque_nm) \
         * case.friction_decay_s_rad
     j_ms = case.drive_inertia_kg_m2
+    if model_id(model) == MULTI_SECTION:
+        return sl.max_dt_s(case, slope)
     if model_id(model) == LUMPED:
         j_b, k = case.lumped_bit_inertia_kg_m2, case.pipe_stiffness_nm_rad
         rates = [math.sqrt(k * (1 / j_ms + 1 / j_b)),
@@ -111,6 +123,14 @@ def check_dt(case, model: str, dt_s: float) -> float:
     if not math.isfinite(dt) or dt <= 0.0:
         raise DtError(f"dt_s must be a positive number of seconds, got {dt_s!r}")
     limit = max_dt_s(case, model)
+    if model_id(model) == MULTI_SECTION and dt > limit:
+        short = min(case.sections, key=lambda s: s.wave_travel_time_s)
+        if dt > short.wave_travel_time_s:
+            raise DtError(f"dt_s={dt:g} s is too large for {case.case_name} with the "
+                          f"multi_section model: section '{short.name}' ({short.length_m:g} m) "
+                          f"is the shortest sub-line, its wave travel time is "
+                          f"{short.wave_travel_time_s:.4g} s; dt_s must be at most "
+                          f"{limit:.4g} s")
     if dt > limit:
         raise DtError(f"dt_s={dt:g} s is too large for {case.case_name} with the {model} model: "
                       f"it must be at most {limit:.4g} s ({DEFAULT_DT_S:g} s is a good default)")
@@ -121,6 +141,8 @@ def parameters(case, model: str, dt_s: float, drive: str = "table_torque") -> np
     code = drive_code(drive)
     if model_id(model) == LUMPED:
         return lm.lumped_parameters(case, code)
+    if model_id(model) == MULTI_SECTION:
+        return sl.pack_parameters(case, sl.string_layout(case, dt_s), code)
     return dl.distributed_parameters(case, dt_s, code)
 
 
@@ -159,6 +181,9 @@ class Plant:
         if self.model_id == LUMPED:
             self.state = lm.lumped_initial_state()
             self.history = np.zeros((2, 1))
+        elif self.model_id == MULTI_SECTION:
+            self.string_layout = sl.string_layout(case, self.dt_s)
+            self.state, self.history = sl.initial_state(self.string_layout)
         else:
             self.state, self.history = dl.distributed_initial_state(self.params[dl.DELAY_STEPS])
         self._steps = 0
@@ -260,12 +285,18 @@ class Plant:
     def set_case(self, case) -> None:
         """Swap in new case constants (say a new WOB) and keep the motion going.
 
-        Both models keep the pipe torque, so a change of stiffness does not kick the string:
+        The models keep the pipe torque, so a change of stiffness does not kick the string:
         the lumped model keeps its speeds and rescales its twist to hold K_dp * twist; the D-L
         model keeps the torque and speed profiles along the pipe, re-sampled to the new wave
-        travel time and re-split into waves with the new impedance.
+        travel time and re-split into waves with the new impedance; the multi_section model
+        keeps every wave and node mode when its sub-lines stay (WOB, damping, wall friction),
+        and otherwise (drilling ahead, new sections) the torque and speed profiles along the
+        string (:mod:`drill_twin.physics.string_remap`).
         """
         self.check_case(case)
+        if self.model_id == MULTI_SECTION:
+            self._set_string(case)
+            return
         new = parameters(case, self.model, self.dt_s, self.drive)
         if self.model_id == LUMPED:
             self.state[lm.TWIST] *= self.params[lm.K_DP] / new[lm.K_DP]
@@ -274,6 +305,16 @@ class Plant:
                 self.history, int(self.state[dl.HEAD]), self.params, new)
         self.params = new
         self.case = case
+
+
+    def _set_string(self, case) -> None:
+        from drill_twin.physics.string_remap import remap_string
+
+        lines = sl.string_layout(case, self.dt_s)
+        self.state, self.history = remap_string(self.case, self.string_layout, self.state,
+                                                self.history, case, lines)
+        self.params = sl.pack_parameters(case, lines, drive_code(self.drive))
+        self.string_layout, self.case = lines, case
 
 
 def _remap_waves(hist, head, old, new):
