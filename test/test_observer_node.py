@@ -216,8 +216,8 @@ def test_a_model_it_cannot_invert_is_refused_in_one_line():
     assert proc.returncode == 2
     lines = [line for line in proc.stderr.splitlines() if "error" in line]
     assert lines == ["observer_node: error: the observer inverts travelling waves, so it needs "
-                     "the distributed model; the lumped model's pipe is a massless spring "
-                     "with no wave travel time (use --model distributed)"]
+                     "the distributed or the multi_section model; the lumped model's pipe is "
+                     "a massless spring with no wave travel time (use --model distributed)"]
     bad_topic = subprocess.run([sys.executable, "-m", "drill_twin.ros.observer_node",
                                 "--ros-args", "-p", "surface_topic:=/drill/nothing"],
                                capture_output=True, text=True, timeout=60)

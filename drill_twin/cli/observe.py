@@ -35,7 +35,8 @@ def add_parser(sub) -> None:
         "case": {"help": "shipped case (case1, case2, case3) or a case YAML: the string whose "
                          "waves are inverted"},
         "model": {"help": "drill-string model (the observer inverts the distributed model's "
-                          "transmission line)"}})
+                          "transmission line, or multi_section's sections and nodes, laid "
+                          "out for RUN's sample period)"}})
     p.add_argument("--from", dest="run_path", required=True, metavar="RUN", help=RUN_HELP)
     add_mcap_options(p)
     p.add_argument("--out", required=True, metavar="CSV", help="write time_s,bit_speed_rad_s,"
@@ -77,7 +78,8 @@ def run(args) -> int:
         line = line_for_case(case, args.model)
     run_data = load_run(args.run_path, args)
     with bad_input_from(ValueError):
-        line.check_sample_period(run_data.sample_period_s)
+        line = line_for_case(case, args.model, run_data.sample_period_s)   # multi_section's
+        line.check_sample_period(run_data.sample_period_s)               # nodes at its step
         est = estimate_bit(line, run_data.time_s, run_data.table_speed_rad_s,
                            run_data.surface_torque_nm, run_data.sample_period_s)
     table = np.column_stack([est.time_s, est.bit_speed_rad_s, est.bit_torque_nm])

@@ -120,6 +120,7 @@ class BitObserver:
         self.sample_period_s = line.check_sample_period(sample_period_s)
         self.delay_s = line.travel_time_s
         self._plans = _plans(line, self.sample_period_s)
+        self._top_damping = float(line.top_damping_nm_s_rad)
         self.reset()
 
     @property
@@ -152,6 +153,8 @@ class BitObserver:
         t, w, torque = float(time_s), float(table_speed_rad_s), float(surface_torque_nm)
         self._check(t, w, torque)
         self._last_t = t
+        if self._top_damping:
+            torque = torque - self._top_damping * w
         for r in self._rings:
             p = r.plan
             d = torque + p.xi * w
@@ -208,6 +211,8 @@ def estimate_bit(line: StringLine, time_s, table_speed_rad_s, surface_torque_nm,
                          f"needs more than {need} ({need * dt:.4g} s, two travel times of "
                          f"{line.travel_time_s:.4g} s) before its first estimate")
     first = 0
+    if line.top_damping_nm_s_rad:
+        torque = torque - float(line.top_damping_nm_s_rad) * w
     for p in plans:
         d = torque + p.xi * w
         a = torque - p.xi * w

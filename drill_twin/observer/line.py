@@ -81,12 +81,18 @@ class Junction:
 
 @dataclass(frozen=True)
 class StringLine:
-    """Sections from the surface down, the junctions between them, and the bit-side damping."""
+    """Sections from the surface down, the junctions between them, and the bit-side damping.
+
+    ``top_damping_nm_s_rad``: damping the surface torque channel includes above the first
+    section (the multi_section model lumps the string damping of its first half sub-line on
+    the drive): the pipe torque at the top is the surface torque minus it times the table
+    speed."""
 
     sections: tuple[LineSection, ...]
     junctions: tuple[Junction, ...] = ()
     bit_damping_nm_s_rad: float = 0.0
     name: str = ""
+    top_damping_nm_s_rad: float = 0.0
 
     def __post_init__(self):
         if not self.sections:
@@ -124,24 +130,55 @@ class StringLine:
         return dt
 
 
-MODELS_WITH_OBSERVER = ("distributed",)
+MODELS_WITH_OBSERVER = ("distributed", "multi_section")
 
 
-def line_for_case(case, model: str = "distributed") -> StringLine:
+def line_for_case(case, model: str = "distributed",
+                  sample_period_s: float | None = None) -> StringLine:
     """The observer's view of a case's string under ``model``.
 
     ``distributed``: the drill pipe is one lossless section (xi, tau); the HWDP and collars
-    are the rigid bit-side lump J_eb with damping C_eb. The ``lumped`` model has no wave
-    travel to invert (its pipe is a spring), so it has no observer.
+    are the rigid bit-side lump J_eb with damping C_eb. ``multi_section``: the model's own
+    sub-lines and nodes (:func:`drill_twin.physics.string_layout.string_layout`) laid out for
+    a time step of ``sample_period_s`` (default: the model's default step), so that samples
+    at the simulation's step are inverted through the very nodes it has: one section per
+    sub-line, one junction per node with its string damping and wall friction, the damping
+    the model lumps on the drive above the first and on the bit below the last. The
+    ``lumped`` model has no wave travel to invert (its pipe is a spring), so it has no
+    observer.
     """
     if model == "distributed":
         return StringLine((LineSection(case.pipe_impedance_nm_s_rad, case.wave_travel_time_s,
                                        "drill pipe"),),
                           bit_damping_nm_s_rad=case.bha_damping_nm_s_rad,
                           name=f"{case.case_name} ({model} model)")
+    if model == "multi_section":
+        return _multi_section_line(case, sample_period_s)
     if model == "lumped":
         raise ValueError("the observer inverts travelling waves, so it needs the distributed "
-                         "model; the lumped model's pipe is a massless spring with no wave "
-                         "travel time (use --model distributed)")
+                         "or the multi_section model; the lumped model's pipe is a massless "
+                         "spring with no wave travel time (use --model distributed)")
     raise ValueError(f"the observer supports the models {', '.join(MODELS_WITH_OBSERVER)}, "
                      f"got {model!r}")
+
+
+def _multi_section_line(case, sample_period_s: float | None) -> StringLine:
+    from drill_twin.physics.plant import DEFAULT_DT_S
+    from drill_twin.physics.string_layout import string_layout
+
+    dt = DEFAULT_DT_S if sample_period_s is None else float(sample_period_s)
+    lay = string_layout(case, dt)
+    names = [s.name for s in case.sections]
+    c = case.wave_speed_m_s
+    sections = tuple(LineSection(float(lay.impedance[j]), float(lay.length_m[j]) / c,
+                                 f"{names[lay.section[j]]}, line {j}")
+                     for j in range(lay.n_lines))
+    junctions = []
+    for j in range(1, lay.n_lines):
+        static, sliding = float(lay.node_static_nm[j]), float(lay.node_coulomb_nm[j])
+        wall = WallFriction(sliding, static) if static > 0.0 else None
+        junctions.append(Junction(float(lay.node_damping[j]), wall))
+    return StringLine(sections, tuple(junctions),
+                      bit_damping_nm_s_rad=case.bha_damping_nm_s_rad + lay.bit_damping,
+                      name=f"{case.case_name} (multi_section model)",
+                      top_damping_nm_s_rad=lay.top_damping)

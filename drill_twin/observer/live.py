@@ -33,10 +33,13 @@ from drill_twin.observer.line import StringLine
 
 NS_PER_S = 1_000_000_000
 MAX_PENDING = 1000          # half-paired samples held while the other channel is on its way
+# history the observer may hold: two travel times of samples (16 MB); a stream whose first
+# interval is absurdly short (stamps 1 ns apart) must not make it allocate gigabytes
+MAX_HISTORY_SAMPLES = 2_000_000
 
 #: what :attr:`LiveObserver.counts` counts
 COUNTS = ("samples", "estimates", "resets", "non_finite", "gap", "irregular", "not_advancing",
-          "rate_too_low", "unpaired", "bad_messages")
+          "rate_too_low", "rate_too_high", "unpaired", "bad_messages")
 
 
 class LiveEstimate(NamedTuple):
@@ -58,17 +61,29 @@ def _kind(exc: SampleError) -> str:
     return "irregular"
 
 
+LineFor = Callable[[float | None], StringLine]
+
+
+def _factory(line) -> LineFor:
+    return line if callable(line) else (lambda _period: line)
+
+
 class LiveObserver:
     """Stamped surface samples in, stamped bit estimates out; never raises on a sample.
 
-    ``warn(kind, text)`` is called for every refused sample and reset (the caller throttles
-    it); :attr:`counts` holds the totals, :attr:`observer` the current
-    :class:`BitObserver` (None until two samples have shown the period).
+    ``line``: the :class:`StringLine`, or a function of the sample period giving it (the
+    multi_section model lays its nodes out for a step: ``lambda p: line_for_case(case,
+    "multi_section", p)``; called with None before the period is known). ``warn(kind,
+    text)`` is called for every refused sample and reset (the caller throttles it);
+    :attr:`counts` holds the totals, :attr:`observer` the current :class:`BitObserver`
+    (None until two samples have shown the period).
     """
 
-    def __init__(self, line: StringLine, warn: Callable[[str, str], None] | None = None):
-        self.line = line
-        self.delay_ns = round(line.travel_time_s * NS_PER_S)
+    def __init__(self, line: StringLine | LineFor,
+                 warn: Callable[[str, str], None] | None = None):
+        self._line_for = _factory(line)
+        self.line = self._line_for(None)
+        self.delay_ns = round(self.line.travel_time_s * NS_PER_S)
         self.warn = warn or (lambda _kind, _text: None)
         self.counts = dict.fromkeys(COUNTS, 0)
         self.observer: BitObserver | None = None
@@ -79,11 +94,15 @@ class LiveObserver:
     def sample_period_s(self) -> float | None:
         return None if self.observer is None else self.observer.sample_period_s
 
-    def set_line(self, line: StringLine) -> None:
-        """Observe another string (a live case change); the history starts afresh."""
-        if line != self.line:
-            self.line = line
-            self.delay_ns = round(line.travel_time_s * NS_PER_S)
+    def set_line(self, line: StringLine | LineFor) -> None:
+        """Observe another string (a live case change); the history starts afresh if the
+        string at the current sample period differs."""
+        line_for = _factory(line)
+        new = line_for(self.sample_period_s)
+        self._line_for = line_for
+        if new != self.line:
+            self.line = new
+            self.delay_ns = round(new.travel_time_s * NS_PER_S)
             self.reset("the string changed")
 
     def reset(self, why: str = "") -> None:
@@ -139,13 +158,20 @@ class LiveObserver:
             return None
         first, self._first = self._first, None
         period_s = (stamp_ns - first[0]) / NS_PER_S
+        if 2.0 * self.line.travel_time_s / period_s > MAX_HISTORY_SAMPLES:
+            self._refuse("rate_too_high", f"samples {period_s:.3g} s apart: two travel times "
+                         f"of them would be over {MAX_HISTORY_SAMPLES} samples of history")
+            self._first = (stamp_ns, t, w, torque)
+            return None
         try:
-            obs = BitObserver(self.line, period_s)
+            line = self._line_for(period_s)
+            obs = BitObserver(line, period_s)
         except ValueError as exc:
             self._refuse("rate_too_low", str(exc))
             self._first = (stamp_ns, t, w, torque)       # try again from this sample
             return None
-        self.observer = obs
+        self.observer, self.line = obs, line
+        self.delay_ns = round(line.travel_time_s * NS_PER_S)
         obs.push(first[1], first[2], first[3])
         return self._out(stamp_ns, obs.push(t, w, torque))
 

@@ -51,8 +51,8 @@ from drill_twin.run import schema
 
 TABLE_JOINT = topics.JOINT_NAMES[0]
 DIAGNOSTICS_NAME = f"{topics.OBSERVER_NODE}: estimates"
-REFUSALS = ("non_finite", "gap", "irregular", "not_advancing", "rate_too_low", "unpaired",
-            "bad_messages")
+REFUSALS = ("non_finite", "gap", "irregular", "not_advancing", "rate_too_low",
+            "rate_too_high", "unpaired", "bad_messages")
 
 
 class BadSurfaceMessage(ValueError):
@@ -88,7 +88,7 @@ class ObserverNode(Node):
         self.min_estimate_subscribers = p["min_estimate_subscribers"]
         self._both = self.surface_topic == topics.JOINT_STATES
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)    # log throttling, polling
-        self.live = LiveObserver(line_for_case(self.case, self.model), self._warn)
+        self.live = LiveObserver(self._line_for(self.case), self._warn)
         self._staged_line = None
         self._msg = JointState()
         self._msg.name = list(topics.ESTIMATE_JOINTS)
@@ -111,6 +111,14 @@ class ObserverNode(Node):
             f"{self.surface_topic} on {topics.BIT_ESTIMATE}, each {line.travel_time_s:.4g} s "
             f"(one wave travel time) late; at least "
             f"{1 / line.max_sample_period_s():.3g} Hz of input")
+
+    def _line_for(self, case):
+        """The string as the observer sees it, for a sample period (multi_section lays its
+        nodes out for the step; the other model ignores it). ValueError for a model it
+        cannot invert."""
+        model = self.model
+        line_for_case(case, model)            # refuse now, not at the first samples
+        return lambda period_s: line_for_case(case, model, period_s)
 
     @property
     def counts(self) -> dict:
@@ -181,7 +189,9 @@ class ObserverNode(Node):
             try:
                 new = changed_case(self.case, params)
                 if new is not None:
-                    self._staged_line = (new, line_for_case(new, self.model))
+                    line_for = self._line_for(new)
+                    line_for(self.live.sample_period_s)        # refuses what it cannot invert
+                    self._staged_line = (new, line_for)
             except (CaseError, ValueError) as exc:
                 reason = str(exc)
         if reason:
@@ -192,8 +202,7 @@ class ObserverNode(Node):
         staged, self._staged_line = self._staged_line, None
         if staged is not None:
             self.case = staged[0]
-            if staged[1] != self.live.line:
-                self.live.set_line(staged[1])
+            self.live.set_line(staged[1])
 
 
 def main(args=None) -> int:
