@@ -119,6 +119,26 @@ def test_estimates_equal_the_batch_estimate_stamped_t_minus_tau(env, run):
     assert int(last["resets"]) == 0 and int(last["bad_messages"]) == 0
 
 
+def test_any_joint_state_with_a_rotary_table_entry_will_do(env, run):
+    """Another publisher's layout (the table joint second, a third joint, a frame id) takes
+    the general path: the same estimates as the simulator's own layout."""
+    stamps, w, torque = run
+    obs, feeder = _started(env)
+    msgs = []
+    for s, a, b in zip(stamps.tolist(), w.tolist(), torque.tolist()):
+        msg = JointState(name=["bit", "rotary_table", "top_drive"], position=[0.0, 0.0, 0.0],
+                         velocity=[0.5 * a, a, a], effort=[0.9 * b, b, 0.0])
+        msg.header.frame_id = "rig"
+        m.set_stamp(msg.header.stamp, s)
+        msgs.append(msg)
+    feeder.send(obs, msgs)
+    batch = _batch(stamps, w, torque)
+    env.spin_until_or_fail(lambda: len(feeder.estimates) == len(batch), "every estimate")
+    got = np.array(feeder.estimates, dtype=float)
+    assert np.array_equal(got[:, 1], batch.bit_speed_rad_s)
+    assert np.array_equal(got[:, 2], batch.bit_torque_nm)
+
+
 def test_bad_messages_do_not_stop_it(env, run):
     """Each kind of bad input between good states: the node counts it, and the estimates
     after the last one equal a fresh observer's over the good states that follow."""

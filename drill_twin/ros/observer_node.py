@@ -38,6 +38,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
 from drill_twin.case import CaseError
@@ -77,6 +78,30 @@ def read_surface(msg: JointState, both: bool) -> tuple[int, float | None, float 
     return m.stamp_ns(msg.header.stamp), values[0], values[1]
 
 
+class EstimateBytes:
+    """The observer's one ``/drill/bit_estimate`` JointState as CDR bytes (little endian,
+    empty ``frame_id``, one joint ``bit``, no position, one velocity, one effort), filled
+    per estimate without building message objects; rclpy publishes bytes as they are."""
+
+    def __init__(self):
+        import struct
+
+        from drill_twin.recording.cdr import joint_state_layout
+
+        lay = joint_state_layout(b"", [n.encode() for n in topics.ESTIMATE_JOINTS],
+                                 {"position": 0, "velocity": 1, "effort": 1})
+        self._buf = bytearray(lay.template)
+        self._at = (lay.data["velocity"], lay.data["effort"])
+        self._stamp, self._value = struct.Struct("<iI"), struct.Struct("<d")
+
+    def pack(self, stamp_ns: int, bit_speed_rad_s: float, bit_torque_nm: float) -> bytes:
+        buf = self._buf
+        self._stamp.pack_into(buf, 4, *divmod(stamp_ns, m.NS_PER_S))
+        self._value.pack_into(buf, self._at[0], bit_speed_rad_s)
+        self._value.pack_into(buf, self._at[1], bit_torque_nm)
+        return bytes(buf)
+
+
 class ObserverNode(Node):
     """The observer node; ``live`` is its :class:`LiveObserver`, ``counts`` what it saw."""
 
@@ -90,9 +115,8 @@ class ObserverNode(Node):
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)    # log throttling, polling
         self.live = LiveObserver(self._line_for(self.case), self._warn)
         self._staged_line = None
-        self._msg = JointState()
-        self._msg.name = list(topics.ESTIMATE_JOINTS)
-        self._msg.velocity, self._msg.effort = [0.0], [0.0]
+        self._out = EstimateBytes()
+        self._fast = m.JointStateBytes()     # the simulator's layout, read without messages
         self._next_diagnostics_ns: int | None = None
         self.messages = 0                # received on the surface topic
         self.estimate_pub = self.create_publisher(
@@ -133,10 +157,32 @@ class ObserverNode(Node):
         if self.surface_sub is None and \
                 self.estimate_pub.get_subscription_count() >= self.min_estimate_subscribers:
             self.surface_sub = self.create_subscription(JointState, self.surface_topic,
-                                                        self._on_surface, qos.state_qos())
+                                                        self._on_bytes, qos.state_qos(),
+                                                        raw=True)
             self._join_poll.cancel()
 
     # --- the stream ---
+    def _on_bytes(self, data: bytes) -> None:
+        """The simulator's own JointState layout read in place (the common case); any other
+        message deserialized and read by name."""
+        row = self._fast.read(data) if self._both else None
+        if row is None:
+            try:
+                msg = deserialize_message(data, JointState)
+            except Exception as exc:  # noqa: BLE001 -- rclpy's own error types
+                self.messages += 1
+                self.live.bad_message(f"ignored a message on {self.surface_topic} that does "
+                                      f"not deserialize: {exc}")
+                return
+            self._on_surface(msg)
+            return
+        self.messages += 1
+        stamp_ns = row[0] * m.NS_PER_S + row[1]
+        est = self.live.feed(stamp_ns, row[4], row[6])     # rotary_table velocity, effort
+        if est is not None:
+            self._publish(est)
+        self._diagnostics(stamp_ns)
+
     def _on_surface(self, msg: JointState) -> None:
         self.messages += 1
         try:
@@ -154,10 +200,8 @@ class ObserverNode(Node):
         self._diagnostics(stamp_ns)
 
     def _publish(self, est) -> None:
-        msg = self._msg
-        m.set_stamp(msg.header.stamp, max(0, est.stamp_ns))
-        msg.velocity[0], msg.effort[0] = est.bit_speed_rad_s, est.bit_torque_nm
-        self.estimate_pub.publish(msg)
+        self.estimate_pub.publish(self._out.pack(max(0, est.stamp_ns), est.bit_speed_rad_s,
+                                                 est.bit_torque_nm))
 
     def _warn(self, kind: str, text: str) -> None:
         refused = sum(self.live.counts[k] for k in REFUSALS)
