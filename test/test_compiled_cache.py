@@ -13,13 +13,30 @@ import pytest
 from drill_twin.compiled import HAVE_NUMBA, source_fingerprint
 
 REPO = Path(__file__).resolve().parents[1]
-PROBE = f"""
-from drill_twin.case import load_case
-from drill_twin.physics import simulate
-case = load_case({str(REPO / 'config' / 'case2_2000m.yaml')!r}).with_changes(weight_on_bit_n=1000.0)
-res = simulate(case, model="distributed", table_torque_nm=9250.0, duration_s=2.0)
-print(repr(float(res.bit_speed_rad_s[-1])))
+CALLEE = "from drill_twin.compiled import njit\n\n@njit\ndef law(x):\n    return {} * x\n"
+CALLER = """from drill_twin.compiled import njit
+from drill_twin.callee import law
+
+@njit
+def loop(n):
+    total = 0.0
+    for i in range(n):
+        total += law(float(i))
+    return total
 """
+PROBE = "from drill_twin.caller import loop; print(repr(loop(10)))"
+
+
+def _package(root: Path) -> Path:
+    """A copy of the package's JIT helper with a compiled caller in one file and the kernel
+    it inlines in another: the shape of simulate.run_chunk and the physics kernels."""
+    pkg = root / "drill_twin"
+    pkg.mkdir()
+    for name in ("__init__.py", "compiled.py"):
+        shutil.copy(REPO / "drill_twin" / name, pkg / name)
+    (pkg / "callee.py").write_text(CALLEE.format("2.0"))
+    (pkg / "caller.py").write_text(CALLER)
+    return pkg
 
 
 def _run(root: Path, **env) -> float:
@@ -41,16 +58,9 @@ def test_the_fingerprint_changes_with_any_source_file(tmp_path):
 
 @pytest.mark.skipif(not HAVE_NUMBA, reason="the cache only exists with numba")
 def test_an_edited_callee_is_not_run_from_a_stale_cache(tmp_path):
-    shutil.copytree(REPO / "drill_twin", tmp_path / "drill_twin",
-                    ignore=shutil.ignore_patterns("__pycache__"))
-    original = _run(tmp_path)
-    assert _run(tmp_path) == original                 # cached, same numbers
-    friction = tmp_path / "drill_twin" / "physics" / "friction.py"
-    text = friction.read_text()
-    edited = text.replace("return coulomb_nm + (static_nm - coulomb_nm)",
-                          "return 2.0 * coulomb_nm + (static_nm - coulomb_nm)")
-    assert edited != text, "the probe edit no longer applies to friction.py"
-    friction.write_text(edited)
-    after = _run(tmp_path)
-    assert after != original, "run_chunk ran the old friction law from its cache"
-    assert after == _run(tmp_path, DRILL_TWIN_NO_JIT="1")   # the edited law, compiled or not
+    pkg = _package(tmp_path)
+    assert _run(tmp_path) == 90.0
+    assert any((pkg / "__pycache__").rglob("caller.loop-*.nbi")), "nothing was cached"
+    assert _run(tmp_path) == 90.0                     # loaded from the cache
+    (pkg / "callee.py").write_text(CALLEE.format("3.0"))
+    assert _run(tmp_path) == 135.0, "loop ran the old law from its cache"
