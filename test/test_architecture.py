@@ -6,6 +6,7 @@ import ast
 import re
 import subprocess
 import sys
+from collections import Counter
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -108,11 +109,12 @@ def _module_names(path: Path) -> list[str]:
 def test_the_core_defines_no_unused_names():
     """Every public top-level name of the numerical core is used somewhere in the repository
     (code, tests, benchmarks, docs) besides its definition: no spare slots, no dead constants."""
-    texts = [p.read_text() for p in _tracked() if p.suffix in (".py", ".md") and p.is_file()]
+    words = Counter(word for p in _tracked() if p.suffix in (".py", ".md") and p.is_file()
+                    for word in re.findall(r"\w+", p.read_text()))   # each word as \bname\b
     unused = []
     for path in (p for p in _tracked(*CORE) if p.suffix == ".py"):
         for name in _module_names(path):
-            uses = sum(len(re.findall(rf"\b{re.escape(name)}\b", t)) for t in texts)
+            uses = words[name]
             if uses < 2:
                 unused.append(f"{path.relative_to(ROOT)}: {name}")
     assert not unused, unused
