@@ -182,3 +182,20 @@ def test_the_cli_prints_the_observers_error(capsys):
     line = next(x for x in out.splitlines() if x.startswith("observer: "))
     assert "bit estimates, each 0.628 s (one wave travel time) late" in line
     assert "rpm" in line and "N m" in line
+
+
+def test_refusals_before_the_run(capsys):
+    """What the observer cannot follow is refused before any node starts (exit 2)."""
+    from drill_twin.cli.main import main
+
+    for argv, needle in [
+        (["--observer", "--model", "lumped"], "the observer inverts travelling waves"),
+        (["--observer", "--rate", "10"], "--observer reads /drill/joint_states at --rate 10 "
+                                         "Hz: sample rate 10 Hz (period 0.1 s) is too low"),
+        (["--observer-topic", "/drill/surface_measurements"], "add --observer"),
+        (["--observer", "--observer-topic", "/x"], "--observer-topic: surface_topic must be "
+                                                   "one of"),
+    ]:
+        assert main(["rig", "--duration", "1", "--quiet", *argv]) == 2, argv
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and needle in err[0], (argv, err)

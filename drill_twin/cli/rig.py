@@ -65,8 +65,11 @@ def run(args) -> int:
     from drill_twin.physics import DtError
     from drill_twin.rig import RecordingStopped, RigError, run_rig
     from drill_twin.ros.foxglove_address import FoxgloveError
+    from drill_twin.run.schema import run_default
 
     cfg = config_from_args(args)
+    if not cfg.observer and cfg.observer_topic != run_default("surface_topic"):
+        raise BadInput("--observer-topic chooses what the observer reads; add --observer")
     if cfg.record is not None:
         cfg.record = str(output_path(cfg.record, overwrite=cfg.overwrite))
     with bad_input_from(CaseError, DtError, ValueError):
