@@ -15,7 +15,7 @@ from drill_twin.recording.reader import describe, iter_messages
 from rig_helpers import spin_until_or_fail
 
 from drill_twin.ros import qos as rig_qos
-from drill_twin.ros.recorder_node import RecorderNode
+from drill_twin.ros.recorder_node import DEFAULT_TOPICS, RecorderNode
 
 N = 300
 
@@ -63,8 +63,9 @@ def test_recorded_topics_types_counts_and_values_match_what_was_published(ros, t
         ex.spin_once(timeout_sec=0)
     spin_until_or_fail(ex, lambda: rec.counts.total_received == 3 * N, what="all messages")
     counts = rec.close()
-    assert counts.written == {"/drill/joint_states": N, "/drill/motor_torque_cmd": N,
-                              "/clock": N, "/diagnostics": 0}
+    assert counts.written == {**{t: 0 for t in DEFAULT_TOPICS},    # the rig's topics
+                              "/drill/joint_states": N, "/drill/motor_torque_cmd": N,
+                              "/clock": N}
     assert counts.received == counts.written
     types, msgs = _read_back(rec.writer.path)
     assert types == {"/drill/joint_states": ("sensor_msgs/msg/JointState", N),
