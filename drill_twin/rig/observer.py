@@ -20,6 +20,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from drill_twin.rig.config import RigError
 from drill_twin.units import RPM_PER_RAD_S
 
 DRAIN_S = 2.0      # at most, after the last state: the estimate it completes is on its way
@@ -149,11 +150,18 @@ def observer_lines(result) -> list[str]:
 
 
 def observer_checks(checks, sim, observer, readers) -> list:
-    """The rig's start-up checks with the observer in: one more reader of the states, and
-    its estimates reaching the monitor plus ``readers`` (recorder, Foxglove bridge)."""
+    """The rig's start-up checks with the observer in: one more reader of the surface topic
+    it reads (the states, or the simulator's measurements), and its estimates reaching the
+    monitor plus ``readers`` (recorder, Foxglove bridge)."""
     from drill_twin.ros import topics
 
-    out = [(what, pub, n + 1 if pub is sim.state_pub else n) for what, pub, n in checks]
+    source = sim.state_pub if observer.surface_topic == topics.JOINT_STATES else \
+        getattr(sim, "measurement_pub", None)
+    if source is None:
+        raise RigError(f"the simulator does not publish {observer.surface_topic}")
+    out = [(what, pub, n + 1 if pub is source else n) for what, pub, n in checks]
+    if not any(pub is source for _what, pub, _n in checks):
+        out.append((observer.surface_topic, source, 1 + readers[source.topic_name]))
     out.append((topics.BIT_ESTIMATE, observer.estimate_pub,
                 1 + readers[observer.estimate_pub.topic_name]))
     return out

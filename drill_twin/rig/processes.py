@@ -96,6 +96,7 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
     from rclpy.signals import SignalHandlerOptions
 
     from drill_twin.case import case_path, load_case
+    from drill_twin.ros import topics
     from drill_twin.rig.observer import (EstimateCollector, drain_estimates, observer_counts,
                                          observer_line, with_estimates)
     from drill_twin.rig.live_view import drain_bridge, enable_rt, make_bridge, restore_rt
@@ -132,7 +133,8 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
         if bridge is not None:
             executor.add_node(bridge)
         collector = EstimateCollector(monitor) if cfg.observer else None
-        sim_params = cfg.simulator_parameters(wait_for_subscribers=2 + rec + bool(cfg.observer),
+        reads_states = cfg.observer and cfg.observer_topic == topics.JOINT_STATES
+        sim_params = cfg.simulator_parameters(wait_for_subscribers=2 + rec + reads_states,
                                               wait_for_clock_subscribers=(1 + rec) if lockstep
                                               else 0)
         sim_params["case"] = str(case_file)
