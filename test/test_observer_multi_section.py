@@ -113,3 +113,32 @@ def test_the_layout_follows_the_sample_period():
     assert np.sum(np.abs(steps - np.round(steps)) > 1e-9) <= 3
     assert line.travel_time_s == pytest.approx(line_for_case(WHOLE, "multi_section",
                                                              DT).travel_time_s, rel=1e-12)
+
+
+def test_observe_inverts_a_multi_section_run_through_its_nodes(tmp_path, capsys):
+    """``drill-twin observe --model multi_section`` lays the nodes out for the RUN's period:
+    its CSV is the batch estimate of the RUN's samples with that line."""
+    from drill_twin.cli.main import main
+    from drill_twin.observer import load_surface_run
+
+    case = load_case("case4")
+    res = simulate(case, "multi_section", table_torque_nm=30000.0, duration_s=4.0, dt_s=1e-3,
+                   output_dt_s=2e-3)                     # a RUN sampled at 500 Hz
+    run_csv, out = tmp_path / "run.csv", tmp_path / "est.csv"
+    res.to_csv(run_csv)
+    assert main(["observe", "--case", "case4", "--model", "multi_section", "--from",
+                 str(run_csv), "--out", str(out), "--quiet"]) == 0
+    assert "multi_section model" in capsys.readouterr().out
+    run = load_surface_run(run_csv)
+    want = estimate_bit(line_for_case(case, "multi_section", run.sample_period_s), run.time_s,
+                        run.table_speed_rad_s, run.surface_torque_nm, run.sample_period_s)
+    assert run.sample_period_s == pytest.approx(2e-3)
+    got = np.loadtxt(out, delimiter=",", skiprows=1)
+    assert len(got) == len(want)
+    np.testing.assert_allclose(got[:, 1], want.bit_speed_rad_s, rtol=1e-8, atol=1e-9)
+    np.testing.assert_allclose(got[:, 2], want.bit_torque_nm, rtol=1e-8, atol=1e-6)
+    # the nodes laid out for 1 ms instead would give other numbers
+    other = estimate_bit(line_for_case(case, "multi_section", 1e-3), run.time_s,
+                         run.table_speed_rad_s, run.surface_torque_nm, run.sample_period_s)
+    n = min(len(other), len(want))                # both end with the RUN's last sample
+    assert np.abs(other.bit_torque_nm[-n:] - want.bit_torque_nm[-n:]).max() > 1.0
