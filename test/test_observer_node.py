@@ -244,3 +244,15 @@ def test_a_model_it_cannot_invert_is_refused_in_one_line():
     assert bad_topic.returncode == 2
     assert "observer_node: error: surface_topic must be one of /drill/joint_states, " \
         "/drill/surface_measurements, got '/drill/nothing'" in bad_topic.stderr
+
+
+def test_the_pure_layers_name_the_contracts_topics():
+    """The schema (choices of surface_topic) and the report (the estimate topic) import no
+    ROS, so they spell the topic names; they must be the contract's."""
+    from drill_twin.report.observer_overlay import ESTIMATE_JOINT, ESTIMATE_TOPIC
+    from drill_twin.run.schema import SURFACE_TOPICS
+
+    assert ESTIMATE_TOPIC == topics.BIT_ESTIMATE and (ESTIMATE_JOINT,) == topics.ESTIMATE_JOINTS
+    assert SURFACE_TOPICS[0] == topics.JOINT_STATES
+    assert SURFACE_TOPICS[1] == MEASUREMENTS == getattr(topics, "SURFACE_MEASUREMENTS",
+                                                        MEASUREMENTS)
