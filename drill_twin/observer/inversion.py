@@ -36,6 +36,8 @@ from drill_twin.observer.line import StringLine
 # a sample may come this fraction of the period early or late (a clock's jitter, times
 # rounded in a text file); beyond that it is a gap or irregular sampling
 TIME_TOLERANCE = 0.1
+# a delay within this many samples of a whole number is whole (round-off in tau / dt)
+WHOLE_TOLERANCE = 1e-9
 
 
 class SampleError(ValueError):
@@ -83,6 +85,8 @@ def _plans(line: StringLine, dt: float) -> list[_Plan]:
     below = list(line.junctions) + [None]
     for sec, junction in zip(line.sections, below):
         steps = 2.0 * sec.travel_time_s / dt
+        if abs(steps - round(steps)) < WHOLE_TOLERANCE:     # round-off in tau / dt
+            steps = float(round(steps))
         whole = int(math.floor(steps))
         frac = steps - whole
         damping = line.bit_damping_nm_s_rad if junction is None else junction.damping_nm_s_rad
@@ -119,6 +123,7 @@ class BitObserver:
         self.line = line
         self.sample_period_s = line.check_sample_period(sample_period_s)
         self.delay_s = line.travel_time_s
+        self._surface_damping = float(line.surface_damping_nm_s_rad)
         self._plans = _plans(line, self.sample_period_s)
         self.reset()
 
@@ -152,6 +157,7 @@ class BitObserver:
         t, w, torque = float(time_s), float(table_speed_rad_s), float(surface_torque_nm)
         self._check(t, w, torque)
         self._last_t = t
+        torque = torque - self._surface_damping * w
         for r in self._rings:
             p = r.plan
             d = torque + p.xi * w
@@ -182,15 +188,19 @@ def _wall_torques(wall, w: np.ndarray) -> np.ndarray:
     return np.where(w > band, f, np.where(w < -band, -f, 0.0))
 
 
-def estimate_bit(line: StringLine, time_s, table_speed_rad_s, surface_torque_nm,
-                 sample_period_s: float | None = None) -> BitEstimates:
-    """The bit over a whole run of uniformly sampled surface channels (SI arrays).
+class NodeHistory(NamedTuple):
+    """The observer's reconstruction at one point of the string over a run: the surface,
+    each junction, the bit. ``torque_above_nm`` is the torque of the line above the point
+    (at the surface: the measured T_1), ``torque_below_nm`` the torque of the line below
+    (at the bit: the torque on bit T_ab), ``time_s`` the times they refer to."""
 
-    ``sample_period_s`` defaults to the mean spacing of ``time_s``. The result covers the
-    times ``time_s[0] + tau`` to ``time_s[-1] - tau`` (one row per input sample after the
-    first :attr:`BitObserver.warmup_samples`) and equals :class:`BitObserver`'s, sample for
-    sample. The caller checks the input (:func:`drill_twin.observer.runs.load_surface_run`).
-    """
+    time_s: np.ndarray
+    speed_rad_s: np.ndarray
+    torque_above_nm: np.ndarray
+    torque_below_nm: np.ndarray
+
+
+def _checked_arrays(line, time_s, table_speed_rad_s, surface_torque_nm, sample_period_s):
     t = np.asarray(time_s, dtype=float)
     w = np.asarray(table_speed_rad_s, dtype=float)
     torque = np.asarray(surface_torque_nm, dtype=float)
@@ -207,17 +217,48 @@ def estimate_bit(line: StringLine, time_s, table_speed_rad_s, surface_torque_nm,
         raise ValueError(f"the run has {t.size} samples ({t.size * dt:.4g} s); the observer "
                          f"needs more than {need} ({need * dt:.4g} s, two travel times of "
                          f"{line.travel_time_s:.4g} s) before its first estimate")
-    first = 0
-    for p in plans:
+    return t, w, torque, plans
+
+
+def string_profile(line: StringLine, time_s, table_speed_rad_s, surface_torque_nm,
+                   sample_period_s: float | None = None) -> list[NodeHistory]:
+    """The observer's reconstruction at every point of ``line`` from the surface down: the
+    surface, each junction, the bit (:class:`NodeHistory` each; the last one is
+    :func:`estimate_bit`'s). Point j refers to the times ``time_s`` minus the travel time
+    down to it, from the first sample that completes it."""
+    t, w, torque, plans = _checked_arrays(line, time_s, table_speed_rad_s, surface_torque_nm,
+                                          sample_period_s)
+    below = torque - float(line.surface_damping_nm_s_rad) * w
+    out = [NodeHistory(t, w, torque, below)]
+    first, delay, torque = 0, 0.0, below
+    for sec, p in zip(line.sections, plans):
         d = torque + p.xi * w
         a = torque - p.xi * w
         start = p.whole + 1
         delayed = p.w_new * d[1:d.size - p.whole] + p.w_old * d[0:d.size - p.whole - 1]
         a = a[start:]
-        torque = 0.5 * (delayed + a)
+        above = 0.5 * (delayed + a)
         w = (delayed - a) / p.two_xi
-        torque = torque - p.damping * w
+        torque = above - p.damping * w
         if p.wall is not None:
             torque = torque - _wall_torques(p.wall, w)
         first += start
-    return BitEstimates(t[first:] - line.travel_time_s, w, torque, line.travel_time_s)
+        delay += sec.travel_time_s
+        out.append(NodeHistory(t[first:] - delay, w, above, torque))
+    return out
+
+
+def estimate_bit(line: StringLine, time_s, table_speed_rad_s, surface_torque_nm,
+                 sample_period_s: float | None = None) -> BitEstimates:
+    """The bit over a whole run of uniformly sampled surface channels (SI arrays).
+
+    ``sample_period_s`` defaults to the mean spacing of ``time_s``. The result covers the
+    times ``time_s[0] + tau`` to ``time_s[-1] - tau`` (one row per input sample after the
+    first :attr:`BitObserver.warmup_samples`) and equals :class:`BitObserver`'s, sample for
+    sample. The caller checks the input (:func:`drill_twin.observer.runs.load_surface_run`).
+    """
+    bit = string_profile(line, time_s, table_speed_rad_s, surface_torque_nm,
+                         sample_period_s)[-1]
+    t = np.asarray(time_s, dtype=float)
+    return BitEstimates(t[t.size - bit.time_s.size:] - line.travel_time_s, bit.speed_rad_s,
+                        bit.torque_below_nm, line.travel_time_s)

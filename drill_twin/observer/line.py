@@ -9,8 +9,9 @@ damping turns the pipe torque at the bottom into the torque on bit T_ab (docs/mo
     T_ab = T_2 - C_eb w_b
 
 The ``distributed`` model is one section and no junction (:func:`line_for_case`). A
-``multi_section`` string maps onto the same data: one section per pipe section, one junction
-per joint between them.
+``multi_section`` string maps onto the same data at its own discretisation
+(:mod:`drill_twin.observer.multi_line`): one section per run of lossless sub-lines, one
+junction per node that carries damping or wall friction or joins two impedances.
 """
 
 from __future__ import annotations
@@ -81,12 +82,23 @@ class Junction:
 
 @dataclass(frozen=True)
 class StringLine:
-    """Sections from the surface down, the junctions between them, and the bit-side damping."""
+    """Sections from the surface down, the junctions between them, and the two ends.
+
+    ``surface_damping_nm_s_rad``: damping the model lumps on the drive, between the measured
+    surface torque T_1 and the first section (the first section carries T_1 - c w_rt).
+    ``bit_damping_nm_s_rad``: the viscous damping the torque on bit is net of (T_ab = T_2 -
+    C w_b). ``bit_inertia_kg_m2`` and ``bit_wall`` describe the lump the torque on bit drives
+    (its inertia, and the wall friction the model puts on it, which T_ab still contains):
+    the inversion does not use them, a calibration reading the bit's equation does.
+    """
 
     sections: tuple[LineSection, ...]
     junctions: tuple[Junction, ...] = ()
     bit_damping_nm_s_rad: float = 0.0
     name: str = ""
+    surface_damping_nm_s_rad: float = 0.0
+    bit_inertia_kg_m2: float = 0.0
+    bit_wall: WallFriction | None = None
 
     def __post_init__(self):
         if not self.sections:
@@ -103,9 +115,17 @@ class StringLine:
             total += s.travel_time_s
         return total
 
+    def shortest_section(self) -> LineSection:
+        return min(self.sections, key=lambda s: s.travel_time_s)
+
     def max_sample_period_s(self) -> float:
-        """Coarsest sampling of the surface channels the observer accepts [s]."""
-        return self.travel_time_s / MIN_SAMPLES_PER_TRAVEL_TIME
+        """Coarsest sampling of the surface channels the observer accepts [s]: at least
+        MIN_SAMPLES_PER_TRAVEL_TIME samples per travel time of the whole string, and at least
+        one per travel time of its shortest section (a coarser sampling would put several
+        junctions between two samples: each is inverted at a time the samples do not
+        resolve, and every section adds an interpolation)."""
+        return min(self.travel_time_s / MIN_SAMPLES_PER_TRAVEL_TIME,
+                   self.shortest_section().travel_time_s)
 
     def check_sample_period(self, sample_period_s: float) -> float:
         """``sample_period_s`` as float, or ValueError naming the limit."""
@@ -114,34 +134,48 @@ class StringLine:
             raise ValueError(f"the sample period must be a positive number of seconds, got "
                              f"{sample_period_s!r}")
         limit = self.max_sample_period_s()
-        if dt > limit * (1 + 1e-9):
+        if dt <= limit * (1 + 1e-9):
+            return dt
+        short = self.shortest_section()
+        what = self.name or "this string"
+        if limit < self.travel_time_s / MIN_SAMPLES_PER_TRAVEL_TIME:
             raise ValueError(
-                f"sample rate {1 / dt:.4g} Hz (period {dt:.4g} s) is too low for "
-                f"{self.name or 'this string'}: its one-way wave travel time is "
-                f"{self.travel_time_s:.4g} s and the observer needs at least "
-                f"{MIN_SAMPLES_PER_TRAVEL_TIME} samples per travel time (period <= "
-                f"{limit:.4g} s, rate >= {1 / limit:.4g} Hz)")
-        return dt
+                f"sample rate {1 / dt:.4g} Hz (period {dt:.4g} s) is too low for {what}: its "
+                f"shortest section, {short.name}, has a wave travel time of "
+                f"{short.travel_time_s:.4g} s and the observer needs at least one sample per "
+                f"section travel time (period <= {limit:.4g} s, rate >= {1 / limit:.4g} Hz)")
+        raise ValueError(
+            f"sample rate {1 / dt:.4g} Hz (period {dt:.4g} s) is too low for {what}: its "
+            f"one-way wave travel time is {self.travel_time_s:.4g} s and the observer needs at "
+            f"least {MIN_SAMPLES_PER_TRAVEL_TIME} samples per travel time (period <= "
+            f"{limit:.4g} s, rate >= {1 / limit:.4g} Hz)")
 
 
-MODELS_WITH_OBSERVER = ("distributed",)
+MODELS_WITH_OBSERVER = ("distributed", "multi_section")
 
 
-def line_for_case(case, model: str = "distributed") -> StringLine:
+def line_for_case(case, model: str = "distributed", dt_s: float | None = None) -> StringLine:
     """The observer's view of a case's string under ``model``.
 
     ``distributed``: the drill pipe is one lossless section (xi, tau); the HWDP and collars
-    are the rigid bit-side lump J_eb with damping C_eb. The ``lumped`` model has no wave
-    travel to invert (its pipe is a spring), so it has no observer.
+    are the rigid bit-side lump J_eb with damping C_eb. ``multi_section``: the model's own
+    sub-lines and nodes at the step ``dt_s`` (default: the model's default step), from the
+    layout function the kernel packs (:func:`multi_section_line`). The ``lumped`` model has
+    no wave travel to invert (its pipe is a spring), so it has no observer.
     """
     if model == "distributed":
         return StringLine((LineSection(case.pipe_impedance_nm_s_rad, case.wave_travel_time_s,
                                        "drill pipe"),),
                           bit_damping_nm_s_rad=case.bha_damping_nm_s_rad,
-                          name=f"{case.case_name} ({model} model)")
+                          name=f"{case.case_name} ({model} model)",
+                          bit_inertia_kg_m2=case.bha_inertia_kg_m2)
+    if model == "multi_section":
+        from drill_twin.observer.multi_line import multi_section_line
+
+        return multi_section_line(case, dt_s)
     if model == "lumped":
         raise ValueError("the observer inverts travelling waves, so it needs the distributed "
-                         "model; the lumped model's pipe is a massless spring with no wave "
-                         "travel time (use --model distributed)")
+                         "or multi_section model; the lumped model's pipe is a massless spring "
+                         "with no wave travel time (use --model distributed)")
     raise ValueError(f"the observer supports the models {', '.join(MODELS_WITH_OBSERVER)}, "
                      f"got {model!r}")

@@ -17,6 +17,7 @@ Torque noise dominates the speed estimate: 50 N m on the surface torque alone is
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import NamedTuple
 
 import numpy as np
@@ -39,8 +40,7 @@ def estimate_noise(line: StringLine, sample_period_s: float, speed_noise_rad_s: 
 
     Wall friction is left out (it is the one nonlinear element: noise near a standing node
     also flips its assumed wall torque)."""
-    linear = StringLine(line.sections, tuple(Junction(j.damping_nm_s_rad) for j in line.junctions),
-                        line.bit_damping_nm_s_rad, line.name)
+    linear = replace(line, junctions=tuple(Junction(j.damping_nm_s_rad) for j in line.junctions))
     dt = line.check_sample_period(sample_period_s)
     n = 2 * int(np.ceil(2 * line.travel_time_s / dt)) + 2 * len(line.sections) + 8
     t = np.arange(n) * dt
