@@ -13,7 +13,8 @@ the table torque is recorded); the fit, intervals and identifiability are generi
 
 from drill_twin.calibration.fit import (MAX_ITERATIONS, FitResult, KeyFit, check_keys,
                                         fit_case_keys, merge_fits)
-from drill_twin.calibration.initial import friction_start, scan_static_friction, start_case
+from drill_twin.calibration.initial import (friction_start, scan_keys, scan_static_friction,
+                                            start_case)
 from drill_twin.calibration.surface import DRIVE_KEYS, SurfaceResiduals
 
 
@@ -31,7 +32,7 @@ def _start_for(case, model, run, keys, residuals):
     """The starting case of the string fit: the observer's estimates where it has them,
     unless the case's own values fit better."""
     if model != "distributed":
-        return case
+        return scan_keys(case, keys, residuals)
     guess = {k: v for k, v in friction_start(case, run).items() if k in keys}
     first = start_case(case, guess)
     if "static_friction_coefficient" in guess:

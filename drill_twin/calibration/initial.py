@@ -43,12 +43,19 @@ def _breakaways(w, still, width):
     return np.array(out, dtype=np.int64)
 
 
-def friction_start(case, run, smooth_s: float = 0.05) -> dict:
-    """Case keys -> starting values the data support (possibly none of them)."""
+def friction_start(case, run, smooth_s: float = 0.05, model: str = "distributed") -> dict:
+    """Case keys -> starting values the data support (possibly none of them).
+
+    The bit's equation with the model's own bit end (:func:`~drill_twin.observer.
+    line_for_case`): its inertia, the damping T_ab is net of (C_eb, plus the string damping
+    of the last half sub-line for ``multi_section``) and the wall friction T_ab still holds
+    there (``multi_section``: its static share adds to the breakaway torque, its Coulomb
+    share to the sliding friction)."""
     from drill_twin.observer import estimate_bit, line_for_case
 
-    line = line_for_case(case, "distributed")
     dt = run.sample_period_s
+    line = line_for_case(case, model, dt) if model == "multi_section" else \
+        line_for_case(case, model)
     est = estimate_bit(line, run.time_s, run.table_speed_rad_s, run.surface_torque_nm, dt)
     width = max(5, int(round(smooth_s / dt)) | 1)
     if len(est) <= 4 * width:
@@ -58,11 +65,14 @@ def friction_start(case, run, smooth_s: float = 0.05) -> dict:
     still = max(4.0 * noise / np.sqrt(width), 1e-3)
     t_ab = _smooth(est.bit_torque_nm, width)
     normal = case.bit_radius_m * case.weight_on_bit_n
+    wall_s, wall_c = ((line.bit_wall.static_nm, line.bit_wall.sliding_nm) if line.bit_wall
+                      else (0.0, 0.0))
+    extra_damping = line.bit_damping_nm_s_rad - case.bha_damping_nm_s_rad
     out = {}
     leaves = _breakaways(w, still, width)
     mu_s = None
     if leaves.size:
-        mu_s = float(np.median(t_ab[leaves])) / normal
+        mu_s = (float(np.median(t_ab[leaves])) - wall_s) / normal
         out["static_friction_coefficient"] = mu_s
     slide = w > 3 * still
     near = np.convolve(~slide, np.ones(2 * width + 1), mode="same") > 0   # away from stops
@@ -70,7 +80,7 @@ def friction_start(case, run, smooth_s: float = 0.05) -> dict:
     if sel.sum() < 10 * width or mu_s is None:
         return out
     dwdt = _smooth(est.bit_speed_rad_s, width, deriv=1, dt=dt)
-    y = t_ab + case.bha_damping_nm_s_rad * w - case.bha_inertia_kg_m2 * dwdt
+    y = t_ab + line.bit_damping_nm_s_rad * w - line.bit_inertia_kg_m2 * dwdt - wall_c
     ws, ys = w[sel], y[sel]
     best = None
     for gamma in GAMMA_GRID:
@@ -84,8 +94,8 @@ def friction_start(case, run, smooth_s: float = 0.05) -> dict:
     if 0.0 < mu_c <= mu_s:
         out["coulomb_friction_coefficient"] = float(mu_c)
         out["friction_decay_s_rad"] = float(gamma)
-    if damping > 0.0:
-        out["bha_damping_nm_s_rad"] = float(damping)
+    if damping - extra_damping > 0.0:
+        out["bha_damping_nm_s_rad"] = float(damping - extra_damping)
     return out
 
 
@@ -133,3 +143,41 @@ def scan_static_friction(case, residuals):
         if best is None or cost < best[0]:
             best = (cost, trial)
     return case if best is None else best[1]
+
+
+# each key's scan around its current value: 0.8 to 1.2 times it, then 0.95 to 1.05
+SCAN_FACTORS = (np.linspace(0.8, 1.2, 9), np.linspace(0.95, 1.05, 9))
+
+
+def scan_keys(case, keys, residuals, seconds: float = SCAN_S):
+    """``case`` with each of ``keys`` in turn set to the best of a scan of 0.8 to 1.2 times
+    its current value (the surface-torque residual over the first ``seconds``), then again
+    with a finer scan of 0.95 to 1.05.
+
+    For strings whose bit the observer cannot see well enough for :func:`friction_start`
+    (multi_section with wall friction: the standing bottom hides the bit's stops), this puts
+    the fit in the basin of the optimum: the stick-slip cost rises steeply and unevenly a few
+    per cent away from it, where a local step of the least-squares fit stalls."""
+    from dataclasses import replace
+
+    from drill_twin.case.schema import KEYS_BY_NAME
+
+    view = residuals.head(seconds) if hasattr(residuals, "head") else residuals
+
+    def cost(trial):
+        return float(np.mean(view(trial)["surface torque"] ** 2))
+
+    best_cost = cost(case)
+    for factors in SCAN_FACTORS:
+        for name in keys:
+            key, value = KEYS_BY_NAME[name], getattr(case, name)
+            for f in factors:
+                v = float(value * f)
+                if f == 1.0 or (key.minimum is not None and v < key.minimum) or \
+                        (key.maximum is not None and v > key.maximum):
+                    continue
+                trial = replace(case, **{name: v})
+                c = cost(trial)
+                if c < best_cost:
+                    best_cost, case = c, trial
+    return case

@@ -14,13 +14,25 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
+from drill_twin.observer.start import MODELS_WITH_START
 from drill_twin.physics.replay import replay_surface_torque, speed_drive
 
 DRIVE_KEYS = ("drive_damping_nm_s_rad", "motor_inertia_kg_m2", "rotary_table_inertia_kg_m2",
               "gear_ratio")
 FRICTION_SHAPE_KEYS = ("static_friction_coefficient", "friction_decay_s_rad")
+
+
+def travel_time_s(case, model: str, dt_s: float) -> float:
+    """One-way wave travel time of the string the model inverts [s]."""
+    if model == "multi_section":
+        from drill_twin.observer import line_for_case
+
+        return line_for_case(case, model, dt_s).travel_time_s
+    return case.wave_travel_time_s
 
 
 _POOL = None
@@ -66,8 +78,6 @@ def smoothed(run, smooth_s: float, impedance_nm_s_rad: float):
     noise at every step, and noise in the waves a segment starts from stays in the lossless
     pipe: either can make a stick come a step early or late, after which the rest of the
     segment is off by thousands of N m. Clean data are left exact."""
-    from dataclasses import replace
-
     from scipy.signal import savgol_filter
 
     width = int(round(smooth_s / run.sample_period_s)) | 1
@@ -108,10 +118,13 @@ class SurfaceResiduals:
         if self.first >= len(run) - 1:
             raise ValueError(f"start_s={start_s:g} s leaves no samples of a "
                              f"{run.duration_s:g} s run to fit")
-        self.segment_s = segment_s if model == "distributed" else None
+        self.segment_s = segment_s if model in MODELS_WITH_START else None
+        self._exact = {}
         self.last_replay = None
         self.stop = len(run)
         self._starts = {}
+        # a first recorded speed within three noise levels of zero: the run starts at rest
+        self.rest_band_rad_s = 3.0 * noise_level(run.table_speed_rad_s)
         self.has_drive = "table_torque_nm" in run.extras
         self.groups = ("surface torque",)
         if self.has_drive:
@@ -132,51 +145,88 @@ class SurfaceResiduals:
         self._dw, self._force, self._angle = (np.diff(w[edges]), np.diff(force[edges]),
                                               np.diff(angle[edges]))
 
-    def _segments(self, case):
+    def _segments(self, case, key=None):
         """(start index, first compared index, end index) of each replay segment."""
         run = self.run
         if self.segment_s is None:
             return [(0, self.first, min(len(run), self.stop) - 1)]
         from drill_twin.observer.start import start_window
 
-        lo, hi = start_window(case, run, self.dt_s)
-        lag = int(np.ceil(case.wave_travel_time_s / run.sample_period_s - 1e-9))
+        lo, hi = start_window(case, run, self.dt_s, self.model)
+        tau = travel_time_s(case, self.model, self.dt_s)
+        lag = int(np.ceil(tau / run.sample_period_s - 1e-9))
         length = max(int(round(self.segment_s / run.sample_period_s)), 2 * lag)
-        i = max(lo, self.first - lag)
+        ok = self._exact_starts(case, self._string_key(case) if key is None else key)
+        i = self._next_start(ok, max(lo, self.first - lag), hi)
         out, stop = [], min(len(run), self.stop) - 1
-        while i <= hi and i + lag < stop:
+        while i is not None and i + lag < stop:
             end = min(i + length, stop)
             out.append((i, i + lag, end))
-            i = end - lag
+            i = self._next_start(ok, end - lag, hi)
+        if not out and self.model == "multi_section":     # nowhere exact: one replay
+            return [(0, self.first, stop)]
         if not out:
             raise ValueError(f"{run.source} is too short to replay in segments: it needs more "
-                             f"than two travel times ({2 * case.wave_travel_time_s:.3g} s)")
+                             f"than two travel times ({2 * tau:.3g} s)")
         return out
 
-    def _start(self, case, i):
-        """The reconstructed start at sample i; it depends on the pipe (xi, tau) only, so
-        it is kept while a fit leaves the pipe alone."""
+    @staticmethod
+    def _next_start(ok, i, hi):
+        """The first sample at or after ``i`` (up to ``hi``) where a start is exact."""
+        if i > hi:
+            return None
+        found = np.flatnonzero(ok[i:hi + 1])
+        return int(i + found[0]) if found.size else None
+
+    def _string_key(self, case):
+        """What a reconstructed start depends on: the string the observer inverts (the D-L
+        pipe's xi and tau; the multi_section line), not the bit-rock friction, so the starts
+        are kept while a fit leaves the string alone."""
+        if self.model == "distributed":
+            return (case.pipe_impedance_nm_s_rad, case.wave_travel_time_s)
+        from drill_twin.observer import line_for_case
+
+        return line_for_case(case, self.model, self.dt_s)
+
+    def _exact_starts(self, case, key):
+        """Where a segment may start (:func:`~drill_twin.observer.start.exact_starts`)."""
+        from drill_twin.observer.start import exact_starts
+
+        if key not in self._exact:
+            if len(self._exact) > 100:
+                self._exact.clear()
+            self._exact[key] = exact_starts(case, self.run, self.dt_s, self.model)
+        return self._exact[key]
+
+    def _start(self, case, key, i):
+        """The reconstructed start at sample i (kept per string and sample)."""
         from drill_twin.observer.start import reconstructed_start
 
-        key = (case.pipe_impedance_nm_s_rad, case.wave_travel_time_s, i)
-        if key not in self._starts:
+        if (key, i) not in self._starts:
             if len(self._starts) > 10_000:
                 self._starts.clear()
-            self._starts[key] = reconstructed_start(case, self.run, i, self.dt_s)
-        return self._starts[key]
+            self._starts[(key, i)] = reconstructed_start(case, self.run, i, self.dt_s,
+                                                         self.model)
+        return self._starts[(key, i)]
 
     def predicted_surface_torque(self, case) -> tuple[np.ndarray, np.ndarray]:
         """(RUN sample indices, the replay's surface torque there), over the compared part."""
         run, idx, out, bits, times = self.run, [], [], [], []
-        segments = self._segments(case)
+        key = None if self.segment_s is None else self._string_key(case)
+        segments = self._segments(case, key)
         jobs = []
         for i, first, end in segments:
             drive = speed_drive(run.time_s[i:end + 1], run.table_speed_rad_s[i:end + 1],
                                 self.dt_s, run.surface_torque_nm[i], run.sample_period_s)
-            start = None if self.segment_s is None else self._start(case, i)
+            start = None if self.segment_s is None else self._start(case, key, i)
+            if start is None and abs(drive.start_speed_rad_s) <= self.rest_band_rad_s:
+                drive = replace(drive, start_speed_rad_s=0.0)     # a run from rest, noisy
             jobs.append((drive, start))
-        replays = _map(lambda job: replay_surface_torque(case, self.model, job[0], self.every,
-                                                         job[1]), jobs)
+        if self._dt_too_large(case):      # a trial beyond the step limit predicts nothing
+            replays = [np.zeros((job[0].n_steps // self.every + 1, 2)) for job in jobs]
+        else:
+            replays = _map(lambda job: replay_surface_torque(case, self.model, job[0],
+                                                             self.every, job[1]), jobs)
         for (i, first, end), rows in zip(segments, replays):
             k = np.arange(first, min(end, i + rows.shape[0] - 1) + 1)
             idx.append(k)
@@ -186,6 +236,18 @@ class SurfaceResiduals:
         self.last_replay = (np.concatenate(times), np.concatenate(bits))
         self._labels = np.concatenate([np.full(k.size, j) for j, k in enumerate(idx)])
         return np.concatenate(idx), np.concatenate(out)
+
+    def _dt_too_large(self, case) -> bool:
+        """A trial case (say a steeper Stribeck slope) may need a smaller step than dt_s:
+        it is then scored as predicting no torque at all, far worse than any valid case, so
+        the fit turns back (the final case is checked at dt_s by identify)."""
+        from drill_twin.physics.plant import DtError, check_dt
+
+        try:
+            check_dt(case, self.model, self.dt_s)
+        except DtError:
+            return True
+        return False
 
     def clusters(self) -> np.ndarray:
         """A label per residual of the last call: its replay segment (surface torque), its

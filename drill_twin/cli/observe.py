@@ -21,21 +21,30 @@ def add_parser(sub) -> None:
         "observe", help="estimate the bit speed and torque on bit from the surface channels",
         description="The virtual downhole sensor: from the table speed and the surface pipe "
                     "torque alone, estimate the bit speed and the torque on bit T_ab by "
-                    "inverting the drill pipe's travelling torsional waves (exact for the "
-                    "lossless line of the distributed model). The estimate of the bit at time "
+                    "inverting the string's travelling torsional waves: the distributed "
+                    "model's drill pipe, or section by section the multi_section model's "
+                    "sub-lines and nodes at its step --dt. Exact for lossless lines, for "
+                    "string damping and for wall friction while the string slides; a node that "
+                    "stands still against the wall hides a torque within its static limit "
+                    "(docs/observer.md gives the bound). The estimate of the bit at time "
                     "t needs the surface up to t + tau (tau: the one-way wave travel time, "
                     "0.63 s for 2000 m): that delay is a physical limit, the time the bit's "
                     "state takes to reach the surface, not a filter lag. So the output covers "
                     "RUN's start + tau to its end - tau; its time_s column is the time each "
-                    "estimate refers to. When 2 tau is not a whole number of samples the "
-                    "delayed wave is interpolated linearly (a sinusoid at w loses at most "
-                    "(w dt)^2/8 of its amplitude); the sample period must be at most tau/10.",
+                    "estimate refers to. When a section's 2 tau is not a whole number of "
+                    "samples the delayed wave is interpolated linearly (a sinusoid at w loses at "
+                    "most (w dt)^2/8 of its amplitude); the sample period must be at most "
+                    "tau/10 and at most the shortest section's travel time.",
         formatter_class=HelpFormatter)
     add_options(p, ("case", "model"), {
         "case": {"help": "shipped case (case1, case2, case3) or a case YAML: the string whose "
                          "waves are inverted"},
-        "model": {"help": "drill-string model (the observer inverts the distributed model's "
-                          "transmission line)"}})
+        "model": {"help": "drill-string model whose lines are inverted: distributed or "
+                          "multi_section (lumped has no wave travel to invert)"}})
+    add_options(p, ("dt_s",), {"dt_s": {"help": "physics time step of the multi_section model "
+                                                "whose sub-lines and nodes are inverted (the "
+                                                "run's own --dt, for the model's exact "
+                                                "layout) [s]"}})
     p.add_argument("--from", dest="run_path", required=True, metavar="RUN", help=RUN_HELP)
     add_mcap_options(p)
     p.add_argument("--out", required=True, metavar="CSV", help="write time_s,bit_speed_rad_s,"
@@ -71,10 +80,10 @@ def run(args) -> int:
     out = output_path(args.out, overwrite=args.overwrite)
     png = plot_path(args.plot, overwrite=args.overwrite)
     distinct_outputs(**{"from": Path(args.run_path)}, out=out, plot=png)
-    check_options(args, ("case", "model"))
+    check_options(args, ("case", "model", "dt_s"))
     with bad_input_from(CaseError, ValueError):
         case = load_case(args.case)
-        line = line_for_case(case, args.model)
+        line = line_for_case(case, args.model, args.dt)
     run_data = load_run(args.run_path, args)
     with bad_input_from(ValueError):
         line.check_sample_period(run_data.sample_period_s)
@@ -92,6 +101,12 @@ def run(args) -> int:
           f"mean {w.mean() * RPM:.2f} rpm")
     print(f"estimated torque on bit: min {est.bit_torque_nm.min():.1f} N m, max "
           f"{est.bit_torque_nm.max():.1f} N m")
+    walls = [j.wall for j in line.junctions if j.wall is not None]
+    if walls:
+        print(f"note: {len(walls)} nodes carry wall friction (static torque up to "
+              f"{max(w.static_nm for w in walls):.0f} N m per node): exact while they slide; "
+              f"while one stands still the surface cannot see the torque it holds, and the "
+              f"estimate below it is uncertain within that limit (docs/observer.md)")
     truth = truth_of(run_data)
     if truth is not None:
         e_w, e_t = compare(est, truth)

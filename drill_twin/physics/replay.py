@@ -24,7 +24,9 @@ from drill_twin.control.kernel import N_CSTATE, N_GAINS
 from drill_twin.physics import distributed as dl
 from drill_twin.physics import lumped as lm
 from drill_twin.physics.budget import check_run_memory
-from drill_twin.physics.plant import LUMPED, Plant, plant_outputs, plant_step
+from drill_twin.physics import multi_section as ms
+from drill_twin.physics import string_layout as sl
+from drill_twin.physics.plant import LUMPED, MULTI_SECTION, Plant, plant_outputs, plant_step
 from drill_twin.physics.result import COLUMNS, SimResult
 from drill_twin.physics.simulate import CHUNK_STEPS, _write_row, run_chunk
 
@@ -69,6 +71,10 @@ def speed_drive(time_s, table_speed_rad_s, dt_s: float, start_torque_nm: float =
 def _start_steady(plant: Plant, speed: float, torque: float) -> None:
     """Table and bit at ``speed``, the pipe uniformly carrying ``torque``."""
     stuck = 1.0 if speed == 0.0 else 0.0
+    if plant.model_id == MULTI_SECTION:
+        x, hist = multi_section_steady(plant.string_layout, speed, torque)
+        plant.state[:], plant.history[:] = x, hist
+        return
     if plant.model_id == LUMPED:
         x = plant.state
         x[lm.W_RT] = x[lm.W_B] = speed
@@ -80,6 +86,25 @@ def _start_steady(plant: Plant, speed: float, torque: float) -> None:
         x[dl.STUCK] = stuck
         plant.history[dl.DOWN, :] = torque + xi * speed
         plant.history[dl.UP, :] = torque - xi * speed
+
+
+def multi_section_steady(layout, speed: float, torque: float):
+    """A multi_section (state, history) turning steadily at ``speed`` with ``torque`` at the
+    surface: every sub-line at that speed, each carrying the surface torque less the string
+    damping and the wall friction above it (sliding: the Coulomb torque; at rest the nodes
+    stand and hold the torque unchanged), the bit at that speed (stuck at rest)."""
+    x, hist = sl.initial_state(layout)
+    n, mode = layout.n_lines, float(np.sign(speed))
+    line_torque = np.empty(n)
+    line_torque[0] = torque - layout.top_damping * speed
+    loss = layout.node_damping[1:] * speed + mode * layout.node_coulomb_nm[1:]
+    line_torque[1:] = line_torque[0] - np.cumsum(loss)
+    hist[:, :n] = line_torque + layout.impedance * speed
+    hist[:, n:] = line_torque - layout.impedance * speed
+    x[ms.W_RT] = x[ms.W_B] = speed
+    x[ms.STUCK] = 1.0 if speed == 0.0 else 0.0
+    x[ms.MODES + 1:] = mode
+    return x, hist
 
 
 def distributed_start(case, dt_s: float, table_speed_rad_s: float, bit_speed_rad_s: float,
