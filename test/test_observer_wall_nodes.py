@@ -53,9 +53,12 @@ def truth():
         signals[k] = (plant.table_speed_rad_s, *plant.torques_nm(), plant.bit_speed_rad_s)
 
     record(0)
+    snapshots = {}
     for k in range(1, STEPS + 1):
         plant.step(26000.0, 1)
         record(k)
+        if k % 250 == 0:
+            snapshots[k] = (plant.state.copy(), plant.history.copy())
     # node j emits up = d - 2 Z1 w and down = u + 2 Z2 w, and w (Z1 + Z2 + c) = d - u - F
     z, c = lay.impedance, lay.node_damping
     up_minus_down = rows[:, n:2 * n - 1] - rows[:, 1:n]          # nodes 1 .. n-1
@@ -66,7 +69,7 @@ def truth():
     still = (np.abs(speed) <= BAND) & (lay.node_static_nm[1:] > 0.0)
     return {"t": np.arange(STEPS + 1) * WHOLE_DT, "w_rt": signals[:, 0],
             "surface": signals[:, 1], "t_ab": signals[:, 2], "w_b": signals[:, 3],
-            "wall": wall, "still": still, "speed": speed}
+            "wall": wall, "still": still, "speed": speed, "snapshots": snapshots}
 
 
 def _below(line, j):
@@ -164,3 +167,29 @@ def test_a_string_sliding_everywhere_is_inverted_exactly_with_wall_friction():
     assert res.bit_speed_rad_s[k[late]].min() * RPM > 40.0            # never near a stop
     assert np.abs(est.bit_speed_rad_s - res.bit_speed_rad_s[k])[late].max() < 1e-10
     assert np.abs(est.bit_torque_nm - res.bit_torque_nm[k])[late].max() < 1e-8
+
+
+def test_the_reconstructed_start_is_the_state_where_the_observer_says_it_is_exact(truth):
+    """observer.start: the whole string's state (every sub-line's waves, every wall node's
+    mode, the bit) from the surface data, at the moments exact_starts allows (no wall node
+    seen standing within reach): equal to the kernel's own state, to round-off."""
+    from drill_twin.observer.runs import SurfaceRun
+    from drill_twin.observer.start import exact_starts, reconstructed_start
+
+    run = SurfaceRun(truth["t"], truth["w_rt"], truth["surface"], WHOLE_DT, "truth", {})
+    ok = exact_starts(CASE4, run, WHOLE_DT, "multi_section")
+    assert 0.3 < ok.mean() < 0.8
+    checked = 0
+    for k, (state, hist) in truth["snapshots"].items():
+        if not ok[k]:
+            continue
+        x, h = reconstructed_start(CASE4, run, k, WHOLE_DT, "multi_section")
+        rows = h.shape[0]
+        by_age = hist[(int(state[ms.HEAD]) - np.arange(rows)) % rows]
+        assert np.abs(h[(-np.arange(rows)) % rows] - by_age).max() < 1e-8
+        walls = np.flatnonzero(Plant(CASE4, "multi_section", WHOLE_DT).string_layout
+                               .node_static_nm > 0)
+        assert np.array_equal(x[ms.MODES + walls], state[ms.MODES + walls])
+        assert abs(x[ms.W_B] - state[ms.W_B]) < 1e-10 and x[ms.W_RT] == state[ms.W_RT]
+        checked += 1
+    assert checked >= 20

@@ -113,3 +113,26 @@ def test_cli_replay_never_writes_over_its_run(run_csv, capsys):
                  "--overwrite"]) == 2
     assert "same file" in capsys.readouterr().err
     assert run_csv.read_text().startswith("time_s,")
+
+
+def test_multi_section_replay_starts_in_its_steady_state():
+    """A multi_section replay starts with every sub-line at the first speed, carrying the
+    surface torque less the damping and wall friction above it. Off bottom, with the surface
+    torque of the steady balance (C_eb + c L) w + wall torque (integrated along the well
+    here), a constant speed must then stay steady: the surface torque and the bit speed do
+    not move."""
+    case = load_case("case4").with_changes(weight_on_bit_n=0.0, string_damping_nm_s_rad_m=0.5)
+    speed = 10.0
+    wall = 0.0
+    for s in case.sections:
+        x = s.top_depth_m + (np.arange(2000) + 0.5) * s.length_m / 2000
+        wall += case.wall_coulomb_friction_coefficient * s.buoyed_weight_n_m * \
+            s.outer_radius_m * np.sin(case.well_path.inclination_rad(x)).mean() * s.length_m
+    torque = (case.bha_damping_nm_s_rad + case.string_damping_nm_s_rad_m
+              * case.string_length_m) * speed + wall
+    t = np.arange(3001) * 1e-3
+    rep = replay_table_speed(case, "multi_section",
+                             speed_drive(t, np.full(t.size, speed), 1e-3, torque))
+    assert wall > 0.3 * torque              # the wall takes a real share (39 %)
+    assert np.abs(rep.surface_torque_nm - torque).max() < 1e-4 * torque
+    assert np.abs(rep.bit_speed_rad_s - speed).max() < 1e-4 * speed

@@ -47,9 +47,10 @@ def identify(case, model: str, run, keys, dt_s: float = 1e-3, start_s: float = 0
     The drive keys (damping, inertias, gear) are fitted to the drive balance alone (when
     the RUN has the table torque; no replay needed), the others to the replayed surface
     torque alone: the two depend on disjoint keys. A run longer than 2 COARSE_S is first
-    fitted over its first COARSE_S, then over the whole from there. Starting values: ``case``'s, or for the
-    distributed model those the observer's bit estimate gives
-    (:mod:`~drill_twin.calibration.initial`); residuals: :class:`SurfaceResiduals`
+    fitted over its first COARSE_S, then over the whole from there. Starting values: for the
+    distributed model those the observer's bit estimate gives, for multi_section a scan of
+    each key around ``case``'s value (:mod:`~drill_twin.calibration.initial`); residuals:
+    :class:`SurfaceResiduals`
     (segments of ``segment_s``, drive windows of ``window_s``, from ``start_s`` on); fit,
     intervals, verdicts: :func:`fit_case_keys`.
     """
@@ -58,8 +59,10 @@ def identify(case, model: str, run, keys, dt_s: float = 1e-3, start_s: float = 0
     keys = check_keys(keys)
     if not (segment_s > 0 and window_s > 0 and start_s >= 0):
         raise ValueError("segment_s and window_s must be > 0 s and start_s >= 0 s")
+    top = case.sections[0].impedance_nm_s_rad if model == "multi_section" else \
+        case.pipe_impedance_nm_s_rad
     residuals = SurfaceResiduals(model, run, check_dt(case, model, dt_s), start_s, window_s,
-                                 segment_s, impedance_nm_s_rad=case.pipe_impedance_nm_s_rad)
+                                 segment_s, impedance_nm_s_rad=top)
     # without a recorded table torque the drive keys go with the rest: the surface torque
     # does not depend on them, so the fit refuses them, saying why
     drive = [k for k in keys if k in DRIVE_KEYS] if residuals.has_drive else []

@@ -119,12 +119,17 @@ class SurfaceResiduals:
             raise ValueError(f"start_s={start_s:g} s leaves no samples of a "
                              f"{run.duration_s:g} s run to fit")
         self.segment_s = segment_s if model in MODELS_WITH_START else None
-        self._exact = {}
+        self._exact, self._plans = {}, {}
         self.last_replay = None
         self.stop = len(run)
         self._starts = {}
         # a first recorded speed within three noise levels of zero: the run starts at rest
         self.rest_band_rad_s = 3.0 * noise_level(run.table_speed_rad_s)
+        # multi_section from rest (as a synthetic run): the first segment starts there (its
+        # state is known), not where the observer's reconstruction first can
+        self._rest_first = (model == "multi_section" and self.segment_s is not None and
+                            self.first == 0 and
+                            abs(run.table_speed_rad_s[0]) <= self.rest_band_rad_s)
         self.has_drive = "table_torque_nm" in run.extras
         self.groups = ("surface torque",)
         if self.has_drive:
@@ -146,7 +151,15 @@ class SurfaceResiduals:
                                               np.diff(angle[edges]))
 
     def _segments(self, case, key=None):
-        """(start index, first compared index, end index) of each replay segment."""
+        """(start index, first compared index, end index) of each replay segment: laid out
+        once, for the first case asked (the start of a fit), and kept, so that every trial
+        of the fit is compared over the same samples."""
+        plan = (self.first, self.stop)
+        if plan not in self._plans:
+            self._plans[plan] = self._lay_out(case, key)
+        return self._plans[plan]
+
+    def _lay_out(self, case, key):
         run = self.run
         if self.segment_s is None:
             return [(0, self.first, min(len(run), self.stop) - 1)]
@@ -159,6 +172,10 @@ class SurfaceResiduals:
         ok = self._exact_starts(case, self._string_key(case) if key is None else key)
         i = self._next_start(ok, max(lo, self.first - lag), hi)
         out, stop = [], min(len(run), self.stop) - 1
+        if self._rest_first:       # a run from rest: its start is known, compare from there
+            end = min(length, stop)
+            out.append((0, self.first, end))
+            i = self._next_start(ok, end - lag, hi)
         while i is not None and i + lag < stop:
             end = min(i + length, stop)
             out.append((i, i + lag, end))
@@ -218,7 +235,8 @@ class SurfaceResiduals:
         for i, first, end in segments:
             drive = speed_drive(run.time_s[i:end + 1], run.table_speed_rad_s[i:end + 1],
                                 self.dt_s, run.surface_torque_nm[i], run.sample_period_s)
-            start = None if self.segment_s is None else self._start(case, key, i)
+            rest = self.segment_s is None or (i == 0 and self._rest_first)
+            start = None if rest else self._start(case, key, i)
             if start is None and abs(drive.start_speed_rad_s) <= self.rest_band_rad_s:
                 drive = replace(drive, start_speed_rad_s=0.0)     # a run from rest, noisy
             jobs.append((drive, start))
@@ -302,4 +320,11 @@ class SurfaceResiduals:
                         f"far from zero speed: record a run with stick-slip")
         if name == "pipe_damping_nm_s_rad" and self.model == "distributed":
             return "C_dp belongs to the lumped model; the distributed pipe is lossless"
+        if name == "pipe_damping_nm_s_rad" and self.model == "multi_section":
+            return ("C_dp belongs to the lumped model; the multi_section string's damping is "
+                    "string_damping_nm_s_rad_m")
+        if name == "wall_static_friction_coefficient":
+            return ("static wall friction acts only where the string stands or breaks free "
+                    "against the wall (a start from rest, stick-slip): a run in which it "
+                    "slides everywhere does not show it")
         return ""

@@ -13,6 +13,7 @@ from drill_twin.cli.surface_input import RUN_HELP, add_mcap_options, load_run
 
 TESTED_KEYS = ("static_friction_coefficient", "coulomb_friction_coefficient",
                "friction_decay_s_rad", "bha_damping_nm_s_rad", "drive_damping_nm_s_rad")
+WALL_KEYS = ("wall_coulomb_friction_coefficient", "wall_static_friction_coefficient")
 
 
 def add_parser(sub) -> None:
@@ -22,7 +23,9 @@ def add_parser(sub) -> None:
                     "and write a complete case file with the fitted values. The RUN's table "
                     "speed drives the string (as simulate --table-speed-from does) in segments "
                     "of --segment seconds, each started in the state the surface data imply "
-                    "(distributed model); the predicted surface torque is fitted to the "
+                    "(distributed model; multi_section: where the observer saw no node of the "
+                    "string stand against the wall, or at rest); the predicted surface torque "
+                    "is fitted to the "
                     "recorded one by scipy least squares. With a table_torque_nm column the "
                     "drive's momentum balance is fitted too (drive damping and inertia). "
                     "Prints each estimate with its 95 % confidence interval (from the "
@@ -30,10 +33,13 @@ def add_parser(sub) -> None:
                     "residual; a key the data cannot determine (its interval is unbounded or "
                     "wider than its value, as static friction in a run where the bit never "
                     "sticks) is named with the reason and keeps its value from --case. "
-                    f"Keys tested: {', '.join(TESTED_KEYS)}; any numeric case key can be named.",
+                    f"Keys tested: {', '.join(TESTED_KEYS)}; for multi_section also "
+                    f"{', '.join(WALL_KEYS)} (best from an off-bottom run: fitted together "
+                    f"with the bit's Coulomb friction from an on-bottom run the two trade "
+                    f"off); any numeric case key can be named.",
         formatter_class=HelpFormatter)
     add_options(p, ("case", "model"), {
-        "case": {"help": "shipped case (case1, case2, case3) or a case YAML: the start values, "
+        "case": {"help": "shipped case (case1 to case4) or a case YAML: the start values, "
                          "and every key not fitted"}})
     p.add_argument("--from", dest="run_path", required=True, metavar="RUN", help=RUN_HELP)
     add_mcap_options(p)
@@ -46,7 +52,8 @@ def add_parser(sub) -> None:
     p.add_argument("--start", type=float, default=0.0, metavar="S",
                    help="fit from S seconds after the RUN's first sample [s]")
     p.add_argument("--segment", type=float, default=4.0, metavar="S",
-                   help="length of each replay segment [s] (distributed model)")
+                   help="length of each replay segment [s] (distributed and multi_section "
+                        "models)")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=run)
@@ -107,6 +114,11 @@ def run(args) -> int:
         fit = identify(case, args.model, run_data, keys, dt_s=args.dt, start_s=args.start,
                        segment_s=args.segment, progress=_Ticker(not args.quiet))
     print("\n".join(_report(fit, case, keys)))
+    if args.model == "multi_section" and "coulomb_friction_coefficient" in keys and \
+            "wall_coulomb_friction_coefficient" in keys:
+        print("note: the bit's and the wall's Coulomb friction both set the sliding torque; "
+              "from one on-bottom run they trade off: fit the wall friction from an "
+              "off-bottom run first (weight_on_bit_n 0), then the bit friction with it")
     fitted = [k for k in fit.keys if k.determined]
     notes = {k.name: f"fitted by drill-twin identify: {k.value:.6g} +- {k.half_width_95:.2g} "
                      f"(95 %), was {k.start:.6g}" for k in fitted}

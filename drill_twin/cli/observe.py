@@ -37,7 +37,7 @@ def add_parser(sub) -> None:
                     "tau/10 and at most the shortest section's travel time.",
         formatter_class=HelpFormatter)
     add_options(p, ("case", "model"), {
-        "case": {"help": "shipped case (case1, case2, case3) or a case YAML: the string whose "
+        "case": {"help": "shipped case (case1 to case4) or a case YAML: the string whose "
                          "waves are inverted"},
         "model": {"help": "drill-string model whose lines are inverted: distributed or "
                           "multi_section (lumped has no wave travel to invert)"}})
