@@ -7,7 +7,8 @@ baseline measured in the same run (the machine is shared and noisy: compare the 
 * the streaming :class:`~drill_twin.observer.BitObserver` at 1 kHz: its per-sample cost
   against the 1 ms a sample leaves, and against a bare Python loop over the same samples
   that only adds two numbers (what any per-sample Python consumer pays); the batch
-  :func:`~drill_twin.observer.estimate_bit` for scale;
+  :func:`~drill_twin.observer.estimate_bit` for scale; for case 2's D-L pipe (one section)
+  and for case 4's multi_section string (48 sections: its sub-lines and nodes at 1 ms);
 * ``identify`` on a 10-minute 1 kHz case-2 stick-slip run with sensor noise (0.05 rad/s,
   50 N m), five keys (mu_sb, mu_cb, gamma_b, C_eb, C_ms; the table torque recorded) from a
   start 10-20 % off (target: 30 s), against one ``simulate()`` of the same run.
@@ -37,10 +38,10 @@ def _median(fn, repeats):
     return statistics.median(times)
 
 
-def bench_stream(case, res, repeats=5):
+def bench_stream(case, res, model="distributed", repeats=5):
     from drill_twin.observer import BitObserver, estimate_bit, line_for_case
 
-    line = line_for_case(case)
+    line = line_for_case(case, model)
     samples = list(zip(res.time_s.tolist(), res.table_speed_rad_s.tolist(),
                        res.surface_torque_nm.tolist()))
     n = len(samples)
@@ -61,14 +62,15 @@ def bench_stream(case, res, repeats=5):
     base = _median(bare, repeats) / n
     batch = _median(lambda: estimate_bit(line, res.time_s, res.table_speed_rad_s,
                                          res.surface_torque_nm, 1e-3), repeats) / n
-    print(f"streaming observer, {n} samples of case 2 at 1 kHz (tau = "
-          f"{case.wave_travel_time_s:.3f} s, {2 * case.wave_travel_time_s / 1e-3:.0f} samples "
-          f"of history):")
+    print(f"streaming observer, {model} model, {n} samples of {case.case_name} at 1 kHz "
+          f"({len(line.sections)} line sections, tau = {line.travel_time_s:.3f} s, "
+          f"{2 * line.travel_time_s / 1e-3:.0f} samples of history):")
     print(f"  BitObserver.push: {per * 1e6:.2f} us per sample = {100 * per / 1e-3:.2f} % of "
           f"the 1 ms budget (one core at 1 kHz)")
     print(f"  baseline, a bare Python loop over the same samples: {base * 1e6:.3f} us per "
           f"sample (push costs {per / base:.0f}x that)")
     print(f"  batch estimate_bit: {batch * 1e9:.1f} ns per sample")
+    return per
 
 
 def _noisy_run(res, seed=1):
@@ -128,7 +130,13 @@ def main(argv=()) -> int:
     case = load_case("case2")
     res = simulate(case, "distributed", table_torque_nm=9250.0, duration_s=args.stream_s,
                    dt_s=1e-3)
-    bench_stream(case, res)
+    one = bench_stream(case, res)
+    case4 = load_case("case4")
+    res4 = simulate(case4, "multi_section", table_torque_nm=26000.0,
+                    duration_s=args.stream_s, dt_s=1e-3)
+    many = bench_stream(case4, res4, "multi_section")
+    print(f"  the multi_section line costs {many / one:.0f}x the distributed one per sample "
+          f"(one ring per line section)")
     bench_identify(case, args.identify_s)
     return 0
 
