@@ -108,3 +108,21 @@ def test_cli_identify_multi_section_writes_a_case_that_loads(tmp_path, capsys):
     fitted = load_case(out)
     assert abs(fitted.coulomb_friction_coefficient - 0.5) < 1e-3
     assert fitted.section_lengths_m == CASE4.section_lengths_m     # the rest as it was
+
+
+def test_the_observers_bit_gives_starting_values_without_wall_friction():
+    """Without wall friction the observer sees the bit exactly, so its equation (the model's
+    bit inertia, and T_ab net of C_eb plus the last half sub-line's string damping) gives
+    starting values close to the truth (0.8, 0.5, 0.9, C_eb 81.1); measured 0.794, 0.498,
+    0.86, 82.9 from a clean 30 s stick-slip run."""
+    from drill_twin.calibration.initial import friction_start
+
+    case = CASE4.with_changes(wall_static_friction_coefficient=0.0,
+                              wall_coulomb_friction_coefficient=0.0)
+    res = simulate(case, "multi_section", table_torque_nm=10000.0, duration_s=30.0, dt_s=1e-3)
+    run = SurfaceRun(res.time_s, res.table_speed_rad_s, res.surface_torque_nm, 1e-3, "clean", {})
+    guess = friction_start(case, run, model="multi_section", dt_s=1e-3)
+    assert abs(guess["static_friction_coefficient"] - 0.8) < 0.01
+    assert abs(guess["coulomb_friction_coefficient"] - 0.5) < 0.005
+    assert abs(guess["friction_decay_s_rad"] - 0.9) < 0.1
+    assert abs(guess["bha_damping_nm_s_rad"] - case.bha_damping_nm_s_rad) < 0.05 * 81.1

@@ -31,8 +31,20 @@ def _cost(residuals, case) -> float:
 def _start_for(case, model, run, keys, residuals):
     """The starting case of the string fit: the observer's estimates where it has them,
     unless the case's own values fit better."""
+    if model == "multi_section":
+        # the observer's bit is exact only without wall friction (a standing bottom hides
+        # the bit's stops); a scan of each key puts the fit in its basin either way
+        from drill_twin.observer import line_for_case
+
+        first = case
+        if all(j.wall is None for j in line_for_case(case, model, residuals.dt_s).junctions):
+            guess = {k: v for k, v in friction_start(case, run, model=model,
+                                                     dt_s=residuals.dt_s).items() if k in keys}
+            first = start_case(case, guess)
+        first = scan_keys(first, keys, residuals)
+        return case if _cost(residuals, case) <= _cost(residuals, first) else first
     if model != "distributed":
-        return scan_keys(case, keys, residuals)
+        return case
     guess = {k: v for k, v in friction_start(case, run).items() if k in keys}
     first = start_case(case, guess)
     if "static_friction_coefficient" in guess:

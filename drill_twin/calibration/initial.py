@@ -43,19 +43,19 @@ def _breakaways(w, still, width):
     return np.array(out, dtype=np.int64)
 
 
-def friction_start(case, run, smooth_s: float = 0.05, model: str = "distributed") -> dict:
+def friction_start(case, run, smooth_s: float = 0.05, model: str = "distributed",
+                   dt_s: float | None = None) -> dict:
     """Case keys -> starting values the data support (possibly none of them).
 
     The bit's equation with the model's own bit end (:func:`~drill_twin.observer.
     line_for_case`): its inertia, the damping T_ab is net of (C_eb, plus the string damping
     of the last half sub-line for ``multi_section``) and the wall friction T_ab still holds
     there (``multi_section``: its static share adds to the breakaway torque, its Coulomb
-    share to the sliding friction)."""
+    share to the sliding friction; its layout at the model step ``dt_s``)."""
     from drill_twin.observer import estimate_bit, line_for_case
 
     dt = run.sample_period_s
-    line = line_for_case(case, model, dt) if model == "multi_section" else \
-        line_for_case(case, model)
+    line = line_for_case(case, model, dt_s)
     est = estimate_bit(line, run.time_s, run.table_speed_rad_s, run.surface_torque_nm, dt)
     width = max(5, int(round(smooth_s / dt)) | 1)
     if len(est) <= 4 * width:
