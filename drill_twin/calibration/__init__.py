@@ -13,7 +13,8 @@ the table torque is recorded); the fit, intervals and identifiability are generi
 
 from drill_twin.calibration.fit import (MAX_ITERATIONS, FitResult, KeyFit, check_keys,
                                         fit_case_keys, merge_fits)
-from drill_twin.calibration.initial import friction_start, scan_static_friction, start_case
+from drill_twin.calibration.initial import (friction_start, scan_keys, scan_static_friction,
+                                            start_case)
 from drill_twin.calibration.surface import DRIVE_KEYS, SurfaceResiduals
 
 
@@ -30,6 +31,18 @@ def _cost(residuals, case) -> float:
 def _start_for(case, model, run, keys, residuals):
     """The starting case of the string fit: the observer's estimates where it has them,
     unless the case's own values fit better."""
+    if model == "multi_section":
+        # the observer's bit is exact only without wall friction (a standing bottom hides
+        # the bit's stops); a scan of each key puts the fit in its basin either way
+        from drill_twin.observer import line_for_case
+
+        first = case
+        if all(j.wall is None for j in line_for_case(case, model, residuals.dt_s).junctions):
+            guess = {k: v for k, v in friction_start(case, run, model=model,
+                                                     dt_s=residuals.dt_s).items() if k in keys}
+            first = start_case(case, guess)
+        first = scan_keys(first, keys, residuals)
+        return case if _cost(residuals, case) <= _cost(residuals, first) else first
     if model != "distributed":
         return case
     guess = {k: v for k, v in friction_start(case, run).items() if k in keys}
@@ -46,9 +59,10 @@ def identify(case, model: str, run, keys, dt_s: float = 1e-3, start_s: float = 0
     The drive keys (damping, inertias, gear) are fitted to the drive balance alone (when
     the RUN has the table torque; no replay needed), the others to the replayed surface
     torque alone: the two depend on disjoint keys. A run longer than 2 COARSE_S is first
-    fitted over its first COARSE_S, then over the whole from there. Starting values: ``case``'s, or for the
-    distributed model those the observer's bit estimate gives
-    (:mod:`~drill_twin.calibration.initial`); residuals: :class:`SurfaceResiduals`
+    fitted over its first COARSE_S, then over the whole from there. Starting values: for the
+    distributed model those the observer's bit estimate gives, for multi_section a scan of
+    each key around ``case``'s value (:mod:`~drill_twin.calibration.initial`); residuals:
+    :class:`SurfaceResiduals`
     (segments of ``segment_s``, drive windows of ``window_s``, from ``start_s`` on); fit,
     intervals, verdicts: :func:`fit_case_keys`.
     """
@@ -57,8 +71,10 @@ def identify(case, model: str, run, keys, dt_s: float = 1e-3, start_s: float = 0
     keys = check_keys(keys)
     if not (segment_s > 0 and window_s > 0 and start_s >= 0):
         raise ValueError("segment_s and window_s must be > 0 s and start_s >= 0 s")
+    top = case.sections[0].impedance_nm_s_rad if model == "multi_section" else \
+        case.pipe_impedance_nm_s_rad
     residuals = SurfaceResiduals(model, run, check_dt(case, model, dt_s), start_s, window_s,
-                                 segment_s, impedance_nm_s_rad=case.pipe_impedance_nm_s_rad)
+                                 segment_s, impedance_nm_s_rad=top)
     # without a recorded table torque the drive keys go with the rest: the surface torque
     # does not depend on them, so the fit refuses them, saying why
     drive = [k for k in keys if k in DRIVE_KEYS] if residuals.has_drive else []
