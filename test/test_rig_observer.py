@@ -39,8 +39,8 @@ def _config(**kw) -> RigConfig:
 
 def _batch(res, case=CASE, model="distributed"):
     period = 1.0 / res.config.publish_rate_hz
-    return estimate_bit(line_for_case(case, model, period), res.time_s, res.table_speed_rad_s,
-                        res.surface_torque_nm, period)
+    return estimate_bit(line_for_case(case, model, res.config.dt_s), res.time_s,
+                        res.table_speed_rad_s, res.surface_torque_nm, period)
 
 
 def _assert_equals_batch(res, case=CASE, model="distributed"):

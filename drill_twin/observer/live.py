@@ -61,29 +61,17 @@ def _kind(exc: SampleError) -> str:
     return "irregular"
 
 
-LineFor = Callable[[float | None], StringLine]
-
-
-def _factory(line) -> LineFor:
-    return line if callable(line) else (lambda _period: line)
-
-
 class LiveObserver:
     """Stamped surface samples in, stamped bit estimates out; never raises on a sample.
 
-    ``line``: the :class:`StringLine`, or a function of the sample period giving it (the
-    multi_section model lays its nodes out for a step: ``lambda p: line_for_case(case,
-    "multi_section", p)``; called with None before the period is known). ``warn(kind,
-    text)`` is called for every refused sample and reset (the caller throttles it);
-    :attr:`counts` holds the totals, :attr:`observer` the current :class:`BitObserver`
+    ``warn(kind, text)`` is called for every refused sample and reset (the caller throttles
+    it); :attr:`counts` holds the totals, :attr:`observer` the current :class:`BitObserver`
     (None until two samples have shown the period).
     """
 
-    def __init__(self, line: StringLine | LineFor,
-                 warn: Callable[[str, str], None] | None = None):
-        self._line_for = _factory(line)
-        self.line = self._line_for(None)
-        self.delay_ns = round(self.line.travel_time_s * NS_PER_S)
+    def __init__(self, line: StringLine, warn: Callable[[str, str], None] | None = None):
+        self.line = line
+        self.delay_ns = round(line.travel_time_s * NS_PER_S)
         self.warn = warn or (lambda _kind, _text: None)
         self.counts = dict.fromkeys(COUNTS, 0)
         self.observer: BitObserver | None = None
@@ -94,15 +82,11 @@ class LiveObserver:
     def sample_period_s(self) -> float | None:
         return None if self.observer is None else self.observer.sample_period_s
 
-    def set_line(self, line: StringLine | LineFor) -> None:
-        """Observe another string (a live case change); the history starts afresh if the
-        string at the current sample period differs."""
-        line_for = _factory(line)
-        new = line_for(self.sample_period_s)
-        self._line_for = line_for
-        if new != self.line:
-            self.line = new
-            self.delay_ns = round(new.travel_time_s * NS_PER_S)
+    def set_line(self, line: StringLine) -> None:
+        """Observe another string (a live case change); the history starts afresh."""
+        if line != self.line:
+            self.line = line
+            self.delay_ns = round(line.travel_time_s * NS_PER_S)
             self.reset("the string changed")
 
     def reset(self, why: str = "") -> None:
@@ -164,14 +148,12 @@ class LiveObserver:
             self._first = (stamp_ns, t, w, torque)
             return None
         try:
-            line = self._line_for(period_s)
-            obs = BitObserver(line, period_s)
+            obs = BitObserver(self.line, period_s)
         except ValueError as exc:
             self._refuse("rate_too_low", str(exc))
             self._first = (stamp_ns, t, w, torque)       # try again from this sample
             return None
-        self.observer, self.line = obs, line
-        self.delay_ns = round(line.travel_time_s * NS_PER_S)
+        self.observer = obs
         obs.push(first[1], first[2], first[3])
         return self._out(stamp_ns, obs.push(t, w, torque))
 

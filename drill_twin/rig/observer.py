@@ -30,7 +30,7 @@ def observer_line(cfg, case):
     """The observer's view of the run's string (ValueError for a model it cannot invert)."""
     from drill_twin.observer import line_for_case
 
-    return line_for_case(case, cfg.model)
+    return line_for_case(case, cfg.model, cfg.dt_s)
 
 
 def check_observer(cfg, case) -> None:

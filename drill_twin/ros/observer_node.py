@@ -24,8 +24,8 @@ is counted (``counts``, and ``/diagnostics`` status ``drill_observer: estimates`
 second of stamps) and warned about at most once a second.
 
 Parameters: the case keys (``case``, ``--params-file`` with the case YAML, as the other nodes),
-``model``, ``surface_topic`` and ``min_estimate_subscribers`` (rows of
-:mod:`drill_twin.run.schema`). Case keys may change live; a change of the string restarts the
+``model``, ``dt_s`` (multi_section: the plant's step, whose sub-lines and nodes are inverted),
+``surface_topic`` and ``min_estimate_subscribers`` (rows of :mod:`drill_twin.run.schema`). Case keys may change live; a change of the string restarts the
 history.
 """
 
@@ -109,7 +109,7 @@ class ObserverNode(Node):
         super().__init__(topics.OBSERVER_NODE, **node_kwargs)
         self.case = declare_case_parameters(self)
         p = declare_run_parameters(self, schema.OBSERVER)
-        self.model, self.surface_topic = p["model"], p["surface_topic"]
+        self.model, self.surface_topic, self.dt_s = p["model"], p["surface_topic"], p["dt_s"]
         self.min_estimate_subscribers = p["min_estimate_subscribers"]
         self._both = self.surface_topic == topics.JOINT_STATES
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)    # log throttling, polling
@@ -137,12 +137,9 @@ class ObserverNode(Node):
             f"{1 / line.max_sample_period_s():.3g} Hz of input")
 
     def _line_for(self, case):
-        """The string as the observer sees it, for a sample period (multi_section lays its
-        nodes out for the step; the other model ignores it). ValueError for a model it
-        cannot invert."""
-        model = self.model
-        line_for_case(case, model)            # refuse now, not at the first samples
-        return lambda period_s: line_for_case(case, model, period_s)
+        """The string as the observer sees it (multi_section: the plant's sub-lines and nodes
+        at ``dt_s``). ValueError for a model it cannot invert."""
+        return line_for_case(case, self.model, self.dt_s)
 
     @property
     def counts(self) -> dict:
@@ -233,9 +230,7 @@ class ObserverNode(Node):
             try:
                 new = changed_case(self.case, params)
                 if new is not None:
-                    line_for = self._line_for(new)
-                    line_for(self.live.sample_period_s)        # refuses what it cannot invert
-                    self._staged_line = (new, line_for)
+                    self._staged_line = (new, self._line_for(new))
             except (CaseError, ValueError) as exc:
                 reason = str(exc)
         if reason:

@@ -183,7 +183,9 @@ PARAMS: tuple[Param, ...] = (
     Param("model", str, "distributed", "-", "drill-string model", choices=MODELS,
           flag="--model", nodes=(SIMULATOR, OBSERVER)),
     Param("dt_s", float, DEFAULT_DT_S, "s", "physics time step (at most the case's limit, "
-          "drill_twin.physics.max_dt_s)", minimum=1e-6, flag="--dt", nodes=(SIMULATOR,)),
+          "drill_twin.physics.max_dt_s; the observer: the multi_section plant's step, whose "
+          "sub-lines and nodes it inverts)", minimum=1e-6, flag="--dt",
+          nodes=(SIMULATOR, OBSERVER)),
     Param("publish_rate_hz", float, DEFAULT_RATE_HZ, "Hz", "state publish and control rate "
           "(1/rate a whole number of dt_s steps)", minimum=0.1, maximum=10000.0,
           flag="--rate", nodes=(SIMULATOR,)),
