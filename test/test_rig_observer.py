@@ -165,8 +165,10 @@ def test_recorded_estimates_read_back_and_the_report_overlays_them(tmp_path):
 
 def test_processes_mode_equals_the_batch_estimate_and_records_it(tmp_path):
     path = tmp_path / "run.mcap"
+    # five processes on two shared cores: the watchdog gets more than its 2 s default, this
+    # test is about the estimates, not about how fast a loaded machine answers
     res = run_rig(_config(processes=True, publish_rate_hz=100.0, duration_s=4.0,
-                          record=str(path)))
+                          record=str(path), command_timeout_s=10.0))
     _assert_equals_batch(res)
     rows = _read_estimates(path)
     assert np.array_equal(rows[:, 1].astype(float),
