@@ -11,7 +11,8 @@ from drill_twin.run.exits import EXIT_FAILED, EXIT_OK
 # the run rows of drill_twin.run.schema this command sets (RigConfig fields of those names)
 RUN_OPTIONS = ("case", "model", "controller", "speed_setpoint_rpm", "duration_s",
                "clock_mode", "publish_rate_hz", "dt_s", "command_timeout_s",
-               "command_timeout_policy", "executor", "foxglove", "rt_priority")
+               "command_timeout_policy", "executor", "foxglove", "rt_priority", "observer",
+               "surface_topic")
 GAIN_OPTIONS = (("kp", "kp_nm_s_rad", "N m s/rad", "proportional gain, table side"),
                 ("ki", "ki_nm_rad", "N m/rad", "integral gain, table side"),
                 ("impedance", "impedance_nm_s_rad", "N m s/rad", "ztorque: torque scaling xi"),
@@ -64,8 +65,11 @@ def run(args) -> int:
     from drill_twin.physics import DtError
     from drill_twin.rig import RecordingStopped, RigError, run_rig
     from drill_twin.ros.foxglove_address import FoxgloveError
+    from drill_twin.run.schema import run_default
 
     cfg = config_from_args(args)
+    if not cfg.observer and cfg.observer_topic != run_default("surface_topic"):
+        raise BadInput("--observer-topic chooses what the observer reads; add --observer")
     if cfg.record is not None:
         cfg.record = str(output_path(cfg.record, overwrite=cfg.overwrite))
     with bad_input_from(CaseError, DtError, ValueError):
