@@ -78,11 +78,16 @@ def _prefix(ws: Path) -> Path:
 
 
 def _console_scripts() -> list[str]:
-    """Console scripts as setup.py declares them, read from the package's own metadata."""
-    from importlib.metadata import distribution
+    """Console scripts as setup.py declares them, read from setup.py's own text (installed
+    metadata can be stale: an old drill_twin.egg-info in the source tree shadows it)."""
+    import ast
 
-    return [ep.name for ep in distribution(PACKAGE).entry_points
-            if ep.group == "console_scripts"]
+    for node in ast.walk(ast.parse((REPO / "setup.py").read_text())):
+        if isinstance(node, ast.Dict):
+            for key, value in zip(node.keys, node.values):
+                if isinstance(key, ast.Constant) and key.value == "console_scripts":
+                    return [ast.literal_eval(e).split("=")[0].strip() for e in value.elts]
+    raise AssertionError("setup.py declares no console_scripts")
 
 
 def test_console_scripts_where_ros2_run_looks(ws):
