@@ -18,17 +18,16 @@ import sys
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
-from rcl_interfaces.msg import SetParametersResult
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
-from drill_twin.case import CaseError
 from drill_twin.control import LAWS, make_controller
 from drill_twin.control.laws import GAIN_UNITS
 from drill_twin.ros import messages as m
 from drill_twin.ros import qos, topics
-from drill_twin.ros.params import (changed_case, check_run_changes, declare_case_parameters,
-                                   declare_run_parameters, float_descriptor)
+from drill_twin.ros.param_guard import LiveParameters
+from drill_twin.ros.params import (changed_case, declare_case_parameters, declare_run_parameters,
+                                   float_descriptor)
 from drill_twin.run import schema
 from drill_twin.units import RAD_S_PER_RPM
 
@@ -38,9 +37,9 @@ SETPOINT = "speed_setpoint_rpm"
 class ControllerNode(Node):
     """The controller node; ``law`` is the :class:`~drill_twin.control.ControlLaw` it runs."""
 
-    def __init__(self, **node_kwargs):
+    def __init__(self, case_base=None, **node_kwargs):
         super().__init__(topics.CONTROLLER_NODE, **node_kwargs)
-        self.case = declare_case_parameters(self)
+        self.case = declare_case_parameters(self, case_base)
         p = declare_run_parameters(self, schema.CONTROLLER)
         name, setpoint = p["controller"], p[SETPOINT]
         defaults = make_controller(name, self.case, setpoint_rpm=setpoint).gains()
@@ -54,7 +53,6 @@ class ControllerNode(Node):
         self.updates = self.bad_states = 0
         self.last_command_nm: float | None = None
         self._last_stamp_ns: int | None = None
-        self._staged_case = None          # validated by the on-set callback, applied after it
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._cmd = Float64()
         self.command_pub = self.create_publisher(
@@ -63,8 +61,7 @@ class ControllerNode(Node):
         self.state_sub = None             # joined once the answers can reach their readers
         self._join_poll = self.create_timer(0.05, self._join_states, clock=self._steady)
         self._join_states()
-        self.add_on_set_parameters_callback(self._validate_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
+        self.live_parameters = LiveParameters(self, self._check_change, self._apply_change)
         self.get_logger().info(f"{name} at {setpoint:g} rpm: " + ", ".join(
             f"{k} = {v:.6g}" for k, v in self.law.gains().items()))
 
@@ -118,28 +115,17 @@ class ControllerNode(Node):
                                   throttle_duration_sec=1.0,
                                   throttle_time_source_type=self._steady)
 
-    # --- live parameters ---
-    def _validate_parameters(self, params) -> SetParametersResult:
-        reason = check_run_changes(params)
-        new = None
-        if not reason:
-            try:
-                new = changed_case(self.case, params)
-            except CaseError as exc:
-                reason = str(exc)
+    # --- live parameters (guarded: drill_twin.ros.param_guard) ---
+    def _check_change(self, params):
+        """The new case of a change (None: no case key changes), with the law's gains checked
+        on it. Raises to reject."""
+        new = changed_case(self.case, params)
         gains = {p.name: p.value for p in params if p.name in self.law.gain_names}
-        if not reason and gains:
-            try:
-                make_controller(self.law.name, self.case, **{**self.law.gains(), **gains})
-            except (ValueError, TypeError) as exc:
-                reason = str(exc)
-        self._staged_case = None if reason else new
-        if reason:
-            self.get_logger().warning(f"parameter change rejected: {reason}")
-        return SetParametersResult(successful=not reason, reason=reason)
+        if gains:
+            make_controller(self.law.name, new or self.case, **{**self.law.gains(), **gains})
+        return new
 
-    def _apply_parameters(self, params) -> None:
-        new, self._staged_case = self._staged_case, None
+    def _apply_change(self, new, params) -> None:
         if new is not None:
             self.case = self.law.case = new
         gains = {p.name: p.value for p in params if p.name in self.law.gain_names}

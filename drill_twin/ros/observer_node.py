@@ -34,20 +34,19 @@ from __future__ import annotations
 import sys
 
 from diagnostic_msgs.msg import DiagnosticArray
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
-from drill_twin.case import CaseError
 from drill_twin.observer import line_for_case
 from drill_twin.observer.live import LiveObserver
+from drill_twin.physics.budget import check_memory, run_memory
 from drill_twin.ros import messages as m
 from drill_twin.ros import qos, topics
-from drill_twin.ros.params import (changed_case, check_run_changes, declare_case_parameters,
-                                   declare_run_parameters)
+from drill_twin.ros.param_guard import LiveParameters
+from drill_twin.ros.params import changed_case, declare_case_parameters, declare_run_parameters
 from drill_twin.run import schema
 
 TABLE_JOINT = topics.JOINT_NAMES[0]
@@ -105,16 +104,15 @@ class EstimateBytes:
 class ObserverNode(Node):
     """The observer node; ``live`` is its :class:`LiveObserver`, ``counts`` what it saw."""
 
-    def __init__(self, **node_kwargs):
+    def __init__(self, case_base=None, **node_kwargs):
         super().__init__(topics.OBSERVER_NODE, **node_kwargs)
-        self.case = declare_case_parameters(self)
+        self.case = declare_case_parameters(self, case_base)
         p = declare_run_parameters(self, schema.OBSERVER)
         self.model, self.surface_topic, self.dt_s = p["model"], p["surface_topic"], p["dt_s"]
         self.min_estimate_subscribers = p["min_estimate_subscribers"]
         self._both = self.surface_topic == topics.JOINT_STATES
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)    # log throttling, polling
         self.live = LiveObserver(self._line_for(self.case), self._warn)
-        self._staged_line = None
         self._out = EstimateBytes()
         self._fast = m.JointStateBytes()     # the simulator's layout, read without messages
         self._next_diagnostics_ns: int | None = None
@@ -127,8 +125,7 @@ class ObserverNode(Node):
         self.surface_sub = None          # joined once the estimates can reach their readers
         self._join_poll = self.create_timer(0.05, self._join, clock=self._steady)
         self._join()
-        self.add_on_set_parameters_callback(self._validate_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
+        self.live_parameters = LiveParameters(self, self._check_change, self._apply_change)
         line = self.live.line
         self.get_logger().info(
             f"{self.case.case_name}, {self.model} model: bit estimates from "
@@ -222,23 +219,20 @@ class ObserverNode(Node):
              "sample_period_s": "unknown" if period is None else f"{period:.6g}",
              "surface_topic": self.surface_topic}))
 
-    # --- live parameters: a case change that changes the string restarts the history ---
-    def _validate_parameters(self, params) -> SetParametersResult:
-        reason = check_run_changes(params)
-        self._staged_line = None
-        if not reason:
-            try:
-                new = changed_case(self.case, params)
-                if new is not None:
-                    self._staged_line = (new, self._line_for(new))
-            except (CaseError, ValueError) as exc:
-                reason = str(exc)
-        if reason:
-            self.get_logger().warning(f"parameter change rejected: {reason}")
-        return SetParametersResult(successful=not reason, reason=reason)
+    # --- live parameters (guarded: drill_twin.ros.param_guard); a case change that changes
+    # the string restarts the history ---
+    def _check_change(self, params):
+        """(new case, its line) of a change, or None if no case key changes; the line's
+        memory is the model's own history at ``dt_s`` (the budget). Raises to reject."""
+        new = changed_case(self.case, params)
+        if new is None:
+            return None
+        check_memory(run_memory(new, self.model, self.dt_s,
+                                what=f"the observer's live change to {new.case_name}"),
+                     advice="use a larger dt_s or a shorter string")
+        return new, self._line_for(new)
 
-    def _apply_parameters(self, _params) -> None:
-        staged, self._staged_line = self._staged_line, None
+    def _apply_change(self, staged, _params) -> None:
         if staged is not None:
             self.case = staged[0]
             self.live.set_line(staged[1])

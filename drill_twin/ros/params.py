@@ -88,13 +88,16 @@ def check_run_changes(parameters) -> str:
     return ""
 
 
-def declare_case_parameters(node) -> Case:
+def declare_case_parameters(node, base_case: Case | None = None) -> Case:
     """Declare ``case`` and every case key on ``node``; return the validated Case.
 
+    The keys' defaults are ``base_case`` if given (the node script passes the case of its
+    ``--params-file``, checked by :mod:`drill_twin.ros.params_file`, so a key that file leaves
+    out is the schema's default, never another case's value), else the ``case`` parameter's.
     Raises :class:`CaseError` (naming the key) if the file or an override is invalid.
     """
     name = declare_run_parameter(node, "case")
-    base = load_case(name).to_dict()
+    base = (load_case(name) if base_case is None else base_case).to_dict()
     values = {}
     for key in CASE_KEYS:
         if key.array:

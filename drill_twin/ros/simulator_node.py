@@ -27,29 +27,27 @@ from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.task import Future
-from rcl_interfaces.msg import SetParametersResult
 from std_msgs.msg import Float64
 from diagnostic_msgs.msg import DiagnosticArray
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 
-from drill_twin.case import CaseError
-from drill_twin.physics import DtError, Plant, check_dt
+from drill_twin.physics import Plant, check_dt
 from drill_twin.ros import messages as m
 from drill_twin.ros import qos, topics
 from drill_twin.ros.command_gate import CommandGate
 from drill_twin.ros.pacing import Event, Pacing
-from drill_twin.ros.params import (changed_case, check_run_changes, declare_case_parameters,
-                                   declare_run_parameters)
+from drill_twin.ros.param_guard import LiveParameters
+from drill_twin.ros.params import changed_case, declare_case_parameters, declare_run_parameters
 from drill_twin.run import schema
 
 
 class SimulatorNode(Node):
     """The plant node. Read ``failure``/``stalled``/``finished``/``gate.counts()`` from tests."""
 
-    def __init__(self, **node_kwargs):
+    def __init__(self, case_base=None, **node_kwargs):
         super().__init__(topics.SIMULATOR_NODE, **node_kwargs)
-        self.case = declare_case_parameters(self)
+        self.case = declare_case_parameters(self, case_base)
         p = declare_run_parameters(self, schema.SIMULATOR)
         self.model, self.dt_s, self.rate_hz = p["model"], p["dt_s"], p["publish_rate_hz"]
         self.clock_mode, self.duration_s = p["clock_mode"], p["duration_s"]
@@ -66,7 +64,6 @@ class SimulatorNode(Node):
         self.plant.load_kernels()         # here, not in the first step (~0.3 s)
         self.gate = CommandGate(self.case.max_motor_torque_nm)
         self.failure: str | None = None
-        self._staged_case = None          # validated by the on-set callback, applied after it
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)   # timers and log throttling
         self._msg, self._clock_msg = m.new_joint_state(), ClockMsg()   # reused per publish
         self._diagnostics_every = max(1, round(self.rate_hz))
@@ -87,8 +84,7 @@ class SimulatorNode(Node):
         self._watchdog = self.create_timer(period, self._on_watchdog, clock=self._steady)
         self._ticker = None
         self.stop_future = Future()       # completed on a lockstep stall (main exits 1)
-        self.add_on_set_parameters_callback(self._validate_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
+        self.live_parameters = LiveParameters(self, self._check_change, self._apply_change)
         self.get_logger().info(
             f"{self.case.case_name}, {self.model} model, dt {self.dt_s:g} s, "
             f"{self.rate_hz:g} Hz ({self.steps_per_tick} steps per tick), {self.clock_mode} "
@@ -103,22 +99,16 @@ class SimulatorNode(Node):
     command_timeout_s = property(lambda self: self.pacing.command_timeout_s)
     timeout_policy = property(lambda self: self.pacing.timeout_policy)
 
-    # --- live parameters ---
-    def _validate_parameters(self, params) -> SetParametersResult:
-        reason = check_run_changes(params)
-        try:
-            new = None if reason else changed_case(self.case, params)
-            if new is not None:
-                check_dt(new, self.model, self.dt_s)
-        except (CaseError, DtError) as exc:
-            new, reason = None, str(exc)
-        self._staged_case = new
-        if reason:
-            self.get_logger().warning(f"parameter change rejected: {reason}")
-        return SetParametersResult(successful=not reason, reason=reason)
+    # --- live parameters (guarded: drill_twin.ros.param_guard) ---
+    def _check_change(self, params):
+        """The new case of a change, checked as the plant will apply it (time step, memory
+        budget); None if no case key changes. Raises to reject."""
+        new = changed_case(self.case, params)
+        if new is not None:
+            self.plant.check_case(new)
+        return new
 
-    def _apply_parameters(self, params) -> None:
-        new, self._staged_case = self._staged_case, None
+    def _apply_change(self, new, params) -> None:
         if new is not None:
             self.plant.set_case(new)
             self.case = new
