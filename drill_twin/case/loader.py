@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import sys
 from pathlib import Path
 from typing import Any, Mapping
@@ -77,6 +78,11 @@ def _ros_parameters(doc: Any, source: str) -> Mapping[str, Any]:
                         f"'ros__parameters:', got {type(doc).__name__}"
                         f"{' with ' + str(len(doc)) + ' entries' if isinstance(doc, Mapping) else ''}")
     (node_key, body), = doc.items()
+    return entry_parameters(node_key, body, source)
+
+
+def entry_parameters(node_key: Any, body: Any, source: str) -> Mapping[str, Any]:
+    """The ``ros__parameters`` mapping of one top-level entry of a parameter file."""
     if not isinstance(body, Mapping) or "ros__parameters" not in body or len(body) != 1:
         raise CaseError(f"{source}: {shown(node_key)} must hold exactly one key, "
                         f"'ros__parameters'")
@@ -129,6 +135,22 @@ def _in_range(key, value: float) -> bool:
     return key.maximum is None or value <= key.maximum
 
 
+_EXPONENT_WITHOUT_SIGN = re.compile(r"[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)[eE][0-9]+")
+
+
+def _yaml11_string_number(text: str) -> bool:
+    """``1e5``, ``1.0e300``: a number everywhere else, a string to a YAML 1.1 reader."""
+    return _EXPONENT_WITHOUT_SIGN.fullmatch(text) is not None
+
+
+def _with_exponent_sign(text: str) -> str:
+    """``1e5`` -> ``1.0e+5``: the same number as YAML 1.1 reads a double."""
+    mantissa, exponent = re.split("[eE]", text)
+    if "." not in mantissa:
+        mantissa += ".0"
+    return f"{mantissa}e+{exponent}"
+
+
 def _check_string(key, value: Any, source: str, what: str) -> str:
     if not isinstance(value, str):
         raise CaseError(f"{source}: {what} must be a string, got {shown(value)}")
@@ -145,6 +167,9 @@ def _check_item(key, value: Any, source: str, what: str) -> Any:
         hint = ""
         if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() <= 64:
             hint = f" (write {value}.0, not {value}: ROS 2 reads it as an integer)"
+        elif isinstance(value, str) and _yaml11_string_number(value):
+            hint = (" (YAML 1.1 reads an exponent without a sign as text: write "
+                    f"{_with_exponent_sign(value)})")
         raise CaseError(f"{source}: {what} must be a double [{key.unit}], "
                         f"got {type(value).__name__} {shown(value)}{hint}")
     if not math.isfinite(value):
@@ -183,18 +208,24 @@ def _check_value(name: str, value: Any, source: str) -> Any:
     return _check_item(key, value, source, repr(name))
 
 
+def unknown_keys_error(unknown, known, source: str) -> CaseError:
+    """The one message for unknown keys, each with the closest known name if there is one."""
+    from difflib import get_close_matches
+
+    hints = []
+    for u in unknown:
+        close = get_close_matches(u, list(known), n=1) if isinstance(u, str) else []
+        hints.append(shown(u) + (f" (did you mean '{close[0]}'?)" if close else ""))
+    return CaseError(f"{source}: unknown key(s) {', '.join(hints)}")
+
+
 def validate_parameters(params: Mapping[str, Any], source: str = "case") -> dict[str, Any]:
     """Check a full parameter mapping against the schema and return a clean copy."""
     if not isinstance(params, Mapping):
         raise CaseError(f"{source}: expected a mapping of key: value, got {type(params).__name__}")
     unknown = sorted((k for k in params if k not in KEYS_BY_NAME), key=str)
     if unknown:
-        from difflib import get_close_matches
-        hints = []
-        for u in unknown:
-            close = get_close_matches(u, KEYS_BY_NAME, n=1) if isinstance(u, str) else []
-            hints.append(shown(u) + (f" (did you mean '{close[0]}'?)" if close else ""))
-        raise CaseError(f"{source}: unknown key(s) {', '.join(hints)}")
+        raise unknown_keys_error(unknown, KEYS_BY_NAME, source)
     missing = [k.name for k in CASE_KEYS if k.name not in params and not k.optional]
     if missing:
         raise CaseError(f"{source}: missing key(s) {', '.join(repr(m) for m in missing)}")
@@ -250,16 +281,11 @@ def _strict_loader():
     return StrictLoader
 
 
-def load_case(name_or_path: str | os.PathLike = "case2"):
-    """Load and validate a case: a shipped name (``"case2"``) or a path to a YAML file.
-
-    Returns a :class:`drill_twin.case.Case`. Raises :class:`CaseError` on any bad input.
-    """
+def read_document(path: Path) -> Any:
+    """The one YAML document of a case or parameter file, read strictly (a key given twice,
+    malformed YAML, two documents or an empty file are errors). Raises :class:`CaseError`."""
     import yaml
 
-    from drill_twin.case.derived import Case
-
-    path = case_path(name_or_path)
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
@@ -278,5 +304,17 @@ def load_case(name_or_path: str | os.PathLike = "case2"):
     doc = docs[0] if docs else None
     if doc is None:
         raise CaseError(f"{path}: the file is empty; expected '/**:' holding 'ros__parameters:'")
+    return doc
+
+
+def load_case(name_or_path: str | os.PathLike = "case2"):
+    """Load and validate a case: a shipped name (``"case2"``) or a path to a YAML file.
+
+    Returns a :class:`drill_twin.case.Case`. Raises :class:`CaseError` on any bad input.
+    """
+    from drill_twin.case.derived import Case
+
+    path = case_path(name_or_path)
+    doc = read_document(path)
     params = validate_parameters(_ros_parameters(doc, str(path)), str(path))
     return Case(**params)

@@ -142,7 +142,8 @@ def main(args=None) -> int:
     """Console script: init, spin until Ctrl-C."""
     from drill_twin.ros.spin import run_node
 
-    return run_node(ControllerNode, args, prog="controller_node", description=__doc__)
+    return run_node(ControllerNode, args, prog="controller_node", description=__doc__,
+                    params_node=schema.CONTROLLER)
 
 
 if __name__ == "__main__":

@@ -242,7 +242,8 @@ def main(args=None) -> int:
     """Console script: init, spin until Ctrl-C (exit 0); a bad parameter exits 2."""
     from drill_twin.ros.spin import run_node
 
-    return run_node(ObserverNode, args, prog="observer_node", description=__doc__)
+    return run_node(ObserverNode, args, prog="observer_node", description=__doc__,
+                    params_node=schema.OBSERVER)
 
 
 if __name__ == "__main__":

@@ -242,7 +242,8 @@ def main(args=None) -> int:
     """Console script: init, spin until Ctrl-C (exit 0) or a lockstep stall (exit 1)."""
     from drill_twin.ros.spin import run_node
 
-    return run_node(SimulatorNode, args, prog="simulator_node", description=__doc__)
+    return run_node(SimulatorNode, args, prog="simulator_node", description=__doc__,
+                    params_node=schema.SIMULATOR)
 
 
 if __name__ == "__main__":

@@ -115,7 +115,7 @@ def spin_for(executor, duration_s: float) -> None:
 
 def run_node(node_class, args=None, prog: str | None = None, description: str | None = None,
              options=None, build=None, finish=None, parameter_help: bool = True,
-             **node_kwargs) -> int:
+             params_node: str | None = None, **node_kwargs) -> int:
     """The console script of a node: init rclpy, build the node, spin until Ctrl-C/SIGTERM
     (exit 0) or the node's ``stop_future`` (exit 1), tear down; Ctrl-C and SIGTERM are
     caught (:class:`StopSignals`), the handlers restored afterwards.
@@ -126,8 +126,12 @@ def run_node(node_class, args=None, prog: str | None = None, description: str | 
     ``node_class(**node_kwargs)``); ``finish(node, code)`` runs after spinning, before the
     node is destroyed (close files, print counts) and returns the exit code.
     ``parameter_help``: ``--help`` lists the node's ROS parameters (built once, quietly).
+    ``params_node``: the node's key in :data:`drill_twin.run.schema.NODES`; its
+    ``--params-file`` files are checked first as case files are
+    (:mod:`drill_twin.ros.params_file`), and the case they give is the node's ``case_base``.
     """
     import rclpy
+    from rclpy.exceptions import ParameterException
     from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
     from rclpy.task import Future
@@ -139,7 +143,20 @@ def run_node(node_class, args=None, prog: str | None = None, description: str | 
     stop_with_parent()
     prog = prog or node_class.__name__
     argv = sys.argv if args is None else args
-    wants_help = any(a in ("-h", "--help") for a in remove_ros_args(args=argv)[1:])
+    if params_node is not None:          # before rclpy reads them: the case loader's rules
+        from drill_twin.ros.params_file import check_params_files
+
+        try:
+            base = check_params_files(argv, params_node)
+        except ValueError as exc:        # CaseError
+            return _bad_input(prog, exc)
+        if base is not None:
+            node_kwargs["case_base"] = base
+    try:
+        script_args = remove_ros_args(args=argv)[1:]
+    except Exception as exc:  # noqa: BLE001 -- rcl's RCLInvalidROSArgsError
+        return _bad_input(prog, f"the ROS arguments cannot be used: {exc}")
+    wants_help = any(a in ("-h", "--help") for a in script_args)
     parser = argparse.ArgumentParser(
         prog=prog, description=description or node_class.__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -149,7 +166,7 @@ def run_node(node_class, args=None, prog: str | None = None, description: str | 
     add_rt_priority_option(parser)
     if options is not None:
         options(parser)
-    opts = parser.parse_args(remove_ros_args(args=argv)[1:])
+    opts = parser.parse_args(script_args)
     try:
         param("rt_priority").check(opts.rt_priority)
     except ValueError as exc:
@@ -158,15 +175,17 @@ def run_node(node_class, args=None, prog: str | None = None, description: str | 
         from drill_twin.ros.rt_priority import enable
 
         enable(opts.rt_priority)
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as exc:  # noqa: BLE001 -- rcl's RCLError: ROS arguments it cannot parse
+        return _bad_input(prog, f"the ROS arguments cannot be used: {exc}")
     node = executor = None
     code = EXIT_OK
     try:
         try:
             node = build(opts, **node_kwargs) if build else node_class(**node_kwargs)
-        except ValueError as exc:        # CaseError, DtError, ParamError, OutputPathError
-            print(f"{prog}: error: {exc}", file=sys.stderr)
-            return EXIT_BAD_INPUT
+        except (ValueError, ParameterException) as exc:   # CaseError, DtError, ParamError,
+            return _bad_input(prog, exc)   # OutputPathError; rclpy's parameter type errors
         executor = make_executor(opts.executor)
         executor.add_node(node)
         stop = getattr(node, "stop_future", None) or Future()
@@ -185,3 +204,10 @@ def run_node(node_class, args=None, prog: str | None = None, description: str | 
         if rclpy.ok():
             rclpy.shutdown()
     return code
+
+
+def _bad_input(prog: str, exc) -> int:
+    """Report bad input on one line (exit 2)."""
+    text = " ".join(str(exc).split())
+    print(f"{prog}: error: {text}", file=sys.stderr)
+    return EXIT_BAD_INPUT
