@@ -2,22 +2,21 @@
 
 Each subcommand module defines ``add_parser(subparsers)`` and ``run(args) -> int``.
 Exit codes: 0 success, 1 the run failed, 2 bad input (options, case file, parameters),
-130 interrupted (Ctrl-C).
+130 interrupted (Ctrl-C, at any moment: :mod:`drill_twin.cli.interrupt`).
 """
 
 from __future__ import annotations
 
-import argparse
-import importlib
 import sys
-
-from drill_twin.run.exits import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK
 
 SUBCOMMANDS = ("simulate", "observe", "identify", "demo", "rig", "replay", "report", "sweep", "map",
                "paper")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser():
+    import argparse
+    import importlib
+
     parser = argparse.ArgumentParser(
         prog="drill-twin",
         description="Digital twin of a rotary drilling rig's torsional (stick-slip) dynamics. "
@@ -30,18 +29,40 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from drill_twin.cli.common import BadInput
+    """Run one command; ``argv`` None: the command line (this process is ``drill-twin``)."""
+    try:
+        from drill_twin.cli import interrupt
 
-    parser = build_parser()
-    args = parser.parse_args(argv)
+        previous = interrupt.install()    # first: Ctrl-C from here on exits 130
+    except KeyboardInterrupt:             # before the handler was in place
+        return _interrupted(argv)
+    try:
+        return _run(argv)
+    except KeyboardInterrupt:
+        interrupt.interrupted()
+        return _interrupted(argv)
+    finally:                              # also after argparse's SystemExit (--help, errors)
+        interrupt.release(previous, own_process=argv is None)
+
+
+def _run(argv) -> int:
+    from drill_twin.cli.common import BadInput
+    from drill_twin.run.exits import EXIT_BAD_INPUT, EXIT_OK
+
+    args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or EXIT_OK)
     except BadInput as exc:
         print(f"drill-twin {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print(f"\ndrill-twin {args.command}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+
+
+def _interrupted(argv) -> int:
+    """Say so and return 130 (the command named if argparse had not got that far)."""
+    words = sys.argv[1:] if argv is None else argv
+    name = next((w for w in words if w in SUBCOMMANDS), None)
+    print(f"\ndrill-twin{' ' + name if name else ''}: interrupted", file=sys.stderr)
+    return 130                            # drill_twin.run.exits.EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":
