@@ -129,3 +129,17 @@ def test_the_other_nodes_reject_any_exception_too(env, monkeypatch, node_class, 
     assert _get(env, client, name) == before            # alive, and unchanged
     ok = _set(env, client, name, before * 1.01)
     assert ok.successful and node.get_parameter(name).value == before * 1.01
+
+
+def test_a_time_step_limit_just_below_dt_is_shown_below_it():
+    """Found by the live property test: WOB 3.93 MN puts case 2's limit at 0.99998 ms, and
+    the rejection said "dt_s=0.001 s is too large ...: it must be at most 0.001 s"."""
+    from drill_twin.physics import DtError, check_dt, max_dt_s
+
+    case = CASE.with_changes(weight_on_bit_n=3931620.0)
+    limit = max_dt_s(case, "distributed")
+    assert 0.999e-3 < limit < 1e-3
+    with pytest.raises(DtError) as info:
+        check_dt(case, "distributed", 1e-3)
+    shown = str(info.value).split("at most ")[1].split(" s")[0]
+    assert float(shown) < 1e-3 and float(shown) == pytest.approx(limit, rel=1e-6), shown

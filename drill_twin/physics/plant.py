@@ -133,8 +133,19 @@ def check_dt(case, model: str, dt_s: float) -> float:
                           f"{limit:.4g} s")
     if dt > limit:
         raise DtError(f"dt_s={dt:g} s is too large for {case.case_name} with the {model} model: "
-                      f"it must be at most {limit:.4g} s ({DEFAULT_DT_S:g} s is a good default)")
+                      f"it must be at most {_below(limit, dt)} s ({DEFAULT_DT_S:g} s is a good "
+                      f"default)")
     return dt
+
+
+def _below(limit: float, dt: float) -> str:
+    """``limit`` with as few digits as show it below ``dt`` (never "dt 0.001 s is too large:
+    at most 0.001 s" for a limit of 0.00099998 s)."""
+    for digits in range(4, 18):
+        text = f"{limit:.{digits}g}"
+        if float(text) < dt:
+            return text
+    return repr(limit)
 
 
 def parameters(case, model: str, dt_s: float, drive: str = "table_torque") -> np.ndarray:
