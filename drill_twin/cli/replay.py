@@ -10,6 +10,10 @@ from drill_twin.cli.options import add_options
 from drill_twin.run.exits import EXIT_FAILED, EXIT_OK
 
 
+RATE_MIN, RATE_MAX = 1e-3, 1e3        # --rate: a replay that ends, at a pace one can follow
+WAIT_MAX_S = 3600.0                   # --wait-subscribers: an hour, not a hang
+
+
 def add_parser(sub) -> None:
     p = sub.add_parser(
         "replay", help="republish a recorded MCAP file with its original timing",
@@ -24,14 +28,15 @@ def add_parser(sub) -> None:
         formatter_class=HelpFormatter)
     p.add_argument("mcap", help="the recording (.mcap)")
     p.add_argument("--rate", type=float, default=1.0, help="playback speed factor [-] "
-                   "(2.0 = twice as fast)")
+                   f"(2.0 = twice as fast); in [{RATE_MIN:g}, {RATE_MAX:g}]")
     p.add_argument("--topics", nargs="+", metavar="TOPIC", help="replay only these topics "
                    "(default: all recorded ones)")
     p.add_argument("--loop", action="store_true", help="start again at the end, until Ctrl-C")
     p.add_argument("--no-clock", action="store_true", help="do not publish /clock")
     p.add_argument("--wait-subscribers", type=float, default=0.0, metavar="S",
                    help="wait up to S seconds for a subscriber on every topic before starting "
-                        "[s] (messages sent before discovery are lost, as with ros2 bag play)")
+                        f"[s], at most {WAIT_MAX_S:g} (messages sent before discovery are "
+                        "lost, as with ros2 bag play)")
     add_options(p, ("foxglove",), {"foxglove": {
         "help": "also serve the replayed topics over the Foxglove WebSocket protocol on this "
                 "port, with the recorded sim time as the server's time; bound to 127.0.0.1 "
@@ -51,10 +56,12 @@ def _check(args):
     path = Path(args.mcap)
     if not path.is_file():
         raise BadInput(f"recording {path} not found")
-    if not args.rate > 0:
-        raise BadInput(f"--rate must be > 0, got {args.rate:g}")
-    if args.wait_subscribers < 0:
-        raise BadInput("--wait-subscribers must be >= 0 [s]")
+    if not RATE_MIN <= args.rate <= RATE_MAX:      # also NaN: a replay that ends
+        raise BadInput(f"--rate must be in [{RATE_MIN:g}, {RATE_MAX:g}] (a thousand times "
+                       f"slower to a thousand times faster), got {args.rate:g}")
+    if not 0 <= args.wait_subscribers <= WAIT_MAX_S:
+        raise BadInput(f"--wait-subscribers must be in [0, {WAIT_MAX_S:g}] s, got "
+                       f"{args.wait_subscribers:g}")
     if args.foxglove is not None:
         from drill_twin.ros.foxglove_address import FoxgloveError, parse_address
 

@@ -44,8 +44,8 @@ def run(args) -> int:
     path = Path(args.mcap)
     if not path.is_file():
         raise BadInput(f"recording {path} not found")
-    if args.start is not None and args.start < 0:
-        raise BadInput("--start must be >= 0 [s]")
+    if args.start is not None and not 0 <= args.start < float("inf"):   # also NaN
+        raise BadInput(f"--start must be a finite number >= 0 [s], got {args.start:g}")
     out = output_dir(args.out)
     progress = Progress("report", enabled=not args.quiet and path.stat().st_size > 20e6)
     try:
