@@ -47,6 +47,7 @@ CASE_DEFECTS = {   # name: file text; load_case gives the message each script mu
     "malformed": _with(CASE3, "gear_ratio: [1.0, {"),
     "huge_gear_ratio": CASE3.replace("gear_ratio: 7.2", "gear_ratio: 1.0e+300"),
     "pipe_1e12": CASE3.replace("pipe_length_m: 5700.0", "pipe_length_m: 1.0e+12"),
+    "pipe_1e8": CASE3.replace("pipe_length_m: 5700.0", "pipe_length_m: 1.0e+8"),
     "unsigned_exponent": CASE3.replace("gear_ratio: 7.2", "gear_ratio: 1.0e300"),
     "integer": CASE3.replace("gear_ratio: 7.2", "gear_ratio: 7"),
 }

@@ -29,9 +29,14 @@ def _on_sigint(_signum, _frame) -> None:
 
 
 def install():
-    """Install the handler; returns the one it replaced (for :func:`release`)."""
+    """Install the handler; returns the one it replaced (for :func:`release`). A process
+    started with SIGINT ignored (a background job of a non-interactive shell, nohup) keeps
+    it ignored, as Python itself does."""
     _state["fired"] = False
-    return signal.signal(signal.SIGINT, _on_sigint)
+    previous = signal.getsignal(signal.SIGINT)
+    if previous is not signal.SIG_IGN:
+        signal.signal(signal.SIGINT, _on_sigint)
+    return previous
 
 
 def interrupted() -> None:
