@@ -6,6 +6,7 @@ session (:mod:`drill_twin.ros.domains`), so concurrent sessions never share one.
 """
 
 import os
+import signal
 
 import pytest
 
@@ -16,6 +17,12 @@ if "ROS_DOMAIN_ID" not in os.environ:
     os.environ["ROS_DOMAIN_ID"] = str(_DOMAIN.domain_id)
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("MPLBACKEND", "Agg")
+
+# The suite checks what Ctrl-C does to the commands it starts. A session started in the
+# background of a non-interactive shell (`make test &`, nohup) inherits SIGINT ignored, and
+# so would every child, which then never sees a Ctrl-C; give the children the default.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 # Property-based tests: the suite runs a fixed, derandomized set of examples (reliable, no
 # example database); HYPOTHESIS_PROFILE=search explores far more, randomly, to find new

@@ -49,8 +49,8 @@ class Cli:
 
     def finish(self) -> tuple[int, str]:
         """Wait for the exit: (exit code, stderr)."""
+        self.proc.wait(timeout=120)      # its stdout is a few lines: no pipe fills up
         self.proc.stdout.read()
-        self.proc.wait(timeout=120)
         self._reader.join(60)
         return self.proc.returncode, "".join(self.err)
 
