@@ -1,13 +1,15 @@
-"""drill_twin.cli.interrupt in this process: the first SIGINT raises KeyboardInterrupt, later
-ones are ignored (the clean-up is not cut short), an inherited SIG_IGN is kept, and
-``main([...])`` called from Python gives the caller's handler back."""
+"""drill_twin.run.interrupt in this process: the first SIGINT raises KeyboardInterrupt, later
+ones are ignored (the clean-up is not cut short), one Python drops (raised in a weakref
+callback, as importlib's module locks have) stays pending, silently, and the next stage
+honours it; an inherited SIG_IGN is kept, and ``main([...])`` called from Python gives the
+caller's handler back."""
 
 import os
 import signal
 
 import pytest
 
-from drill_twin.cli import interrupt
+from drill_twin.run import interrupt
 from drill_twin.cli.main import main
 
 
@@ -27,6 +29,7 @@ def test_the_first_sigint_interrupts_and_later_ones_are_ignored(saved_handler):
     os.kill(os.getpid(), signal.SIGINT)      # while the first unwinds: ignored
     interrupt.release(previous, own_process=False)
     assert signal.getsignal(signal.SIGINT) is saved_handler
+    assert not interrupt.pending()           # nothing left for the rest of this process
 
 
 def test_a_process_that_ignores_sigint_keeps_ignoring_it(saved_handler):
@@ -43,3 +46,31 @@ def test_main_from_python_restores_the_callers_handler(saved_handler, capsys):
     assert signal.getsignal(signal.SIGINT) is saved_handler
     assert main(["simulate", "--table-torque", "9250", "--duration", "nan"]) == 2
     assert signal.getsignal(signal.SIGINT) is saved_handler
+
+
+def test_a_sigint_python_drops_stays_pending_and_the_next_stage_honours_it(saved_handler,
+                                                                           capsys):
+    import gc
+    import weakref
+
+    from drill_twin.ros.spin import StopSignals
+
+    class Thing:
+        pass
+
+    previous = interrupt.install()
+    try:
+        thing = Thing()
+        ref = weakref.ref(thing, lambda _r: os.kill(os.getpid(), signal.SIGINT))
+        del thing                            # the callback runs, the KeyboardInterrupt in it
+        gc.collect()                         # is "ignored" by Python
+        assert ref() is None and interrupt.pending()
+        assert "Traceback" not in capsys.readouterr().err   # the drop was silent
+        with StopSignals() as stop:
+            assert stop.signum == signal.SIGINT              # a spin stage stops at once
+        with pytest.raises(KeyboardInterrupt):
+            interrupt.check()
+    finally:
+        interrupt.caught()
+        interrupt.release(previous, own_process=False)
+    assert not interrupt.pending()

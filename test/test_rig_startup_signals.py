@@ -13,7 +13,7 @@ shows as 130, nothing printed), and during its ``site`` import (the venv's .pth 
 ROS wheels' bootstrapper re-executes the interpreter there, so it starts twice, ~50 ms here)
 CPython itself reports "Fatal Python error: init_import_site" before any line of drill_twin
 runs. A sample that lands there did not reach the program and is taken again (at most
-:data:`RETRIES` times); every other outcome must be 130.
+:data:`RETRIES` times, each :data:`RETRY_LATER_S` later); every other outcome must be 130.
 """
 
 import os
@@ -31,7 +31,8 @@ DRILL_TWIN = Path(sys.executable).parent / "drill-twin"
 DELAYS_S = (0.0, 0.15, 0.3, 0.45, 0.6, 0.8, 1.0, 1.3, 1.6, 2.0, 2.5, 3.2)
 RIG = ["rig", "--duration", "5", "--clock", "realtime"]
 EXIT_TIMEOUT_S = 60.0
-RETRIES = 3
+RETRIES = 5
+RETRY_LATER_S = 0.1
 INTERPRETER_START = "Fatal Python error: init_import_site"
 MARK = "DRILL_TWIN_SIGNAL_TEST"
 
@@ -96,11 +97,14 @@ def _interrupt_once(extra: list, delay_s: float):
 
 
 def _interrupt(extra: list, delay_s: float):
-    for _ in range(RETRIES):
-        code, err, left, stage = _interrupt_once(extra, delay_s)
+    """One sample; one that lands in the interpreter's start-up (longer on a loaded machine)
+    is taken again a little later, at most :data:`RETRIES` times."""
+    for attempt in range(RETRIES):
+        code, err, left, stage = _interrupt_once(extra, delay_s + attempt * RETRY_LATER_S)
         if INTERPRETER_START not in err:
-            return code, err, left, stage
-    pytest.fail(f"{RETRIES} SIGINTs at {delay_s} s all landed in the interpreter's own "
+            return code, err, left, stage + (f" (after {attempt} in the interpreter's start-up)"
+                                             if attempt else "")
+    pytest.fail(f"{RETRIES} SIGINTs from {delay_s} s on all landed in the interpreter's own "
                 f"start-up:\n{err[-1500:]}")
 
 

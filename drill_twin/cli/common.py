@@ -33,6 +33,9 @@ def interrupt_on_signals():
     import signal
     import threading
 
+    from drill_twin.run import interrupt
+
+    interrupt.check()                    # a Ctrl-C the stage before could not raise
     if threading.current_thread() is not threading.main_thread():
         yield
         return

@@ -2,7 +2,7 @@
 
 Each subcommand module defines ``add_parser(subparsers)`` and ``run(args) -> int``.
 Exit codes: 0 success, 1 the run failed, 2 bad input (options, case file, parameters),
-130 interrupted (Ctrl-C, at any moment: :mod:`drill_twin.cli.interrupt`).
+130 interrupted (Ctrl-C, at any moment: :mod:`drill_twin.run.interrupt`).
 """
 
 from __future__ import annotations
@@ -31,15 +31,17 @@ def build_parser():
 def main(argv: list[str] | None = None) -> int:
     """Run one command; ``argv`` None: the command line (this process is ``drill-twin``)."""
     try:
-        from drill_twin.cli import interrupt
+        from drill_twin.run import interrupt
 
         previous = interrupt.install()    # first: Ctrl-C from here on exits 130
     except KeyboardInterrupt:             # before the handler was in place
         return _interrupted(argv)
     try:
-        return _run(argv)
+        code = _run(argv)
+        interrupt.check()                 # a Ctrl-C the run could not be stopped by
+        return code
     except KeyboardInterrupt:
-        interrupt.interrupted()
+        interrupt.caught()
         return _interrupted(argv)
     finally:                              # also after argparse's SystemExit (--help, errors)
         interrupt.release(previous, own_process=argv is None)
@@ -47,9 +49,11 @@ def main(argv: list[str] | None = None) -> int:
 
 def _run(argv) -> int:
     from drill_twin.cli.common import BadInput
+    from drill_twin.run import interrupt
     from drill_twin.run.exits import EXIT_BAD_INPUT, EXIT_OK
 
     args = build_parser().parse_args(argv)
+    interrupt.check()                     # the imports are done: a pending Ctrl-C stops here
     try:
         return int(args.func(args) or EXIT_OK)
     except BadInput as exc:

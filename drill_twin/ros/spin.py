@@ -59,9 +59,13 @@ class StopSignals:
         self._saved: dict = {}
 
     def __enter__(self) -> "StopSignals":
+        from drill_twin.run import interrupt
+
         if threading.current_thread() is threading.main_thread():
             for sig in self.SIGNALS:
                 self._saved[sig] = signal.signal(sig, self._on_signal)
+        if interrupt.pending():          # a Ctrl-C the stage before could not raise
+            self.signum = signal.SIGINT
         return self
 
     def _on_signal(self, signum, _frame) -> None:

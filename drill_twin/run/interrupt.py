@@ -1,0 +1,82 @@
+"""Ctrl-C from the first line of ``drill-twin``: exit 130 without a traceback at any moment.
+
+:func:`install` is the first thing :func:`drill_twin.cli.main.main` does, before any heavy
+import (numpy, numba, rclpy): the first SIGINT raises KeyboardInterrupt, as Python's own
+handler does, so an import, a compilation or a wait stops at once and unwinds through every
+``finally``; the entry point turns it into "interrupted" and 130. Every later SIGINT is
+ignored until the process ends, so a second Ctrl-C cannot cut the clean-up short.
+
+Python cannot raise everywhere: a KeyboardInterrupt raised inside a weakref callback, a
+``__del__`` or a garbage-collector callback (importlib's module locks use one) is "ignored"
+(printed with a traceback, then dropped), and library code may catch it. So the signal stays
+*pending* until the entry point has caught it: :func:`unraisable` keeps such a drop silent,
+and the stages honour a pending one where they start (:func:`check` after the options are
+parsed, :class:`drill_twin.ros.spin.StopSignals` and :func:`drill_twin.cli.common.
+interrupt_on_signals` when they take over the signals, the entry point at the end).
+
+When ``drill-twin`` owns the process (the console script), :func:`release` ignores SIGINT
+from the moment the exit code is known, so a late Ctrl-C cannot turn it into a death by
+signal while the interpreter shuts down; called from Python (``main([...])``) it restores the
+caller's handler and hook instead. A process started with SIGINT ignored (a background job,
+nohup) keeps it ignored, as Python itself does. Stdlib only: imported before anything else.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+
+_state = {"fired": False, "caught": False, "hook": None}
+
+
+def _on_sigint(_signum, _frame) -> None:
+    if _state["fired"]:
+        return                   # a second Ctrl-C while the first unwinds: ignored
+    _state["fired"] = True
+    raise KeyboardInterrupt("SIGINT")
+
+
+def unraisable(args) -> None:
+    """``sys.unraisablehook`` while installed: our KeyboardInterrupt dropped where Python
+    cannot raise stays pending, silently; anything else goes to the previous hook."""
+    if issubclass(args.exc_type, KeyboardInterrupt) and _state["fired"]:
+        return
+    (_state["hook"] or sys.__unraisablehook__)(args)
+
+
+def install():
+    """Install the handler (and the hook); returns what it replaced, for :func:`release`."""
+    _state.update(fired=False, caught=False, hook=sys.unraisablehook)
+    previous = signal.getsignal(signal.SIGINT)
+    if previous is not signal.SIG_IGN:
+        signal.signal(signal.SIGINT, _on_sigint)
+        sys.unraisablehook = unraisable
+    return previous
+
+
+def pending() -> bool:
+    """A SIGINT arrived and its KeyboardInterrupt has not reached the entry point."""
+    return _state["fired"] and not _state["caught"]
+
+
+def check() -> None:
+    """Raise KeyboardInterrupt if a SIGINT is pending (a stage starting honours it)."""
+    if pending():
+        raise KeyboardInterrupt("SIGINT")
+
+
+def caught() -> None:
+    """The entry point has the interrupt: later SIGINTs are ignored, nothing is pending."""
+    _state.update(fired=True, caught=True)
+
+
+def release(previous, own_process: bool) -> None:
+    """After the exit code is known: ignore SIGINT (``own_process``) or restore ``previous``
+    and the unraisable hook."""
+    if own_process:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        return
+    signal.signal(signal.SIGINT, previous)
+    if sys.unraisablehook is unraisable:
+        sys.unraisablehook = _state["hook"] or sys.__unraisablehook__
+    _state.update(fired=False, caught=False)     # the caller's own handling from here on
