@@ -6,7 +6,6 @@ strict as ``load_case``: each defect of a case file is one line on stderr, the v
 The scripts run as subprocesses (their console scripts), a few at a time.
 """
 
-import os
 import select
 import signal
 import subprocess
@@ -232,4 +231,4 @@ def test_the_rig_processes_still_start_from_the_case_file():
     argv = node_command("drill_twin.ros.simulator_node", {"clock_mode": "lockstep"},
                         case_path("case3"), None)
     assert check_params_files(argv, schema.SIMULATOR) == load_case("case3")
-    assert os.path.basename(argv[-1]) == "clock_mode:=lockstep"
+    assert argv[-2:] == ["-p", "clock_mode:=lockstep"]

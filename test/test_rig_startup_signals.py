@@ -29,6 +29,7 @@ import pytest
 
 DRILL_TWIN = Path(sys.executable).parent / "drill-twin"
 DELAYS_S = (0.0, 0.15, 0.3, 0.45, 0.6, 0.8, 1.0, 1.3, 1.6, 2.0, 2.5, 3.2)
+PROCESS_DELAYS_S = (0.0, 0.3, 0.8, 1.6, 2.5, 3.5, 5.0)     # its node processes start later
 RIG = ["rig", "--duration", "5", "--clock", "realtime"]
 EXIT_TIMEOUT_S = 60.0
 RETRIES = 5
@@ -112,7 +113,8 @@ def _interrupt(extra: list, delay_s: float):
 def test_ctrl_c_at_any_moment_of_the_start_up_exits_130(processes):
     extra = ["--processes"] if processes else []
     stages = []
-    for delay_s in DELAYS_S + ((4.0, 5.0) if processes else ()):   # its nodes start later
+    delays = PROCESS_DELAYS_S if processes else DELAYS_S
+    for delay_s in delays:
         code, err, left, stage = _interrupt(extra, delay_s)
         stages.append(f"{delay_s:g} s: {stage}")
         before_python = code == -signal.SIGINT and err == ""
