@@ -6,13 +6,16 @@ import sys
 
 from drill_twin.cli.common import BadInput, HelpFormatter, Progress, bad_input_from, output_path
 from drill_twin.cli.options import add_options, option_values
+from drill_twin.run.schema import param
 from drill_twin.run.exits import EXIT_FAILED, EXIT_OK
 
 # the run rows of drill_twin.run.schema this command sets (RigConfig fields of those names)
 RUN_OPTIONS = ("case", "model", "controller", "speed_setpoint_rpm", "duration_s",
                "clock_mode", "publish_rate_hz", "dt_s", "command_timeout_s",
                "command_timeout_policy", "executor", "foxglove", "rt_priority", "observer",
-               "surface_topic")
+               "surface_topic", "feedback_topic", "scenario")
+# what a scenario sets: None = not given (then the scenario's, or without one the run default)
+SCENARIO_SET = ("case", "model", "speed_setpoint_rpm", "duration_s", "publish_rate_hz")
 GAIN_OPTIONS = (("kp", "kp_nm_s_rad", "N m s/rad", "proportional gain, table side"),
                 ("ki", "ki_nm_rad", "N m/rad", "integral gain, table side"),
                 ("impedance", "impedance_nm_s_rad", "N m s/rad", "ztorque: torque scaling xi"),
@@ -29,16 +32,27 @@ def add_parser(sub) -> None:
                     "/drill/joint_states, /drill/motor_torque_cmd, /clock (lockstep). "
                     "Gains default to values derived from the case (see the README).",
         formatter_class=HelpFormatter)
-    add_options(p, RUN_OPTIONS[:4], ros_names=True)
+    add_options(p, RUN_OPTIONS[:4], _unset(RUN_OPTIONS[:4]), ros_names=True)
     p.add_argument("--table-torque", type=float, default=None, metavar="N_M",
                    help="open_loop: table torque [N m] (default: the steady torque for the "
                    "set-point)")
     for flag, _name, unit, text in GAIN_OPTIONS:
         p.add_argument(f"--{flag}", type=float, default=None, metavar="X",
                        help=f"{text} [{unit}] (default: derived from the case)")
-    add_options(p, RUN_OPTIONS[4:], {"duration_s": {
-        "help": "simulated time [s], a whole number of control periods; ROS parameter "
-                "duration_s"}}, ros_names=True)
+    unset = _unset(RUN_OPTIONS[4:])
+    unset["duration_s"]["help"] = ("simulated time [s], a whole number of control periods "
+                                   "(default: the scenario's, else 60); ROS parameter "
+                                   "duration_s")
+    unset["feedback_topic"] = {"default": None, "help": param("feedback_topic").help() +
+                               " (default: the scenario's controller.feedback, else "
+                               "/drill/joint_states); ROS parameter feedback_topic"}
+    unset["scenario"] = {"help": "run this scenario file (or a shipped one, "
+                         "standard/steady_60rpm): its timeline and surface sensors in the "
+                         "simulator, the set-point on /drill/speed_setpoint; it sets --case, "
+                         "--model, --duration, --setpoint-rpm and --rate (given as well, "
+                         "they must agree), and the default --controller and "
+                         "--feedback-topic; ROS parameter scenario"}
+    add_options(p, RUN_OPTIONS[4:], unset, ros_names=True)
     p.add_argument("--processes", action="store_true",
                    help="start each node as its own OS process")
     p.add_argument("--record", metavar="MCAP", default=None,
@@ -50,14 +64,41 @@ def add_parser(sub) -> None:
     p.set_defaults(func=run)
 
 
+def _unset(names) -> dict:
+    """argparse defaults of None for the options a scenario sets (see SCENARIO_SET)."""
+    text = {"case": "(default: the scenario's, else case2)",
+            "controller": "(default: the scenario's controller.law, else pi)",
+            "model": "(default: the scenario's, else distributed)",
+            "speed_setpoint_rpm": "(default: the scenario's, else 50)",
+            "publish_rate_hz": "(default: 1 / the scenario's control period, else 100)"}
+    out = {}
+    for name in names:
+        if name in SCENARIO_SET + ("controller",):
+            row = param(name)
+            extra = "" if row.choices or row.kind is str else \
+                f"; {row.constraint(with_unit=False)}"
+            out[name] = {"default": None,
+                         "help": f"{row.help()}{extra} {text.get(name, '')}".rstrip()
+                         + f"; ROS parameter {row.name}"}
+    return out
+
+
 def config_from_args(args):
     from drill_twin.rig import RigConfig
+    from drill_twin.run.schema import run_default
 
     gains = {name: getattr(args, flag.replace("-", "_")) for flag, name, _u, _t in GAIN_OPTIONS
              if getattr(args, flag.replace("-", "_")) is not None}
-    return RigConfig(**option_values(args, RUN_OPTIONS), table_torque_nm=args.table_torque,
-                     gains=gains, processes=args.processes, record=args.record,
-                     overwrite=args.overwrite)
+    values = option_values(args, RUN_OPTIONS)
+    rest = dict(table_torque_nm=args.table_torque, gains=gains, processes=args.processes,
+                record=args.record, overwrite=args.overwrite)
+    if values["scenario"] is not None:
+        return RigConfig.from_scenario(values.pop("scenario"), **values, **rest)
+    for name in SCENARIO_SET + ("controller", "feedback_topic"):
+        attr = param(name).attr
+        if values[attr] is None:
+            values[attr] = run_default(name)
+    return RigConfig(**values, **rest)
 
 
 def run(args) -> int:
@@ -67,7 +108,8 @@ def run(args) -> int:
     from drill_twin.ros.foxglove_address import FoxgloveError
     from drill_twin.run.schema import run_default
 
-    cfg = config_from_args(args)
+    with bad_input_from(CaseError, DtError, ValueError):
+        cfg = config_from_args(args)
     if not cfg.observer and cfg.observer_topic != run_default("surface_topic"):
         raise BadInput("--observer-topic chooses what the observer reads; add --observer")
     if cfg.record is not None:

@@ -35,12 +35,21 @@ _SLOTS = {"kp_nm_s_rad": k.G_KP, "ki_nm_rad": k.G_KI, "table_torque_nm": k.G_TAB
 _POSITIVE = ("impedance_nm_s_rad", "torque_filter_s", "max_motor_torque_nm")
 
 
+#: what a rig measures at the surface (/drill/surface_measurements): no bit speed
+SURFACE_INPUTS = ("table_speed", "surface_torque")
+
+
 class ControlLaw:
-    """Base: gains (defaults from the case plus overrides), controller state, one update."""
+    """Base: gains (defaults from the case plus overrides), controller state, one update.
+
+    ``inputs``: the measurements the law reads (``table_speed``, ``surface_torque``,
+    ``bit_speed``); :func:`check_surface_feedback` refuses a law that needs more than the
+    surface channels on sensed feedback. None of the four built-in laws reads the bit."""
 
     name = "base"
     kind = -1
     gain_names: tuple[str, ...] = ()
+    inputs: tuple[str, ...] = ()
 
     def __init__(self, case, setpoint_rpm: float = 0.0, **gain_overrides):
         self.case = case
@@ -139,6 +148,7 @@ class SpeedPI(ControlLaw):
     """
 
     name, kind, gain_names = "pi", k.PI, ("kp_nm_s_rad", "ki_nm_rad")
+    inputs = ("table_speed",)
 
     def default_gains(self, case) -> dict:
         return tuning.stiff_pi_gains(case)
@@ -153,6 +163,7 @@ class SoftTorque(ControlLaw):
     """
 
     name, kind, gain_names = "soft_torque", k.SOFT_TORQUE, ("kp_nm_s_rad", "ki_nm_rad")
+    inputs = ("table_speed",)
 
     def default_gains(self, case) -> dict:
         return tuning.soft_torque_gains(case)
@@ -174,9 +185,23 @@ class ZTorque(ControlLaw):
 
     name, kind = "ztorque", k.ZTORQUE
     gain_names = ("kp_nm_s_rad", "ki_nm_rad", "impedance_nm_s_rad", "torque_filter_s")
+    inputs = ("table_speed", "surface_torque")
 
     def default_gains(self, case) -> dict:
         return tuning.ztorque_gains(case)
 
 
 LAWS = {cls.name: cls for cls in (OpenLoop, SpeedPI, SoftTorque, ZTorque)}
+
+
+def check_surface_feedback(law: str, laws=None) -> None:
+    """ValueError (one line) if ``law`` needs a measurement the surface sensors do not give
+    (the bit speed: no rig measures it at the surface), so it cannot run on sensed feedback."""
+    cls = (LAWS if laws is None else laws)[law]
+    missing = [i for i in cls.inputs if i not in SURFACE_INPUTS]
+    if missing:
+        names = ", ".join(i.replace("_", " ") for i in missing)
+        raise ValueError(f"controller {law} needs the {names}, which "
+                         f"/drill/surface_measurements does not carry (the surface "
+                         f"sensors give the table speed and the surface torque only); use "
+                         f"feedback_topic /drill/joint_states")

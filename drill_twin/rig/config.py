@@ -45,6 +45,9 @@ class RigConfig:
     ``rt_priority``: SCHED_FIFO priority (1..99) of the threads that run the executors.
     ``observer``: also run ``drill_observer`` (:mod:`drill_twin.ros.observer_node`), reading
     ``observer_topic``; the result then carries its estimates.
+    ``scenario``: a scenario file (or shipped name) the simulator runs; build such a config
+    with :meth:`from_scenario` (the scenario sets case, model, duration, set-point and rate;
+    :mod:`drill_twin.rig.scenario`). ``feedback_topic``: what the controller reads.
     """
 
     case: str = run_default("case")
@@ -68,6 +71,17 @@ class RigConfig:
     rt_priority: int | None = run_default("rt_priority")
     observer: bool = run_default("observer")
     observer_topic: str = run_default("surface_topic")
+    scenario: str | None = run_default("scenario")
+    feedback_topic: str = run_default("feedback_topic")
+
+    @classmethod
+    def from_scenario(cls, scenario, **options) -> "RigConfig":
+        """The config that runs ``scenario`` (path, shipped name or Scenario); ``options``
+        (RigConfig fields, None = not given) that the scenario sets must agree with it.
+        Raises ParamError or ScenarioError (one line)."""
+        from drill_twin.rig.scenario import scenario_config
+
+        return scenario_config(scenario, **options)
 
     @property
     def expected_states(self) -> int:
@@ -98,7 +112,15 @@ class RigConfig:
                                     "duration_s")
         check_dt(case, self.model, self.dt_s)
         schema.timing(self.dt_s, self.publish_rate_hz, self.duration_s)
+        if self.scenario:
+            from drill_twin.rig.scenario import check_scenario
+
+            case = check_scenario(self, case).with_overrides(case)
         self.offline_controller(case)
+        if self.feedback_topic == schema.FEEDBACK_TOPICS[1]:
+            from drill_twin.control.laws import check_surface_feedback
+
+            check_surface_feedback(self.controller)
         if self.observer:
             from drill_twin.rig.observer import check_observer
 
@@ -120,9 +142,14 @@ class RigConfig:
 
     # --- node parameters ---
     def _node_values(self, node: str) -> dict:
+        from drill_twin.rig.scenario import case_parameters, scenario_file
+
         values = self.run_values()
-        return {p.name: p.kind(values[p.name]) for p in schema.node_params(node)
-                if p.name in values}
+        if values.get("scenario"):
+            values["scenario"] = scenario_file(values["scenario"])
+        return {**{p.name: p.default if values[p.name] is None else p.kind(values[p.name])
+                   for p in schema.node_params(node) if p.name in values},
+                **case_parameters(self)}
 
     def simulator_parameters(self, wait_for_subscribers: int = 1,
                              wait_for_clock_subscribers: int = 0, autostart: bool = True) -> dict:

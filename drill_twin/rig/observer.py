@@ -39,15 +39,32 @@ def check_observer(cfg, case) -> None:
     from drill_twin.ros import topics
 
     line = observer_line(cfg, case)
-    if cfg.observer_topic == topics.JOINT_STATES:
-        try:
-            line.check_sample_period(1.0 / cfg.publish_rate_hz)
-        except ValueError as exc:
-            raise ValueError(f"--observer reads {topics.JOINT_STATES} at --rate "
-                             f"{cfg.publish_rate_hz:g} Hz: {exc}") from None
-    elif not hasattr(topics, "SURFACE_MEASUREMENTS"):
-        raise ValueError(f"--observer-topic {cfg.observer_topic}: this simulator does not "
-                         f"publish it (yet); use {topics.JOINT_STATES}")
+    period_s, what = 1.0 / cfg.publish_rate_hz, f"at --rate {cfg.publish_rate_hz:g} Hz"
+    if cfg.observer_topic == topics.SURFACE_MEASUREMENTS:
+        period_s = measurement_pair_period_s(cfg)
+        what = f"paired every {period_s:g} s (both channels sampled)"
+    try:
+        line.check_sample_period(period_s)
+    except ValueError as exc:
+        raise ValueError(f"--observer reads {cfg.observer_topic} {what}: {exc}") from None
+
+
+def measurement_pair_period_s(cfg) -> float:
+    """How often both surface channels are sampled at the same tick (the observer pairs the
+    speed and the torque of one stamp): the least common multiple of their sample periods,
+    on the control-period grid (ideal sensors without a scenario: every tick)."""
+    import math
+
+    period_s = 1.0 / cfg.publish_rate_hz
+    if not cfg.scenario:
+        return period_s
+    from drill_twin.rig.scenario import load
+
+    sensors = load(cfg.scenario).sensors
+    if sensors is None:
+        return period_s
+    every = [n for n, _delay in sensors.grid(period_s).values()]
+    return math.lcm(*every) * period_s
 
 
 def make_observer(context, cfg, min_estimate_subscribers: int):

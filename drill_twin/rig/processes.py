@@ -134,9 +134,14 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
             executor.add_node(bridge)
         collector = EstimateCollector(monitor) if cfg.observer else None
         reads_states = cfg.observer and cfg.observer_topic == topics.JOINT_STATES
-        sim_params = cfg.simulator_parameters(wait_for_subscribers=2 + rec + reads_states,
+        reads_sensors = cfg.observer and not reads_states
+        sensed = cfg.feedback_topic == topics.SURFACE_MEASUREMENTS   # the controller's input
+        sim_params = cfg.simulator_parameters(wait_for_subscribers=2 - sensed + rec
+                                              + reads_states,
                                               wait_for_clock_subscribers=(1 + rec) if lockstep
                                               else 0)
+        sim_params["wait_for_setpoint_subscribers"] = 1 + rec
+        sim_params["wait_for_measurement_subscribers"] = sensed + reads_sensors + rec
         sim_params["case"] = str(case_file)
         ctl_params = cfg.controller_parameters(min_command_subscribers=2 + rec)
         ctl_params["case"] = str(case_file)

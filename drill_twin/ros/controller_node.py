@@ -1,18 +1,33 @@
 """``drill_controller``: one control law from :mod:`drill_twin.control` as a ROS 2 node.
 
-Subscribes ``/drill/joint_states``, answers every state with one ``/drill/motor_torque_cmd``.
+Reads its table speed and surface torque from ``feedback_topic`` and answers every control
+tick with one ``/drill/motor_torque_cmd``:
+
+* ``/drill/joint_states`` (the truth): each state is a tick;
+* ``/drill/surface_measurements`` (what the surface sensors read): it holds the latest
+  delivered value of each channel (0 before the first) and answers each message whose stamp
+  is newer than every one before, the last message of a tick (the topic contract,
+  :mod:`drill_twin.ros.topics`), with the values held then: what the offline loop feeds a
+  law on sensed feedback. A law that needs a measurement the surface sensors do not give (the
+  bit speed) is refused on this topic; none of the built-in laws does.
+
 The law's ``update()`` is the same compiled kernel ``simulate()`` runs; the update interval is
-the stamp difference of consecutive states (``control_period_s`` for the first one), so a
+the stamp difference of consecutive ticks (``control_period_s`` for the first one), so a
 lockstep run repeats the offline closed loop. Run it with ``use_sim_time:=true`` in lockstep.
 
+The set-point follows ``/drill/speed_setpoint`` (rad/s, transient-local): the node starts at
+its ``speed_setpoint_rpm`` parameter, and the latest of the two wins, a message once received
+or a later live parameter change (until the next message).
+
 Parameters: ``controller`` (open_loop | pi | soft_torque | ztorque), ``speed_setpoint_rpm``
-(live), the law's gains (live; defaults derived from the case, see
+(live), ``feedback_topic``, the law's gains (live; defaults derived from the case, see
 :mod:`drill_twin.control.tuning`), ``control_period_s``, ``min_command_subscribers``, and the
 case keys (read from the same case YAML as the simulator).
 """
 
 from __future__ import annotations
 
+import math
 import sys
 
 from rclpy.clock import Clock, ClockType
@@ -24,7 +39,7 @@ from std_msgs.msg import Float64
 
 from drill_twin.case import CaseError
 from drill_twin.control import LAWS, make_controller
-from drill_twin.control.laws import GAIN_UNITS
+from drill_twin.control.laws import GAIN_UNITS, check_surface_feedback
 from drill_twin.ros import messages as m
 from drill_twin.ros import qos, topics
 from drill_twin.ros.params import (changed_case, check_run_changes, declare_case_parameters,
@@ -51,7 +66,12 @@ class ControllerNode(Node):
         self.law = make_controller(name, self.case, setpoint_rpm=setpoint, **gains)
         self.control_period_s = p["control_period_s"]
         self.min_command_subscribers = p["min_command_subscribers"]
-        self.updates = self.bad_states = 0
+        self.feedback_topic = p["feedback_topic"]
+        self._truth = self.feedback_topic == topics.JOINT_STATES
+        if not self._truth:
+            check_surface_feedback(name)
+        self._held = [0.0, 0.0]           # sensed feedback: table speed, surface torque
+        self.updates = self.bad_states = self.bad_setpoints = self.setpoints = 0
         self.last_command_nm: float | None = None
         self._last_stamp_ns: int | None = None
         self._staged_case = None          # validated by the on-set callback, applied after it
@@ -60,13 +80,16 @@ class ControllerNode(Node):
         self.command_pub = self.create_publisher(
             Float64, topics.MOTOR_TORQUE_CMD, qos.command_qos(),
             event_callbacks=PublisherEventCallbacks(matched=self._on_matched))
+        # before the feedback subscription: an executor that finds both ready takes this first
+        self.setpoint_sub = self.create_subscription(Float64, topics.SPEED_SETPOINT,
+                                                     self._on_setpoint, qos.setpoint_qos())
         self.state_sub = None             # joined once the answers can reach their readers
         self._join_poll = self.create_timer(0.05, self._join_states, clock=self._steady)
         self._join_states()
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
-        self.get_logger().info(f"{name} at {setpoint:g} rpm: " + ", ".join(
-            f"{k} = {v:.6g}" for k, v in self.law.gains().items()))
+        self.get_logger().info(f"{name} at {setpoint:g} rpm on {self.feedback_topic}: " +
+                               ", ".join(f"{k} = {v:.6g}" for k, v in self.law.gains().items()))
 
     # --- the loop ---
     def _on_state(self, msg: JointState) -> None:
@@ -85,6 +108,36 @@ class ControllerNode(Node):
         self._last_stamp_ns = stamp_ns
         self.updates += 1
         self._send(self.law.update(w_rt, surface, dt_s))
+
+    def _on_measurement(self, msg: JointState) -> None:
+        try:
+            stamp_ns, speed, torque = m.read_measurement(msg)
+        except m.BadJointState as exc:
+            self._bad_state(str(exc))
+            return
+        if speed is not None:
+            self._held[0] = speed
+        if torque is not None:
+            self._held[1] = torque
+        if self._last_stamp_ns is not None and stamp_ns <= self._last_stamp_ns:
+            return                        # a late sample of a tick already answered
+        dt_s = self.control_period_s if self._last_stamp_ns is None else \
+            (stamp_ns - self._last_stamp_ns) / 1e9
+        self._last_stamp_ns = stamp_ns
+        self.updates += 1
+        self._send(self.law.update(self._held[0], self._held[1], dt_s))
+
+    def _on_setpoint(self, msg: Float64) -> None:
+        value = float(msg.data)
+        if not math.isfinite(value):
+            self.bad_setpoints += 1
+            self.get_logger().warning(f"ignored a set-point of {value!r} rad/s on "
+                                      f"{topics.SPEED_SETPOINT} ({self.bad_setpoints} so far)",
+                                      throttle_duration_sec=1.0,
+                                      throttle_time_source_type=self._steady)
+            return
+        self.setpoints += 1
+        self.law.setpoint_rad_s = value
 
     def _send(self, motor_torque_nm: float) -> None:
         self.last_command_nm = motor_torque_nm
@@ -105,8 +158,10 @@ class ControllerNode(Node):
         which can be missed across processes."""
         if self.state_sub is None and \
                 self.command_pub.get_subscription_count() >= self.min_command_subscribers:
-            self.state_sub = self.create_subscription(JointState, topics.JOINT_STATES,
-                                                      self._on_state, qos.state_qos())
+            self.state_sub = self.create_subscription(
+                JointState, self.feedback_topic,
+                self._on_state if self._truth else self._on_measurement,
+                qos.state_qos() if self._truth else qos.measurement_qos())
             self._join_poll.cancel()
 
     def _on_matched(self, _info) -> None:

@@ -9,7 +9,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from drill_twin.ros.topics import JOINT_NAMES
+from drill_twin.ros.topics import JOINT_NAMES, MEASUREMENT_JOINTS
 
 NS_PER_S = 1_000_000_000
 
@@ -117,3 +117,34 @@ def diagnostics_msg(t_ns: int, name: str, level_warn: bool, message: str,
     arr = DiagnosticArray(status=[status])
     arr.header.stamp = time_msg(t_ns)
     return arr
+
+
+def measurement_msg(t_ns: int, table_speed_rad_s: float | None,
+                    surface_torque_nm: float | None) -> JointState:
+    """One ``/drill/surface_measurements`` message: joint ``rotary_table``, the speed sample
+    in ``velocity`` and the torque sample in ``effort``, each empty when None."""
+    msg = JointState(name=list(MEASUREMENT_JOINTS))
+    set_stamp(msg.header.stamp, t_ns)
+    if table_speed_rad_s is not None:
+        msg.velocity = [table_speed_rad_s]
+    if surface_torque_nm is not None:
+        msg.effort = [surface_torque_nm]
+    return msg
+
+
+def read_measurement(msg: JointState) -> tuple[int, float | None, float | None]:
+    """(stamp [ns], table speed or None, surface torque or None) of one
+    ``/drill/surface_measurements`` message. Raises :class:`BadJointState` if it breaks the
+    contract (joint names, array lengths, a non-finite value)."""
+    if tuple(msg.name) != MEASUREMENT_JOINTS:
+        raise BadJointState(f"joint names {list(msg.name)} are not {list(MEASUREMENT_JOINTS)}")
+    values = []
+    for field in ("velocity", "effort"):
+        array = getattr(msg, field)
+        if len(array) > 1:
+            raise BadJointState(f"{len(array)} {field} values for one joint")
+        value = float(array[0]) if len(array) else None
+        if value is not None and not math.isfinite(value):
+            raise BadJointState(f"non-finite {field} {value}")
+        values.append(value)
+    return stamp_ns(msg.header.stamp), values[0], values[1]

@@ -1,4 +1,5 @@
-"""QoS profiles of the rig's topics: reliable, keep-last, volatile (README, topic contract).
+"""QoS profiles of the rig's topics: reliable, keep-last, volatile (README, topic contract);
+the speed set-point alone is transient-local (a late joiner gets the current value).
 
 Depths: a reliable keep-last writer still drops its oldest sample for a reader that lags by
 more than the depth, so the state, command and /clock histories hold 1 s at 1 kHz, longer
@@ -9,6 +10,7 @@ depth 10 as its baseline). /diagnostics is 1 Hz and needs no more than 10.
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 STATE_DEPTH, COMMAND_DEPTH, CLOCK_DEPTH, DIAGNOSTICS_DEPTH = 1000, 1000, 1000, 10
+SETPOINT_DEPTH = 1
 
 
 def _reliable(depth: int) -> QoSProfile:
@@ -36,3 +38,15 @@ def clock_qos() -> QoSProfile:
 def diagnostics_qos() -> QoSProfile:
     """/diagnostics."""
     return _reliable(DIAGNOSTICS_DEPTH)
+
+
+def measurement_qos() -> QoSProfile:
+    """/drill/surface_measurements (at most two messages per control tick)."""
+    return _reliable(STATE_DEPTH)
+
+
+def setpoint_qos() -> QoSProfile:
+    """/drill/speed_setpoint: reliable, keep-last 1, transient-local (latched)."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=SETPOINT_DEPTH,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)

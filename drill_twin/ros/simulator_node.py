@@ -1,10 +1,15 @@
 """``drill_simulator``: the drill-string plant as live ROS 2 topics (console: ``simulator_node``).
 
 Publishes ``/drill/joint_states`` (and ``/clock`` in lockstep, ``/diagnostics`` each second of
-sim time), subscribes ``/drill/motor_torque_cmd``; the table gets ``n * T_m``. The physics is
+sim time), ``/drill/speed_setpoint`` and ``/drill/surface_measurements``, subscribes
+``/drill/motor_torque_cmd``; the table gets ``n * T_m``. The physics is
 :class:`drill_twin.physics.Plant`, the command checks :class:`~drill_twin.ros.command_gate.
-CommandGate`, when to advance :class:`~drill_twin.ros.pacing.Pacing`, the parameters the rows
-of :mod:`drill_twin.run.schema`; this node declares, converts messages and publishes.
+CommandGate`, when to advance :class:`~drill_twin.ros.pacing.Pacing`, the scenario, set-point
+and sensors of each tick :class:`~drill_twin.ros.scenario_ticks.ScenarioTicks`, the parameters
+the rows of :mod:`drill_twin.run.schema`; this node declares, converts messages and publishes.
+With ``scenario`` (a file or shipped name) the node runs its timeline and sensors; its case,
+model and rate must be the scenario's, ``duration_s`` too (0: the scenario's), and the case
+keys and the set-point are the scenario's while it runs (live changes refused).
 
 Clocks (``clock_mode``):
 
@@ -24,6 +29,7 @@ import sys
 import time
 
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.task import Future
@@ -39,9 +45,11 @@ from drill_twin.ros import messages as m
 from drill_twin.ros import qos, topics
 from drill_twin.ros.command_gate import CommandGate
 from drill_twin.ros.pacing import Event, Pacing
-from drill_twin.ros.params import (changed_case, check_run_changes, declare_case_parameters,
+from drill_twin.ros.scenario_ticks import ScenarioTicks, node_scenario
+from drill_twin.ros.params import (CASE_KEY_NAMES, changed_case, check_run_changes, declare_case_parameters,
                                    declare_run_parameters)
 from drill_twin.run import schema
+from drill_twin.units import RAD_S_PER_RPM
 
 
 class SimulatorNode(Node):
@@ -56,7 +64,14 @@ class SimulatorNode(Node):
         self.autostart = p["autostart"]
         self.wait_for_subscribers = p["wait_for_subscribers"]
         self.wait_for_clock_subscribers = p["wait_for_clock_subscribers"]
+        self.wait_for_setpoint_subscribers = p["wait_for_setpoint_subscribers"]
+        self.wait_for_measurement_subscribers = p["wait_for_measurement_subscribers"]
         check_dt(self.case, self.model, self.dt_s)
+        self.scenario = timeline = None
+        if p["scenario"]:
+            self.scenario, timeline = node_scenario(p["scenario"], self.case, self.model,
+                                                    self.dt_s, self.rate_hz, self.duration_s)
+            self.case, self.duration_s = timeline.initial_case, timeline.duration_s
         self.steps_per_tick, self.dt_ns, ticks = schema.timing(self.dt_s, self.rate_hz,
                                                                self.duration_s)
         self.lockstep = self.clock_mode == "lockstep"
@@ -64,6 +79,10 @@ class SimulatorNode(Node):
                              ticks if self.duration_s > 0 else -1)
         self.plant = Plant(self.case, self.model, self.dt_s)
         self.plant.load_kernels()         # here, not in the first step (~0.3 s)
+        self.ticks = ScenarioTicks(
+            self.plant, 1.0 / self.rate_hz, self.steps_per_tick * self.dt_ns, timeline,
+            None if self.scenario is None else self.scenario.sensors,
+            p["speed_setpoint_rpm"] * RAD_S_PER_RPM)
         self.gate = CommandGate(self.case.max_motor_torque_nm)
         self.failure: str | None = None
         self._staged_case = None          # validated by the on-set callback, applied after it
@@ -80,6 +99,12 @@ class SimulatorNode(Node):
             if self.lockstep else None
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS,
                                                      qos.diagnostics_qos())
+        self.setpoint_pub = self.create_publisher(Float64, topics.SPEED_SETPOINT,
+                                                  qos.setpoint_qos())
+        self.measurement_pub = self.create_publisher(JointState, topics.SURFACE_MEASUREMENTS,
+                                                     qos.measurement_qos())
+        self._setpoint_msg = Float64()
+        self.setpoint_unacked = 0         # set-points not acknowledged in time (warned)
         self.command_sub = self.create_subscription(
             Float64, topics.MOTOR_TORQUE_CMD, self._on_command, qos.command_qos(),
             event_callbacks=SubscriptionEventCallbacks(matched=self._on_matched))
@@ -92,7 +117,10 @@ class SimulatorNode(Node):
         self.get_logger().info(
             f"{self.case.case_name}, {self.model} model, dt {self.dt_s:g} s, "
             f"{self.rate_hz:g} Hz ({self.steps_per_tick} steps per tick), {self.clock_mode} "
-            f"clock, command timeout {self.command_timeout_s:g} s ({self.timeout_policy})")
+            f"clock, command timeout {self.command_timeout_s:g} s ({self.timeout_policy})"
+            + ("" if self.scenario is None else
+               f", scenario {self.scenario.name} ({self.duration_s:g} s, "
+               f"{len(timeline.events)} events)"))
 
     # --- what the pacing knows, for the rig, tests and diagnostics ---
     tick = property(lambda self: self.pacing.tick)          # index k of the last state sent
@@ -106,6 +134,12 @@ class SimulatorNode(Node):
     # --- live parameters ---
     def _validate_parameters(self, params) -> SetParametersResult:
         reason = check_run_changes(params)
+        if not reason and self.scenario is not None:
+            scenario_keys = [p.name for p in params if p.name in CASE_KEY_NAMES
+                             or p.name == "speed_setpoint_rpm"]
+            if scenario_keys:
+                reason = (f"{scenario_keys[0]}: the scenario {self.scenario.name} sets the "
+                          f"case and the set-point while it runs")
         try:
             new = None if reason else changed_case(self.case, params)
             if new is not None:
@@ -126,7 +160,9 @@ class SimulatorNode(Node):
             self.get_logger().info("case changed at t = %.3f s: %s" % (self.plant.time_s, ", ".join(
                 f"{p.name}={p.value}" for p in params if p.name in new.to_dict())))
         for p in params:
-            if p.name == "command_timeout_s":
+            if p.name == "speed_setpoint_rpm":
+                self.ticks.set_setpoint(p.value * RAD_S_PER_RPM)     # published next tick
+            elif p.name == "command_timeout_s":
                 self.pacing.command_timeout_s = p.value
             elif p.name == "command_timeout_policy":
                 self.pacing.timeout_policy = p.value
@@ -139,6 +175,11 @@ class SimulatorNode(Node):
     def ready(self) -> bool:
         """True once the endpoints autostart waits for are matched."""
         if self.state_pub.get_subscription_count() < self.wait_for_subscribers:
+            return False
+        if self.setpoint_pub.get_subscription_count() < self.wait_for_setpoint_subscribers:
+            return False
+        if self.measurement_pub.get_subscription_count() < \
+                self.wait_for_measurement_subscribers:
             return False
         if self.lockstep:
             if self.clock_pub.get_subscription_count() < self.wait_for_clock_subscribers:
@@ -218,7 +259,27 @@ class SimulatorNode(Node):
         self._publish_diagnostics(self.plant.steps * self.dt_ns)
 
     # --- publishing ---
+    def _publish_tick(self) -> None:
+        """The set-point (if it changes at this tick) and the surface measurements of the
+        tick, before its state. A set-point change must be in every reader before the state
+        it applies to: the node waits (at most ``command_timeout_s``) for the readers to
+        acknowledge it (DDS does not order two topics)."""
+        out = self.ticks.before_state(self.tick)
+        if out.setpoint_rad_s is not None:
+            self._setpoint_msg.data = out.setpoint_rad_s
+            self.setpoint_pub.publish(self._setpoint_msg)
+            if not self.setpoint_pub.wait_for_all_acked(
+                    Duration(nanoseconds=round(self.command_timeout_s * 1e9))):
+                self.setpoint_unacked += 1
+                self.get_logger().warning(
+                    f"the set-point {out.setpoint_rad_s:.6g} rad/s was not acknowledged by "
+                    f"every reader within {self.command_timeout_s:g} s; going on",
+                    throttle_duration_sec=1.0, throttle_time_source_type=self._steady)
+        for stamp_ns, speed, torque in out.measurements:
+            self.measurement_pub.publish(m.measurement_msg(stamp_ns, speed, torque))
+
     def _publish_state(self) -> None:
+        self._publish_tick()
         t_ns = self.plant.steps * self.dt_ns
         if self.clock_pub is not None:
             m.set_stamp(self._clock_msg.clock, t_ns)

@@ -11,6 +11,25 @@
   (``drill_observer``): one joint ``bit``, ``velocity`` = estimated bit speed [rad/s],
   ``effort`` = estimated torque on bit [N m], ``header.stamp`` = the time the estimate
   refers to (the surface sample's time minus the wave travel time).
+* ``/drill/speed_setpoint`` (std_msgs/Float64), published by the simulator: the table speed
+  set-point [rad/s], at the start and whenever it changes (the scenario's, or without one the
+  simulator's ``speed_setpoint_rpm``); reliable, keep-last 1, transient-local, so a late
+  joiner gets the current value. A change is published before the state of the control
+  period it applies to, and the simulator waits until every reader has acknowledged it before
+  it publishes that state. Built-in controllers follow it (the latest value wins: a message
+  replaces the ``speed_setpoint_rpm`` parameter, a later parameter change replaces the
+  message's value until the next message).
+* ``/drill/surface_measurements`` (sensor_msgs/JointState), published by the simulator: what
+  the rig's surface sensors read (:mod:`drill_twin.sensors`: sample rate, latency, noise,
+  quantisation, seed; ideal without a scenario's sensors). One joint ``rotary_table``;
+  ``velocity`` = the table speed sample [rad/s], ``effort`` = the surface torque sample
+  [N m], each empty when that channel has no sample of this stamp; ``position`` empty;
+  ``header.stamp`` = the sample time. Delivered at the control tick ``latency`` after the
+  sample, oldest first. Every control tick ends with a message stamped with the tick's own
+  time: the sample taken at that tick if it is delivered at once, else a message with empty
+  ``velocity`` and ``effort`` (the tick mark). So a message whose stamp is newer than every
+  one before ends a tick: everything delivered up to then is in (what a controller on these
+  measurements answers, in lockstep).
 """
 
 JOINT_STATES = "/drill/joint_states"
@@ -18,9 +37,12 @@ MOTOR_TORQUE_CMD = "/drill/motor_torque_cmd"
 CLOCK = "/clock"
 DIAGNOSTICS = "/diagnostics"
 BIT_ESTIMATE = "/drill/bit_estimate"
+SPEED_SETPOINT = "/drill/speed_setpoint"
+SURFACE_MEASUREMENTS = "/drill/surface_measurements"
 
 JOINT_NAMES = ("rotary_table", "bit")
 ESTIMATE_JOINTS = ("bit",)
+MEASUREMENT_JOINTS = ("rotary_table",)
 
 #: (topic, message type as "pkg/msg/Name") of everything the rig publishes
 RIG_TOPICS = (
@@ -29,6 +51,8 @@ RIG_TOPICS = (
     (CLOCK, "rosgraph_msgs/msg/Clock"),
     (DIAGNOSTICS, "diagnostic_msgs/msg/DiagnosticArray"),
     (BIT_ESTIMATE, "sensor_msgs/msg/JointState"),
+    (SPEED_SETPOINT, "std_msgs/msg/Float64"),
+    (SURFACE_MEASUREMENTS, "sensor_msgs/msg/JointState"),
 )
 
 SIMULATOR_NODE = "drill_simulator"

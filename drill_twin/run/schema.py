@@ -58,6 +58,8 @@ DEFAULT_RATE_HZ = 100.0
 # what the observer reads (drill_twin.ros.observer_node): the truth's rotary_table entries,
 # or what the rig's surface sensors read
 SURFACE_TOPICS = ("/drill/joint_states", "/drill/surface_measurements")
+# what a built-in controller reads its table speed and surface torque from (the same two)
+FEEDBACK_TOPICS = SURFACE_TOPICS
 
 _SAME = object()              # run_default: the same as the node's default
 
@@ -134,7 +136,7 @@ class Param:
     def check(self, value: Any) -> Any:
         """``value`` if it fits this row (an int is taken for a float, a path for a string);
         else ParamError with the one message of this rule."""
-        if value is None and self.default is None:
+        if value is None and (self.default is None or self.rig_default is None):
             return None
         if self.kind is str and isinstance(value, os.PathLike):
             value = os.fspath(value)
@@ -207,13 +209,31 @@ PARAMS: tuple[Param, ...] = (
           "many subscribers", minimum=0, maximum=100, nodes=(SIMULATOR,)),
     Param("wait_for_clock_subscribers", int, 0, "-", "lockstep autostart also waits for this "
           "many /clock subscribers", minimum=0, maximum=100, nodes=(SIMULATOR,)),
+    Param("wait_for_setpoint_subscribers", int, 0, "-", "autostart also waits for this "
+          "many /drill/speed_setpoint subscribers", minimum=0, maximum=100,
+          nodes=(SIMULATOR,)),
+    Param("wait_for_measurement_subscribers", int, 0, "-", "autostart also waits for this "
+          "many /drill/surface_measurements subscribers", minimum=0, maximum=100,
+          nodes=(SIMULATOR,)),
+    Param("scenario", str, "", "-", "scenario YAML file or shipped name "
+          "(standard/steady_60rpm): the simulator runs its timeline (events, drilling ahead, "
+          "set-points) and its surface sensors; its case, model, duration and control period "
+          "are the run's (\"\": none)", flag="--scenario", run_default=None, metavar="FILE",
+          nodes=(SIMULATOR,)),
     Param("controller", str, "pi", "-", "control law", choices=tuple(LAWS),
           flag="--controller", nodes=(CONTROLLER,)),
-    Param("speed_setpoint_rpm", float, 0.0, "rpm", "table speed set-point", minimum=-1000.0,
+    Param("speed_setpoint_rpm", float, 0.0, "rpm", "table speed set-point (the simulator "
+          "publishes it on /drill/speed_setpoint when it runs no scenario; the controller "
+          "starts with it and then follows that topic)", minimum=-1000.0,
           maximum=1000.0, flag="--setpoint-rpm", field="setpoint_rpm", run_default=50.0,
-          live=True, nodes=(CONTROLLER,)),
+          live=True, nodes=(SIMULATOR, CONTROLLER)),
     Param("control_period_s", float, 1.0 / DEFAULT_RATE_HZ, "s", "update interval of the "
           "first state (later: the stamp differences)", minimum=1e-6, maximum=10.0,
+          nodes=(CONTROLLER,)),
+    Param("feedback_topic", str, FEEDBACK_TOPICS[0], "-", "what the controller reads: the "
+          "rotary_table entries of /drill/joint_states (the truth) or "
+          "/drill/surface_measurements (what the surface sensors read; it answers each "
+          "control tick's last message)", choices=FEEDBACK_TOPICS, flag="--feedback-topic",
           nodes=(CONTROLLER,)),
     Param("min_command_subscribers", int, 1, "-", "join /drill/joint_states once "
           "/drill/motor_torque_cmd has this many subscribers (gates the start only)",

@@ -2,7 +2,8 @@
 
 The run is the sequence the lockstep rig performs, period by period: before period k apply
 ``timeline.change(k)`` (``Plant.set_case`` for a new case, the new set-point for the
-controller), sample the state (and the sensors), let the controller answer, step the plant
+controller: :class:`~drill_twin.scenario.driver.PeriodDriver`, the simulator node's), sample
+the state (and the sensors), let the controller answer, step the plant
 ``steps_per_period`` steps with that table torque held.
 
 * Truth feedback and no sensors: between two changes nothing but the plant and the law runs,
@@ -26,6 +27,7 @@ from drill_twin.physics.plant import Plant, plant_outputs
 from drill_twin.physics.result import COLUMNS, SimResult
 from drill_twin.physics.simulate import (CHUNK_STEPS, MEMORY_ADVICE, _steps, _torque_samples,
                                          _write_row, run_chunk)
+from drill_twin.scenario.driver import PeriodDriver
 from drill_twin.scenario.trace import ScenarioTrace
 
 
@@ -95,17 +97,9 @@ class _Run:
             self.kind = controller.kind
             self.gains = controller.gains_vector(timeline.initial_case)
             self.cstate = controller.new_state()
-        self.setpoint = timeline.initial_setpoint_rad_s
+        self.driver = PeriodDriver(timeline, plant)      # the simulator node's, too
         self.held = np.zeros(1)
         self.row = 0
-
-    def _apply(self, k: int) -> None:
-        change = self.timeline.change(k)
-        if change is not None:
-            if change.case is not None:
-                self.plant.set_case(change.case)
-            if change.setpoint_rad_s is not None:
-                self.setpoint = change.setpoint_rad_s
 
     def _torque(self, k0: int, n: int) -> np.ndarray:
         if self.kind >= 0:
@@ -115,7 +109,8 @@ class _Run:
     def _chunk(self, k0, n, kind, torque) -> None:
         p = self.plant
         self.row = run_chunk(*p.kernel_args(), self.idx, p.dt_s, k0, n, torque, kind,
-                             self.cstate, self.gains, self.setpoint, self.every, self.held,
+                             self.cstate, self.gains, self.driver.setpoint_rad_s, self.every,
+                             self.held,
                              self.out_every, self.out, self.row)
         p.count_steps(n)
 
@@ -123,8 +118,8 @@ class _Run:
         """Closed loop on the truth: one compiled call per stretch without changes."""
         tl, k = self.timeline, 0
         while k < tl.n_periods:
-            self._apply(k)
-            end = min(tl.next_change(k + 1), tl.n_periods)
+            self.driver.apply(k)
+            end = min(self.driver.next_change, tl.n_periods)
             step, stop = k * self.every, end * self.every
             while step < stop:
                 n = min(CHUNK_STEPS, stop - step)
@@ -139,18 +134,17 @@ class _Run:
         """One period at a time: sensors, then the law, then the plant with the torque held."""
         p, tl, every = self.plant, self.timeline, self.every
         period_s = every * p.dt_s
-        next_change, report = 0, max(1, CHUNK_STEPS // every)
+        report = max(1, CHUNK_STEPS // every)
         w_rt = p.layout.table_speed_rad_s
         u = 0.0
         for k in range(tl.n_periods):
-            if k == next_change:
-                self._apply(k)
-                next_change = tl.next_change(k + 1)
+            self.driver.apply(k)
             surface, _ = plant_outputs(*p.kernel_args())
             log.add(bank.observe(k, p.state[w_rt], surface))
             if self.kind >= 0:
                 speed, torque = bank.feedback if sensed_feedback else (p.state[w_rt], surface)
-                motor = control_step(self.kind, self.cstate, self.gains, self.setpoint,
+                motor = control_step(self.kind, self.cstate, self.gains,
+                                     self.driver.setpoint_rad_s,
                                      speed, torque, period_s)
                 u = self.gains[G_GEAR] * motor
                 table = np.array([u])
