@@ -96,3 +96,20 @@ def test_realtime_finishes_at_max_ticks():
     assert p.timer_tick(MS) == [Event.ADVANCE]
     assert p.timer_tick(2 * MS) == [Event.ADVANCE, Event.FINISHED]
     assert p.timer_tick(3 * MS) == [] and p.tick == 2
+
+
+def test_lockstep_answer_window_opens_when_the_state_is_out():
+    """The node's own work on a tick (a step, a case change, a set-point acknowledged) does
+    not count against the controller: the window restarts at published()."""
+    p = lockstep(timeout_s=0.25)
+    assert p.command(True, 10 * MS) == [Event.ADVANCE]
+    p.published(400 * MS)                         # the tick took the node 390 ms
+    assert p.watchdog(600 * MS) == []             # 200 ms since the state went out
+    assert p.watchdog(660 * MS) == [Event.STALLED] and p.idle_s == pytest.approx(0.26)
+
+
+def test_published_changes_nothing_in_realtime():
+    p = Pacing(lockstep=False, command_timeout_s=0.25, timeout_policy="hold")
+    p.start(0)
+    p.published(200 * MS)
+    assert p.timer_tick(300 * MS) == [Event.TIMEOUT_HOLD, Event.ADVANCE]

@@ -3,6 +3,8 @@
 Each object is what ``simulate(controller=...)`` and the controller node both use:
 
 * ``.name``, ``.kind`` (the kernel's law id) and ``.gain_names``;
+* ``.inputs``: the measurements it reads (table speed, surface torque; none reads the bit
+  speed, so each can run on the surface sensors alone, :func:`check_surface_feedback`);
 * ``.case``, settable for a live case change (the gain vector follows it);
 * a settable ``.setpoint_rad_s`` (``.setpoint_rpm`` reads it in rpm);
 * ``.gains()`` (named gains in use), ``.default_gains(case)``, ``.set_gains(**overrides)``

@@ -147,8 +147,10 @@ class RigConfig:
         values = self.run_values()
         if values.get("scenario"):
             values["scenario"] = scenario_file(values["scenario"])
-        return {**{p.name: p.default if values[p.name] is None else p.kind(values[p.name])
-                   for p in schema.node_params(node) if p.name in values},
+        else:
+            values.pop("scenario", None)          # the node's default: none
+        return {**{p.name: p.kind(values[p.name]) for p in schema.node_params(node)
+                   if p.name in values},
                 **case_parameters(self)}
 
     def simulator_parameters(self, wait_for_subscribers: int = 1,

@@ -12,7 +12,10 @@ The simulator node feeds :class:`Pacing` what happened, with the time of
   controller sending only NaN gets the timeout policy;
 * :meth:`Pacing.timer_tick` on each realtime timer tick: the timeout policy, then a step;
 * :meth:`Pacing.watchdog` now and then: a lockstep controller that did not answer within
-  ``command_timeout_s`` is a stall (reported once; its answer resumes the run).
+  ``command_timeout_s`` is a stall (reported once; its answer resumes the run);
+* :meth:`Pacing.published` once the state that waits for its answer is out (after an
+  ADVANCE): the answer window opens then too, so the node's own work on the tick (the step,
+  a scenario's case change, a set-point's acknowledgement) is not counted either.
 """
 
 from __future__ import annotations
@@ -54,6 +57,11 @@ class Pacing:
         self.started = True
         self.last_event_ns = now_ns
         self.awaiting = self.lockstep and self.max_ticks != 0
+
+    def published(self, now_ns: int) -> None:
+        """Lockstep: the state that waits for its answer went out at ``now_ns``."""
+        if self.lockstep and self.awaiting:
+            self.last_event_ns = now_ns
 
     def command(self, accepted: bool, now_ns: int) -> list[Event]:
         if not (accepted or self.lockstep):

@@ -64,6 +64,19 @@ class ScenarioTicks:
         """The case in force (the timeline's, once it changed it)."""
         return None if self.driver is None else self.driver.case
 
+    def warm_up(self) -> None:
+        """Apply the case of each event, in order, to a scratch plant: the compiled paths
+        of ``Plant.set_case`` (a first call compiles, seconds) load now, not mid-run."""
+        if self.timeline is None:
+            return
+        from drill_twin.physics import Plant
+
+        tl = self.timeline
+        scratch = Plant(tl.initial_case, self.plant.model, self.plant.dt_s)
+        for k in sorted({e.period for e in tl.events} | {tl.next_change(0)}):
+            if k < tl.n_periods:
+                scratch.set_case(tl.case(k))
+
     def set_setpoint(self, setpoint_rad_s: float) -> None:
         """A live set-point (no scenario): published at the next tick."""
         if self.timeline is not None:

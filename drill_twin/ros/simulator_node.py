@@ -83,6 +83,7 @@ class SimulatorNode(Node):
             self.plant, 1.0 / self.rate_hz, self.steps_per_tick * self.dt_ns, timeline,
             None if self.scenario is None else self.scenario.sensors,
             p["speed_setpoint_rpm"] * RAD_S_PER_RPM)
+        self.ticks.warm_up()              # the case changes' compiled paths, not mid-run
         self.gate = CommandGate(self.case.max_motor_torque_nm)
         self.failure: str | None = None
         self._staged_case = None          # validated by the on-set callback, applied after it
@@ -224,6 +225,7 @@ class SimulatorNode(Node):
                 self.plant.step(self.case.gear_ratio * self.gate.motor_torque_nm,
                                 self.steps_per_tick)
                 self._publish_state()
+                self.pacing.published(time.monotonic_ns())
             elif event is Event.FINISHED:
                 if self._ticker is not None:
                     self._ticker.cancel()
