@@ -117,10 +117,19 @@ def reference_rows(plant, table_torques_nm, steps_per_tick: int, changes=None) -
 class Stepper:
     """A test node that publishes motor torque commands and records states and diagnostics."""
 
-    def __init__(self, env: RosEnv, sim):
+    def __init__(self, env: RosEnv, sim, setpoints: bool = False):
         self.env, self.sim = env, sim
         self.node = env.add(Node("rig_test_stepper", context=env.context))
         self.states: list[np.ndarray] = []
+        # setpoints: /drill/speed_setpoint values, each with the number of states held when
+        # it came in (subscribed first: an executor that finds both ready takes it first)
+        self.setpoints: list[tuple[float, int]] = []
+        self.setpoint_sub = None
+        if setpoints:
+            self.setpoint_sub = self.node.create_subscription(
+                Float64, topics.SPEED_SETPOINT,
+                lambda msg: self.setpoints.append((msg.data, len(self.states))),
+                qos.setpoint_qos())
         self.diagnostics: list = []
         self.node.create_subscription(JointState, topics.JOINT_STATES,
                                       lambda msg: self.states.append(state_row(msg)),
@@ -134,6 +143,8 @@ class Stepper:
         """Match both ways, start the simulator and return its state at t = 0."""
         self.env.wait_matched((self.pub, 1), (self.sim.state_pub, 1),
                               (self.sim.diagnostics_pub, 1))
+        if self.setpoint_sub is not None:      # as the controller node: hold it first
+            self.env.spin_until_or_fail(lambda: self.setpoints, "the latched set-point")
         self.sim.start()
         self.env.spin_until_or_fail(lambda: len(self.states) >= 1, "the state at t = 0")
         return self.states[0]

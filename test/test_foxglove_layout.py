@@ -70,6 +70,9 @@ def test_plots_show_the_speeds_the_torque_on_bit_and_the_phase_plot(layout):
     # headerStamp plot puts it on the true bit's time axis
     assert (topics.BIT_ESTIMATE, "velocity", 0) in series["Plot!speeds"]
     assert (topics.BIT_ESTIMATE, "effort", 0) in series["Plot!bit_torque"]
+    # what the surface sensors read, over the truth (a scenario's noise, rate and latency)
+    assert (topics.SURFACE_MEASUREMENTS, "velocity", 0) in series["Plot!speeds"]
+    assert (topics.SURFACE_MEASUREMENTS, "effort", 0) in series["Plot!bit_torque"]
     phase = plots["Plot!torque_vs_speed"]
     assert phase["xAxisVal"] == "custom"
     assert _field(phase["xAxisPath"]["value"]) == (js, "velocity", bit)

@@ -15,6 +15,7 @@ from drill_twin.ros.scenario_ticks import ScenarioTicks, node_scenario
 from drill_twin.scenario import parse_scenario
 from drill_twin.scenario.driver import PeriodDriver
 from drill_twin.sensors import ChannelSpec, SensorModel
+from drill_twin.units import RAD_S_PER_RPM
 
 DT_NS, EVERY, T = 1_000_000, 10, 0.01
 TICK_NS = DT_NS * EVERY
@@ -206,3 +207,17 @@ def test_only_a_law_that_needs_the_bit_speed_is_refused_on_the_surface_measureme
     with pytest.raises(ValueError, match="controller bit_pi needs the bit speed, which "
                                          "/drill/surface_measurements does not carry"):
         check_surface_feedback("bit_pi", {"bit_pi": BitFeedback})
+
+
+def test_announce_gives_the_set_point_before_the_start_and_tick_zero_only_a_change():
+    sc = parse_scenario(SCENARIO)
+    tl = sc.timeline()
+    ticks = ScenarioTicks(Plant(tl.initial_case, sc.model, 1e-3), T, TICK_NS, tl, sc.sensors)
+    assert ticks.announce() == tl.setpoint_rad_s(0) == 60.0 * RAD_S_PER_RPM
+    assert ticks.before_state(0).setpoint_rad_s is None
+    at_zero = parse_scenario(SCENARIO.replace("events:\n", "events:\n  - {at_s: 0.0, set: "
+                                                           "{speed_setpoint_rpm: 30.0}}\n"))
+    tl0 = at_zero.timeline()
+    ticks = ScenarioTicks(Plant(tl0.initial_case, sc.model, 1e-3), T, TICK_NS, tl0)
+    assert ticks.announce() == 30.0 * RAD_S_PER_RPM        # the value in force in period 0
+    assert ticks.before_state(0).setpoint_rad_s is None

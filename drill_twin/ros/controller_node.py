@@ -64,6 +64,8 @@ class ControllerNode(Node):
             gains[gain] = self.declare_parameter(gain, defaults[gain], float_descriptor(
                 f"{name} gain [{GAIN_UNITS[gain]}] (default derived from the case)")).value
         self.law = make_controller(name, self.case, setpoint_rpm=setpoint, **gains)
+        # load (or compile) the law's kernel now, on a scratch copy, not in the first answer
+        make_controller(name, self.case, setpoint_rpm=setpoint, **gains).update(0.0, 0.0, 0.01)
         self.control_period_s = p["control_period_s"]
         self.min_command_subscribers = p["min_command_subscribers"]
         self.feedback_topic = p["feedback_topic"]
@@ -80,7 +82,10 @@ class ControllerNode(Node):
         self.command_pub = self.create_publisher(
             Float64, topics.MOTOR_TORQUE_CMD, qos.command_qos(),
             event_callbacks=PublisherEventCallbacks(matched=self._on_matched))
-        # before the feedback subscription: an executor that finds both ready takes this first
+        # before the feedback subscription: the simulator's change is in the reader before the
+        # state it applies to (it waits for the acknowledgement); the EventsExecutor runs the
+        # callbacks in arrival order, the SingleThreadedExecutor a node's ready subscriptions
+        # in creation order, so either runs this one first (test_rig_sensors.py checks both)
         self.setpoint_sub = self.create_subscription(Float64, topics.SPEED_SETPOINT,
                                                      self._on_setpoint, qos.setpoint_qos())
         self.state_sub = None             # joined once the answers can reach their readers
@@ -138,6 +143,8 @@ class ControllerNode(Node):
             return
         self.setpoints += 1
         self.law.setpoint_rad_s = value
+        if self.state_sub is None:
+            self._join_states()
 
     def _send(self, motor_torque_nm: float) -> None:
         self.last_command_nm = motor_torque_nm
@@ -155,9 +162,12 @@ class ControllerNode(Node):
         ``wait_for_subscribers``) opens its answer window only when answers can go out. The
         minimum gates the start only: later commands go out whoever still reads them, so a
         recorder that stops does not stall the rig. Polled as well as on matched events,
-        which can be missed across processes."""
+        which can be missed across processes. With a set-point publisher in the graph, it
+        also waits for its latched value (the simulator publishes it before the start), so
+        the first answer already follows the topic."""
         if self.state_sub is None and \
-                self.command_pub.get_subscription_count() >= self.min_command_subscribers:
+                self.command_pub.get_subscription_count() >= self.min_command_subscribers \
+                and (self.setpoints or not self.setpoint_sub.get_publisher_count()):
             self.state_sub = self.create_subscription(
                 JointState, self.feedback_topic,
                 self._on_state if self._truth else self._on_measurement,

@@ -11,6 +11,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 STATE_DEPTH, COMMAND_DEPTH, CLOCK_DEPTH, DIAGNOSTICS_DEPTH = 1000, 1000, 1000, 10
 SETPOINT_DEPTH = 1
+MEASUREMENT_DEPTH = 3000     # up to three messages a tick (two samples, the tick mark): 1 s
 
 
 def _reliable(depth: int) -> QoSProfile:
@@ -41,8 +42,8 @@ def diagnostics_qos() -> QoSProfile:
 
 
 def measurement_qos() -> QoSProfile:
-    """/drill/surface_measurements (at most two messages per control tick)."""
-    return _reliable(STATE_DEPTH)
+    """/drill/surface_measurements (at most three messages per control tick)."""
+    return _reliable(MEASUREMENT_DEPTH)
 
 
 def setpoint_qos() -> QoSProfile:

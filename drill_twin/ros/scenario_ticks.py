@@ -9,8 +9,9 @@ in this order:
 1. the timeline's change of period k is applied to the plant (``Plant.set_case``, through
    :class:`~drill_twin.scenario.driver.PeriodDriver`, the offline run's own driver): so the
    state of tick k is read after it, as offline;
-2. ``setpoint_rad_s``: the set-point to publish on ``/drill/speed_setpoint`` (at tick 0, and
-   whenever it changes), else ``None``;
+2. ``setpoint_rad_s``: the set-point to publish on ``/drill/speed_setpoint`` (at tick 0
+   unless :meth:`ScenarioTicks.announce` gave it before the start, and whenever it
+   changes), else ``None``;
 3. ``measurements``: the ``/drill/surface_measurements`` messages of tick k, ``(stamp [ns],
    table speed [rad/s] or None, surface torque [N m] or None)``: the samples the sensors
    (:class:`~drill_twin.sensors.SensorBank`, the offline run's) deliver at tick k, oldest
@@ -77,6 +78,15 @@ class ScenarioTicks:
             if k < tl.n_periods:
                 scratch.set_case(tl.case(k))
 
+    def announce(self) -> float:
+        """The set-point in force during period 0, to publish before the run starts (it is
+        latched, so every reader holds it before the first state); tick 0 then publishes
+        only a change."""
+        if self.timeline is not None:
+            self.setpoint_rad_s = self.timeline.setpoint_rad_s(0)
+        self._unpublished = False
+        return self.setpoint_rad_s
+
     def set_setpoint(self, setpoint_rad_s: float) -> None:
         """A live set-point (no scenario): published at the next tick."""
         if self.timeline is not None:
@@ -92,9 +102,8 @@ class ScenarioTicks:
             raise ValueError(f"ticks run in order: expected {self.next_tick}, got {k}")
         self.next_tick += 1
         if self.driver is not None and k < self.timeline.n_periods:
-            before = self.driver.setpoint_rad_s
             self.driver.apply(k)
-            if self.driver.setpoint_rad_s != before:
+            if self.driver.setpoint_rad_s != self.setpoint_rad_s:
                 self.setpoint_rad_s = self.driver.setpoint_rad_s
                 self._unpublished = True
         setpoint = None

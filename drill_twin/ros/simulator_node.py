@@ -46,8 +46,8 @@ from drill_twin.ros import qos, topics
 from drill_twin.ros.command_gate import CommandGate
 from drill_twin.ros.pacing import Event, Pacing
 from drill_twin.ros.scenario_ticks import ScenarioTicks, node_scenario
-from drill_twin.ros.params import (CASE_KEY_NAMES, changed_case, check_run_changes, declare_case_parameters,
-                                   declare_run_parameters)
+from drill_twin.ros.params import (CASE_KEY_NAMES, changed_case, check_run_changes,
+                                   declare_case_parameters, declare_run_parameters)
 from drill_twin.run import schema
 from drill_twin.units import RAD_S_PER_RPM
 
@@ -104,7 +104,8 @@ class SimulatorNode(Node):
                                                   qos.setpoint_qos())
         self.measurement_pub = self.create_publisher(JointState, topics.SURFACE_MEASUREMENTS,
                                                      qos.measurement_qos())
-        self._setpoint_msg = Float64()
+        self._setpoint_msg = Float64(data=self.ticks.announce())
+        self.setpoint_pub.publish(self._setpoint_msg)     # latched: readers have it at start
         self.setpoint_unacked = 0         # set-points not acknowledged in time (warned)
         self.command_sub = self.create_subscription(
             Float64, topics.MOTOR_TORQUE_CMD, self._on_command, qos.command_qos(),
@@ -192,6 +193,7 @@ class SimulatorNode(Node):
         """Publish the state at t = 0 and begin (lockstep: wait for its answer)."""
         if self.started:
             return
+        self._wait_setpoint_acked()   # the set-point at t = 0 is in every reader
         self._publish_state()     # first: the answer window opens once the state is out
         self.pacing.start(time.monotonic_ns())
         if not self.lockstep:
@@ -270,15 +272,18 @@ class SimulatorNode(Node):
         if out.setpoint_rad_s is not None:
             self._setpoint_msg.data = out.setpoint_rad_s
             self.setpoint_pub.publish(self._setpoint_msg)
-            if not self.setpoint_pub.wait_for_all_acked(
-                    Duration(nanoseconds=round(self.command_timeout_s * 1e9))):
-                self.setpoint_unacked += 1
-                self.get_logger().warning(
-                    f"the set-point {out.setpoint_rad_s:.6g} rad/s was not acknowledged by "
-                    f"every reader within {self.command_timeout_s:g} s; going on",
-                    throttle_duration_sec=1.0, throttle_time_source_type=self._steady)
+            self._wait_setpoint_acked()
         for stamp_ns, speed, torque in out.measurements:
             self.measurement_pub.publish(m.measurement_msg(stamp_ns, speed, torque))
+
+    def _wait_setpoint_acked(self) -> None:
+        if not self.setpoint_pub.wait_for_all_acked(
+                Duration(nanoseconds=round(self.command_timeout_s * 1e9))):
+            self.setpoint_unacked += 1
+            self.get_logger().warning(
+                f"the set-point {self._setpoint_msg.data:.6g} rad/s was not acknowledged by "
+                f"every reader within {self.command_timeout_s:g} s; going on",
+                throttle_duration_sec=1.0, throttle_time_source_type=self._steady)
 
     def _publish_state(self) -> None:
         self._publish_tick()

@@ -12,11 +12,12 @@
   ``effort`` = estimated torque on bit [N m], ``header.stamp`` = the time the estimate
   refers to (the surface sample's time minus the wave travel time).
 * ``/drill/speed_setpoint`` (std_msgs/Float64), published by the simulator: the table speed
-  set-point [rad/s], at the start and whenever it changes (the scenario's, or without one the
+  set-point [rad/s], as it starts up and whenever it changes (the scenario's, or without one the
   simulator's ``speed_setpoint_rpm``); reliable, keep-last 1, transient-local, so a late
-  joiner gets the current value. A change is published before the state of the control
-  period it applies to, and the simulator waits until every reader has acknowledged it before
-  it publishes that state. Built-in controllers follow it (the latest value wins: a message
+  joiner gets the current value. The value at t = 0 goes out as the simulator starts up,
+  before the run; a change is published before the state of the control period it applies
+  to, and the simulator waits until every reader has acknowledged it before it publishes
+  that state. Built-in controllers follow it (the latest value wins: a message
   replaces the ``speed_setpoint_rpm`` parameter, a later parameter change replaces the
   message's value until the next message).
 * ``/drill/surface_measurements`` (sensor_msgs/JointState), published by the simulator: what
