@@ -299,3 +299,20 @@ def test_the_cli_runs_a_scenario_and_the_observer_reads_the_measurements(tmp_pat
     assert "400 closed-loop steps (4.00 s simulated)" in lines[1]
     obs = next(x for x in lines if x.startswith("observer: "))
     assert "bit estimates, each 0.628 s (one wave travel time) late" in obs
+
+
+@pytest.mark.parametrize("speed, torque", [(1.5, -2.25e4), (1.5, None), (None, 7.0), (None, None)])
+def test_measurement_bytes_are_the_serialized_message(speed, torque):
+    """The bytes the simulator publishes deserialize to the message object of the contract
+    (rclpy's own serializer leaves padding bytes undefined, so bytes are not compared)."""
+    from rclpy.serialization import deserialize_message
+
+    from drill_twin.ros import messages as m
+
+    t_ns = 12 * 10**9 + 340_000_000
+    packer = m.MeasurementBytes()
+    packer.pack(7, 9.0, 9.0)                 # a used buffer must not leak into the next
+    msg = deserialize_message(packer.pack(t_ns, speed, torque), JointState)
+    assert msg == m.measurement_msg(t_ns, speed, torque)
+    assert m.read_measurement(msg) == (t_ns, speed, torque)
+    assert list(msg.name) == ["rotary_table"] and len(msg.position) == 0

@@ -119,6 +119,39 @@ def diagnostics_msg(t_ns: int, name: str, level_warn: bool, message: str,
     return arr
 
 
+class MeasurementBytes:
+    """``/drill/surface_measurements`` messages as CDR bytes (little endian, empty
+    ``frame_id``, joint ``rotary_table``, no position; velocity and effort one value each or
+    empty), filled per message without building message objects (rclpy publishes bytes as
+    they are). :func:`measurement_msg` is the same message as an object."""
+
+    def __init__(self):
+        import struct
+
+        from drill_twin.recording.cdr import joint_state_layout
+
+        self._layouts = {}
+        for speed in (False, True):
+            for torque in (False, True):
+                lay = joint_state_layout(b"", [n.encode() for n in MEASUREMENT_JOINTS],
+                                         {"position": 0, "velocity": int(speed),
+                                          "effort": int(torque)})
+                self._layouts[speed, torque] = (bytearray(lay.template), lay.data["velocity"],
+                                                lay.data["effort"])
+        self._stamp, self._value = struct.Struct("<iI"), struct.Struct("<d")
+
+    def pack(self, t_ns: int, table_speed_rad_s: float | None,
+             surface_torque_nm: float | None) -> bytes:
+        buf, at_speed, at_torque = self._layouts[table_speed_rad_s is not None,
+                                                 surface_torque_nm is not None]
+        self._stamp.pack_into(buf, 4, *divmod(t_ns, NS_PER_S))
+        if table_speed_rad_s is not None:
+            self._value.pack_into(buf, at_speed, table_speed_rad_s)
+        if surface_torque_nm is not None:
+            self._value.pack_into(buf, at_torque, surface_torque_nm)
+        return bytes(buf)
+
+
 def measurement_msg(t_ns: int, table_speed_rad_s: float | None,
                     surface_torque_nm: float | None) -> JointState:
     """One ``/drill/surface_measurements`` message: joint ``rotary_table``, the speed sample

@@ -50,11 +50,14 @@ class ScenarioTicks:
 
     def __init__(self, plant, control_period_s: float, tick_ns: int, timeline=None,
                  sensors=None, setpoint_rad_s: float = 0.0):
-        from drill_twin.sensors import SensorModel
+        from drill_twin.sensors import CHANNELS, SensorModel
 
         self.plant, self.timeline, self.tick_ns = plant, timeline, int(tick_ns)
         self.driver = None if timeline is None else PeriodDriver(timeline, plant)
-        self.bank = (SensorModel() if sensors is None else sensors).bind(control_period_s)
+        model = SensorModel() if sensors is None else sensors
+        self.bank = model.bind(control_period_s)
+        # ideal channels deliver the truth of each tick at once: what the bank would return
+        self._ideal = all(model.channel(c).ideal for c in CHANNELS)
         self.setpoint_rad_s = float(setpoint_rad_s if timeline is None
                                     else timeline.initial_setpoint_rad_s)
         self._unpublished = True          # publish at the first tick
@@ -111,9 +114,11 @@ class ScenarioTicks:
             setpoint, self._unpublished = self.setpoint_rad_s, False
         p = self.plant
         surface, _bit = p.torques_nm()
+        now_ns = k * self.tick_ns
+        if self._ideal:
+            return TickOutput(setpoint, [(now_ns, p.table_speed_rad_s, surface)])
         out = [(m.sample_tick * self.tick_ns, m.table_speed_rad_s, m.surface_torque_nm)
                for m in self.bank.observe(k, p.table_speed_rad_s, surface)]
-        now_ns = k * self.tick_ns
         if not out or out[-1][0] != now_ns:
             out.append((now_ns, None, None))
         return TickOutput(setpoint, out)

@@ -104,6 +104,7 @@ class SimulatorNode(Node):
                                                   qos.setpoint_qos())
         self.measurement_pub = self.create_publisher(JointState, topics.SURFACE_MEASUREMENTS,
                                                      qos.measurement_qos())
+        self._measurement_bytes = m.MeasurementBytes()
         self._setpoint_msg = Float64(data=self.ticks.announce())
         self.setpoint_pub.publish(self._setpoint_msg)     # latched: readers have it at start
         self.setpoint_unacked = 0         # set-points not acknowledged in time (warned)
@@ -273,8 +274,10 @@ class SimulatorNode(Node):
             self._setpoint_msg.data = out.setpoint_rad_s
             self.setpoint_pub.publish(self._setpoint_msg)
             self._wait_setpoint_acked()
-        for stamp_ns, speed, torque in out.measurements:
-            self.measurement_pub.publish(m.measurement_msg(stamp_ns, speed, torque))
+        if self.measurement_pub.get_subscription_count():    # volatile: none, no one reads
+            for stamp_ns, speed, torque in out.measurements:
+                self.measurement_pub.publish(self._measurement_bytes.pack(stamp_ns, speed,
+                                                                          torque))
 
     def _wait_setpoint_acked(self) -> None:
         if not self.setpoint_pub.wait_for_all_acked(
