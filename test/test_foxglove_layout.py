@@ -93,7 +93,8 @@ def test_the_paths_read_the_right_numbers_from_a_real_message(layout):
     store.register(get_types_from_msg(msgdefs.full_definition(type_name), type_name))
     truth = {"table speed": 1.5, "bit speed": 3.25, "pipe torque at the surface": 9000.0,
              "torque on bit": 7123.0, "estimated bit speed": 3.5,
-             "estimated torque on bit": 7000.0}
+             "estimated torque on bit": 7000.0, "measured table speed": 1.625,
+             "measured surface torque": 9050.0}
     payload = cdr.encode_joint_states(
         np.array([5]), topics.JOINT_NAMES, np.array([[0.1, 0.2]]),
         np.array([[truth["table speed"], truth["bit speed"]]]),
@@ -102,8 +103,13 @@ def test_the_paths_read_the_right_numbers_from_a_real_message(layout):
         np.array([5]), topics.ESTIMATE_JOINTS, np.empty((1, 0)),
         np.array([[truth["estimated bit speed"]]]),
         np.array([[truth["estimated torque on bit"]]]))[0]
+    from drill_twin.ros.messages import MeasurementBytes      # the simulator's own bytes
+
+    measured = MeasurementBytes().pack(5, truth["measured table speed"],
+                                       truth["measured surface torque"])
     msgs = {topics.JOINT_STATES: store.deserialize_cdr(bytes(payload), type_name),
-            topics.BIT_ESTIMATE: store.deserialize_cdr(bytes(estimate), type_name)}
+            topics.BIT_ESTIMATE: store.deserialize_cdr(bytes(estimate), type_name),
+            topics.SURFACE_MEASUREMENTS: store.deserialize_cdr(measured, type_name)}
     for cfg in _plots(layout).values():
         for p in cfg["paths"]:
             topic, field, index = _field(p["value"])
