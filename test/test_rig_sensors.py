@@ -297,6 +297,8 @@ def test_the_cli_runs_a_scenario_and_the_observer_reads_the_measurements(tmp_pat
     lines = proc.stdout.splitlines()
     assert lines[0].startswith("rig: case2, distributed model, soft_torque at 60 rpm")
     assert "400 closed-loop steps (4.00 s simulated)" in lines[1]
+    assert lines[2] == f"scenario short ({path.resolve()}), the controller on " \
+                       "/drill/joint_states"
     obs = next(x for x in lines if x.startswith("observer: "))
     assert "bit estimates, each 0.628 s (one wave travel time) late" in obs
 

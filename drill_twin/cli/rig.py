@@ -29,7 +29,9 @@ def add_parser(sub) -> None:
                     "with --record) on one executor in this process, or each as its own OS "
                     "process with --processes, run for --duration seconds of simulated time "
                     "and print the stick-slip summary of the states the rig saw. Topics: "
-                    "/drill/joint_states, /drill/motor_torque_cmd, /clock (lockstep). "
+                    "/drill/joint_states, /drill/motor_torque_cmd, /clock (lockstep), "
+                    "/drill/speed_setpoint, /drill/surface_measurements. With --scenario "
+                    "FILE the simulator runs the scenario's events and surface sensors. "
                     "Gains default to values derived from the case (see the README).",
         formatter_class=HelpFormatter)
     add_options(p, RUN_OPTIONS[:4], _unset(RUN_OPTIONS[:4]), ros_names=True)

@@ -225,6 +225,9 @@ class RigResult(Trajectory):
                 f"{self.steps} closed-loop steps ({self.time_s[-1]:.2f} s simulated) in "
                 f"{self.wall_time_s:.2f} s wall ({self.steps / max(self.wall_time_s, 1e-9):.0f}"
                 f" steps/s)"]
+        if c.scenario:
+            head.append(f"scenario {Path(c.scenario).stem} ({c.scenario}), the controller on "
+                        f"{c.feedback_topic}")
         if self.counts:
             head.append("commands: " + ", ".join(f"{k} {v}" for k, v in self.counts.items()))
         if self.bit_speed_estimate_rad_s is not None:
