@@ -12,7 +12,7 @@ from drill_twin.run.exits import EXIT_FAILED, EXIT_OK
 RUN_OPTIONS = ("case", "model", "controller", "speed_setpoint_rpm", "duration_s",
                "clock_mode", "publish_rate_hz", "dt_s", "command_timeout_s",
                "command_timeout_policy", "executor", "foxglove", "rt_priority", "observer",
-               "surface_topic")
+               "surface_topic", "domain_id", "namespace", "network")
 GAIN_OPTIONS = (("kp", "kp_nm_s_rad", "N m s/rad", "proportional gain, table side"),
                 ("ki", "ki_nm_rad", "N m/rad", "integral gain, table side"),
                 ("impedance", "impedance_nm_s_rad", "N m s/rad", "ztorque: torque scaling xi"),
@@ -27,7 +27,13 @@ def add_parser(sub) -> None:
                     "process with --processes, run for --duration seconds of simulated time "
                     "and print the stick-slip summary of the states the rig saw. Topics: "
                     "/drill/joint_states, /drill/motor_torque_cmd, /clock (lockstep). "
-                    "Gains default to values derived from the case (see the README).",
+                    "Gains default to values derived from the case (see the README). "
+                    "Isolation: the rig's nodes run on --domain-id (default ROS_DOMAIN_ID) "
+                    "under --namespace (topics and /clock), discovery stays on this host "
+                    "unless --network or the ROS_AUTOMATIC_DISCOVERY_RANGE / "
+                    "ROS_LOCALHOST_ONLY / ROS_STATIC_PEERS environment says otherwise, and a "
+                    "publisher on the rig's topics that is not the rig's own (another rig, a "
+                    "stray command source) stops the run with exit 1.",
         formatter_class=HelpFormatter)
     add_options(p, RUN_OPTIONS[:4], ros_names=True)
     p.add_argument("--table-torque", type=float, default=None, metavar="N_M",
@@ -76,6 +82,10 @@ def run(args) -> int:
         cfg.check()
     if args.transient is not None and not 0 <= args.transient < cfg.duration_s:
         raise BadInput(f"--transient must be in [0, --duration), got {args.transient:g}")
+    from drill_twin.ros.isolation import describe
+
+    print(f"drill-twin rig: {describe(cfg.domain_id, cfg.namespace, cfg.network)}",
+          file=sys.stderr, flush=True)
     progress = Progress("rig", enabled=not args.quiet)
     try:
         res = run_rig(cfg, progress=progress, check=False)

@@ -45,6 +45,8 @@ class RigConfig:
     ``rt_priority``: SCHED_FIFO priority (1..99) of the threads that run the executors.
     ``observer``: also run ``drill_observer`` (:mod:`drill_twin.ros.observer_node`), reading
     ``observer_topic``; the result then carries its estimates.
+    ``domain_id``, ``namespace``, ``network``: where the run's nodes live and how far they
+    are seen (:mod:`drill_twin.ros.isolation`; README "Isolation").
     """
 
     case: str = run_default("case")
@@ -68,6 +70,10 @@ class RigConfig:
     rt_priority: int | None = run_default("rt_priority")
     observer: bool = run_default("observer")
     observer_topic: str = run_default("surface_topic")
+    # isolation (drill_twin.ros.isolation): None = ROS_DOMAIN_ID; "" = no namespace
+    domain_id: int | None = run_default("domain_id")
+    namespace: str = run_default("namespace")
+    network: bool = run_default("network")
 
     @property
     def expected_states(self) -> int:
@@ -92,6 +98,12 @@ class RigConfig:
         values = self.run_values()               # in the nodes' order: the case first
         case = load_case(schema.check_values({"case": values.pop("case")})["case"])
         schema.check_values(values)
+        from drill_twin.ros.isolation import check_namespace
+
+        try:
+            check_namespace(self.namespace)
+        except ValueError as exc:
+            raise schema.ParamError(str(exc), "namespace") from None
         if self.duration_s <= 0:
             raise schema.ParamError("duration_s must be > 0 s for a rig run (0 means no end, "
                                     f"for a lone simulator node), got {self.duration_s!r}",

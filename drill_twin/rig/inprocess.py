@@ -23,6 +23,7 @@ def _overrides(params: dict):
 
 def make_recorder(context, cfg: RigConfig):
     """The recorder developer's node (imported lazily); a clear error if it is not there."""
+    from drill_twin.rig.isolation import node_kwargs
     try:
         from drill_twin.ros.recorder_node import RecorderNode
     except ImportError as exc:
@@ -30,7 +31,7 @@ def make_recorder(context, cfg: RigConfig):
                        f"not available ({exc})") from None
     try:
         return RecorderNode(context=context, output_path=cfg.record, topics=None,
-                            overwrite=cfg.overwrite)
+                            overwrite=cfg.overwrite, **node_kwargs(cfg))
     except (OSError, ValueError) as exc:     # the recorder's OutputPathError is a ValueError
         raise RigError(f"cannot record to {cfg.record}: {exc}") from None
 
@@ -42,13 +43,15 @@ def _recorder_topics(recorder) -> set:
     return set(names) if names else {t for t, _ in topics.RIG_TOPICS}
 
 
-def _wait_matched(executor, checks, timeout_s: float, signals=None) -> None:
+def _wait_matched(executor, checks, timeout_s: float, signals=None, guard=None) -> None:
     """Spin until every (what, publisher, count) check holds; RigError naming the laggards,
-    KeyboardInterrupt if ``signals`` caught one."""
+    or the ``guard``'s conflict; KeyboardInterrupt if ``signals`` caught one."""
     deadline = time.monotonic() + timeout_s
     while True:
         if signals is not None:
             signals.raise_if_stopped()
+        if guard is not None and guard.check():
+            raise RigError(guard.conflict)
         missing = [f"{what} ({pub.get_subscription_count()}/{n} subscribers)"
                    for what, pub, n in checks if pub.get_subscription_count() < n]
         if not missing:
@@ -73,8 +76,8 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
     from drill_twin.ros.controller_node import ControllerNode
     from drill_twin.ros.monitor_node import MonitorNode
     from drill_twin.ros.simulator_node import SimulatorNode
-    from rclpy.signals import SignalHandlerOptions
 
+    from drill_twin.rig.isolation import init_context, make_guard, node_kwargs
     from drill_twin.rig.live_view import drain_bridge, enable_rt, make_bridge, restore_rt
     from drill_twin.rig.observer import (EstimateCollector, drain_estimates, make_observer,
                                          observer_checks, with_estimates)
@@ -84,11 +87,12 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
     rt = enable_rt(cfg)          # before rclpy.init: the middleware's threads inherit it
     context = rclpy.Context()
     try:
-        rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
+        init_context(context, cfg)     # the run's domain and discovery range
     except BaseException:
         restore_rt(rt)
         raise
     nodes, executor, recorder = [], None, None
+    ns = node_kwargs(cfg)                   # the run's namespace, /clock under it
     stopped_at_s: list[float] = []          # sim time when the recorder stopped, if it did
     lockstep = cfg.clock == "lockstep"
     signals = StopSignals().__enter__()       # Ctrl-C / SIGTERM: finish cleanly, then raise
@@ -97,15 +101,15 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
         if recorder is not None:
             nodes.append(recorder)
         rec_topics = _recorder_topics(recorder) if recorder is not None else set()
-        sim = SimulatorNode(context=context,
+        sim = SimulatorNode(context=context, **ns,
                             parameter_overrides=_overrides(cfg.simulator_parameters(
                                 autostart=False)))
         nodes.append(sim)
-        ctl = ControllerNode(context=context,
+        ctl = ControllerNode(context=context, **ns,
                              parameter_overrides=_overrides(cfg.controller_parameters()))
         nodes.append(ctl)
         monitor = MonitorNode(cfg.expected_states, wait_for_commands=lockstep,
-                              progress=progress, context=context)
+                              progress=progress, context=context, **ns)
         nodes.append(monitor)
         bridge = make_bridge(context, cfg)
         if bridge is not None:
@@ -127,7 +131,9 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
         checks = _checks(sim, ctl, readers, lockstep)
         if observer is not None:
             checks = observer_checks(checks, sim, observer, readers)
-        _wait_matched(executor, checks, cfg.match_timeout_s, signals)
+        guard = make_guard(monitor, cfg, lambda _why: monitor.done.done()
+                           or monitor.done.set_result("conflict"), own_nodes=nodes)
+        _wait_matched(executor, checks, cfg.match_timeout_s, signals, guard)
         sim.stop_future.add_done_callback(
             lambda f: monitor.done.done() or monitor.done.set_result("stalled"))
         start = time.monotonic()
@@ -135,6 +141,8 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
         spin_until_complete(executor, monitor.done, stop=signals)
         signals.raise_if_stopped()
         wall = time.monotonic() - start
+        if guard.check():              # during the run, or still there at its end
+            raise RigError(guard.conflict)
         if sim.failure:
             raise RigError(sim.failure)
         if observer is not None:

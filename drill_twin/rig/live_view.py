@@ -18,8 +18,10 @@ def make_bridge(context, cfg: RigConfig):
     from drill_twin.ros.foxglove_address import parse_address
     from drill_twin.ros.foxglove_bridge import FoxgloveBridge
 
+    from drill_twin.rig.isolation import node_kwargs
+
     host, port = parse_address(cfg.foxglove)
-    return FoxgloveBridge(host, port, context=context)
+    return FoxgloveBridge(host, port, context=context, **node_kwargs(cfg))
 
 
 def drain_bridge(executor, bridge, monitor, timeout_s: float = DRAIN_S) -> None:

@@ -56,8 +56,10 @@ def make_observer(context, cfg, min_estimate_subscribers: int):
 
     from drill_twin.ros.observer_node import ObserverNode
 
+    from drill_twin.rig.isolation import node_kwargs
+
     params = cfg.observer_parameters(min_estimate_subscribers)
-    return ObserverNode(context=context, parameter_overrides=[
+    return ObserverNode(context=context, **node_kwargs(cfg), parameter_overrides=[
         Parameter(k, value=v) for k, v in params.items()])
 
 
@@ -72,7 +74,8 @@ class EstimateCollector:
 
         self.stamps_ns, self.speeds, self.torques = array("q"), array("d"), array("d")
         self.bad = 0
-        self.sub = node.create_subscription(JointState, topics.BIT_ESTIMATE, self._on_estimate,
+        self.sub = node.create_subscription(JointState, topics.local(topics.BIT_ESTIMATE),
+                                            self._on_estimate,
                                             qos.state_qos())
 
     def _on_estimate(self, msg) -> None:
@@ -161,9 +164,9 @@ def observer_checks(checks, sim, observer, readers) -> list:
         raise RigError(f"the simulator does not publish {observer.surface_topic}")
     out = [(what, pub, n + 1 if pub is source else n) for what, pub, n in checks]
     if not any(pub is source for _what, pub, _n in checks):
-        out.append((observer.surface_topic, source, 1 + readers[source.topic_name]))
+        out.append((observer.surface_topic, source, 1 + readers[observer.surface_topic]))
     out.append((topics.BIT_ESTIMATE, observer.estimate_pub,
-                1 + readers[observer.estimate_pub.topic_name]))
+                1 + readers[topics.BIT_ESTIMATE]))
     return out
 
 

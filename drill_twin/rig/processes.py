@@ -22,10 +22,14 @@ import time
 from pathlib import Path
 
 from drill_twin.rig.config import RecordingStopped, RigConfig, RigError, RigResult
+from drill_twin.ros import topics
+from drill_twin.ros.isolation import ros_arguments
 from drill_twin.ros.parent import child_environment
 from drill_twin.ros.spin import spin_for, spin_until_complete
 
 STOP_TIMEOUT_S = 15.0
+NODE_NAMES = {"simulator": topics.SIMULATOR_NODE, "controller": topics.CONTROLLER_NODE,
+              "observer": topics.OBSERVER_NODE, "recorder": "drill_recorder"}
 GOOD_EXITS = (0, -signal.SIGINT, 130)     # a node script stopped by the rig's SIGINT
 
 
@@ -38,26 +42,27 @@ def _ros_value(value) -> str:
 
 
 def node_command(module: str, params: dict, case_file: Path, executor: str | None,
-                 rt_priority: int | None = None) -> list:
-    """argv that starts one node module with the case YAML and its own parameters."""
+                 rt_priority: int | None = None, namespace: str = "") -> list:
+    """argv that starts one node module with the case YAML and its own parameters, in
+    ``namespace`` (with /clock under it)."""
     argv = [sys.executable, "-m", module]
     if executor:
         argv += ["--executor", executor]
     if rt_priority is not None:
         argv += ["--rt-priority", str(rt_priority)]
-    argv += ["--ros-args", "--params-file", str(case_file)]
+    argv += ["--ros-args", *ros_arguments(namespace), "--params-file", str(case_file)]
     for key, value in params.items():
         argv += ["-p", f"{key}:={_ros_value(value)}"]
     return argv
 
 
 class _Child:
-    def __init__(self, name: str, argv: list, log_dir: Path):
+    def __init__(self, name: str, argv: list, log_dir: Path, env: dict | None = None):
         self.name, self.log = name, log_dir / f"{name}.log"
         self._log_file = open(self.log, "w")
         # the child stops when this process dies (drill_twin.ros.parent)
         self.proc = subprocess.Popen(argv, stdout=self._log_file, stderr=subprocess.STDOUT,
-                                     env=child_environment())
+                                     env=child_environment(env))
 
     def stop(self, timeout_s: float = STOP_TIMEOUT_S) -> int:
         """SIGINT, wait; SIGTERM then SIGKILL if it does not stop. Returns the exit code."""
@@ -93,15 +98,15 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
     """Run ``cfg`` with each node as its own OS process; the monitor spins here."""
     import rclpy
     from rclpy.executors import ExternalShutdownException
-    from rclpy.signals import SignalHandlerOptions
 
     from drill_twin.case import case_path, load_case
-    from drill_twin.ros import topics
     from drill_twin.rig.observer import (EstimateCollector, drain_estimates, observer_counts,
                                          observer_line, with_estimates)
     from drill_twin.rig.live_view import drain_bridge, enable_rt, make_bridge, restore_rt
+    from drill_twin.ros.isolation import environment
     from drill_twin.ros.monitor_node import MonitorNode
     from drill_twin.ros.spin import DEFAULT_EXECUTOR, StopSignals, make_executor
+    from drill_twin.rig.isolation import init_context, make_guard, node_kwargs
 
     case_file = case_path(cfg.case).resolve()
     log_dir = Path(tempfile.mkdtemp(prefix="drill_twin_rig_"))
@@ -112,11 +117,13 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
     rt = enable_rt(cfg)          # this process (monitor, bridge); each child gets the option
     context = rclpy.Context()
     try:
-        rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
+        init_context(context, cfg)     # the run's domain and discovery range
     except BaseException:
         restore_rt(rt)
         raise
     monitor = executor = bridge = None
+    env = environment(cfg.domain_id, cfg.network)     # the children's domain and discovery
+    ns = cfg.namespace
     signals = StopSignals().__enter__()       # Ctrl-C / SIGTERM: stop the children, exit 130
     try:
         if cfg.record:
@@ -124,9 +131,11 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
                     str(Path(cfg.record).resolve())] + (["--overwrite"] if cfg.overwrite else [])
             if cfg.rt_priority is not None:
                 argv += ["--rt-priority", str(cfg.rt_priority)]
-            children.append(_Child("recorder", argv, log_dir))
+            if ros_arguments(ns):
+                argv += ["--ros-args", *ros_arguments(ns)]
+            children.append(_Child("recorder", argv, log_dir, env))
         monitor = MonitorNode(cfg.expected_states, wait_for_commands=lockstep,
-                              progress=progress, context=context)
+                              progress=progress, context=context, **node_kwargs(cfg))
         executor = make_executor(cfg.executor or DEFAULT_EXECUTOR, context)
         executor.add_node(monitor)
         bridge = make_bridge(context, cfg)
@@ -142,17 +151,21 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
         ctl_params["case"] = str(case_file)
         children.append(_Child("controller", node_command(
             "drill_twin.ros.controller_node", ctl_params, case_file, cfg.executor,
-            cfg.rt_priority), log_dir))
+            cfg.rt_priority, ns), log_dir, env))
         if cfg.observer:                  # it joins the states once its estimates are read
             obs_params = cfg.observer_parameters(min_estimate_subscribers=1 + rec)
             obs_params["case"] = str(case_file)
             children.append(_Child("observer", node_command(
                 "drill_twin.ros.observer_node", obs_params, case_file, cfg.executor,
-                cfg.rt_priority), log_dir))
+                cfg.rt_priority, ns), log_dir, env))
         children.append(_Child("simulator", node_command(
             "drill_twin.ros.simulator_node", sim_params, case_file, cfg.executor,
-            cfg.rt_priority), log_dir))
-        recorder_stop_s = _spin_until_done(executor, monitor, children, cfg, signals)
+            cfg.rt_priority, ns), log_dir, env))
+        guard = make_guard(monitor, cfg, lambda _why: monitor.done.done()
+                           or monitor.done.set_result("conflict"),
+                           node_names=[NODE_NAMES[c.name] for c in children]
+                           + ([bridge.get_name()] if bridge is not None else []))
+        recorder_stop_s = _spin_until_done(executor, monitor, children, cfg, signals, guard)
         if collector is not None:
             delay_s = observer_line(cfg, load_case(case_file)).travel_time_s
             drain_estimates(executor, collector, monitor, round(delay_s * 1e9))
@@ -195,7 +208,7 @@ def _verdict(result, children, codes, recorder_stop_s, log_dir) -> RigResult:
     return result
 
 
-def _spin_until_done(executor, monitor, children, cfg, signals) -> float | None:
+def _spin_until_done(executor, monitor, children, cfg, signals, guard) -> float | None:
     """Spin the monitor until it saw the whole run; the sim time [s] at which the recorder
     exited, if it did. RigError if the simulator or the controller exits or all stalls,
     KeyboardInterrupt on a caught signal (checked first: a terminal's Ctrl-C also reaches
@@ -206,6 +219,8 @@ def _spin_until_done(executor, monitor, children, cfg, signals) -> float | None:
     while not monitor.done.done():
         spin_until_complete(executor, monitor.done, 0.25, stop=signals)
         signals.raise_if_stopped()
+        if guard.check():
+            raise RigError(guard.conflict)
         for child in children:
             code = child.proc.poll()
             if code is None:
@@ -221,6 +236,8 @@ def _spin_until_done(executor, monitor, children, cfg, signals) -> float | None:
         elif time.monotonic() - last_change > stall_s:
             raise RigError(f"no new state for {stall_s:g} s after {n} states; logs:\n"
                            + "\n".join(c.tail() for c in children))
+    if guard.check():                # still there at the end
+        raise RigError(guard.conflict)
     if cfg.record and recorder_stop_s is None:  # a separate reader: give it the run's tail
         spin_for(executor, 0.3)
     return recorder_stop_s

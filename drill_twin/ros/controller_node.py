@@ -58,7 +58,7 @@ class ControllerNode(Node):
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._cmd = Float64()
         self.command_pub = self.create_publisher(
-            Float64, topics.MOTOR_TORQUE_CMD, qos.command_qos(),
+            Float64, topics.local(topics.MOTOR_TORQUE_CMD), qos.command_qos(),
             event_callbacks=PublisherEventCallbacks(matched=self._on_matched))
         self.state_sub = None             # joined once the answers can reach their readers
         self._join_poll = self.create_timer(0.05, self._join_states, clock=self._steady)
@@ -105,7 +105,7 @@ class ControllerNode(Node):
         which can be missed across processes."""
         if self.state_sub is None and \
                 self.command_pub.get_subscription_count() >= self.min_command_subscribers:
-            self.state_sub = self.create_subscription(JointState, topics.JOINT_STATES,
+            self.state_sub = self.create_subscription(JointState, topics.local(topics.JOINT_STATES),
                                                       self._on_state, qos.state_qos())
             self._join_poll.cancel()
 

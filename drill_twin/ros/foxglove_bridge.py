@@ -18,6 +18,9 @@ value once more from a steady timer when the rig stops advancing.
 Slow or stalled clients never slow the rig: ``Channel.log`` only queues (the SDK keeps a
 bounded per-client queue and drops that client's oldest data when it is full), and a client
 that disconnects just unsubscribes. Bound to 127.0.0.1 unless a host is named.
+
+Topics are subscribed relative to the node's namespace and served under the contract's names,
+so a namespaced rig (``--namespace``) looks the same in Foxglove.
 """
 
 from __future__ import annotations
@@ -33,7 +36,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from drill_twin.recording import msgdefs
 from drill_twin.recording.cdr import leading_stamp_ns
 from drill_twin.ros.foxglove_address import DEFAULT_HOST, DEFAULT_PORT, FoxgloveError, ws_url
-from drill_twin.ros.topics import CLOCK, RIG_TOPICS
+from drill_twin.ros.topics import CLOCK, RIG_TOPICS, local
 
 NODE_NAME = "drill_foxglove"
 QUEUE_DEPTH = 1000          # as the rig's publishers: 1 s at 1 kHz
@@ -134,7 +137,8 @@ class FoxgloveBridge(Node):
         callback = (self._on_clock if t.topic == CLOCK else
                     lambda data, tp=t.topic, ch=channel, st=stamped: self._forward(tp, ch, st,
                                                                                   data))
-        self._subs.append(self.create_subscription(cls, t.topic, callback, qos, raw=True))
+        self._subs.append(self.create_subscription(cls, local(t.topic), callback, qos,
+                                                   raw=True))
 
     def subscribers(self, topic: str) -> int:
         return len(self._listener.by_topic.get(topic, ()))

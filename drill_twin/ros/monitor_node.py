@@ -38,12 +38,13 @@ class MonitorNode(Node):
         self.done = Future()
         self._every = max(1, expected_states // 100)
         self._fast = m.JointStateBytes()    # the simulator's layout, read without messages
-        self.state_sub = self.create_subscription(JointState, topics.JOINT_STATES,
+        self.state_sub = self.create_subscription(JointState, topics.local(topics.JOINT_STATES),
                                                   self._on_state_bytes, qos.state_qos(),
                                                   raw=True)
-        self.command_sub = self.create_subscription(Float64, topics.MOTOR_TORQUE_CMD,
+        self.command_sub = self.create_subscription(Float64, topics.local(topics.MOTOR_TORQUE_CMD),
                                                     self._on_command, qos.command_qos())
-        self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics,
+        self.create_subscription(DiagnosticArray, topics.local(topics.DIAGNOSTICS),
+                                 self._on_diagnostics,
                                  qos.diagnostics_qos())
 
     def _on_state_bytes(self, data: bytes) -> None:

@@ -120,9 +120,10 @@ class ObserverNode(Node):
         self._next_diagnostics_ns: int | None = None
         self.messages = 0                # received on the surface topic
         self.estimate_pub = self.create_publisher(
-            JointState, topics.BIT_ESTIMATE, qos.state_qos(),
+            JointState, topics.local(topics.BIT_ESTIMATE), qos.state_qos(),
             event_callbacks=PublisherEventCallbacks(matched=lambda _info: self._join()))
-        self.diagnostics_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS,
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray,
+                                                     topics.local(topics.DIAGNOSTICS),
                                                      qos.diagnostics_qos())
         self.surface_sub = None          # joined once the estimates can reach their readers
         self._join_poll = self.create_timer(0.05, self._join, clock=self._steady)
@@ -153,7 +154,8 @@ class ObserverNode(Node):
         as well as on matched events, which can be missed across processes."""
         if self.surface_sub is None and \
                 self.estimate_pub.get_subscription_count() >= self.min_estimate_subscribers:
-            self.surface_sub = self.create_subscription(JointState, self.surface_topic,
+            self.surface_sub = self.create_subscription(JointState,
+                                                        topics.local(self.surface_topic),
                                                         self._on_bytes, qos.state_qos(),
                                                         raw=True)
             self._join_poll.cancel()

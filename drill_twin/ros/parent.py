@@ -17,9 +17,10 @@ PARENT_ENV = "DRILL_TWIN_PARENT_PID"
 PR_SET_PDEATHSIG = 1
 
 
-def child_environment() -> dict:
-    """The environment for a node process of this (rig) process."""
-    return {**os.environ, PARENT_ENV: str(os.getpid())}
+def child_environment(base: dict | None = None) -> dict:
+    """The environment for a node process of this (rig) process: ``base`` (default
+    ``os.environ``) and the parent's pid."""
+    return {**(os.environ if base is None else base), PARENT_ENV: str(os.getpid())}
 
 
 def stop_with_parent() -> None:

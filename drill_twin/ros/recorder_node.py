@@ -11,6 +11,11 @@ any other is subscribed when discovery shows its type, with the QoS that matches
 publisher (reliable only if all are, as rosbag2 does). ``log_time`` is the node clock at
 receipt; ``publish_time`` the message's own stamp (JointState ``header.stamp``, Clock) or,
 for messages without one, ``log_time``. The file layout is :mod:`drill_twin.recording.writer`.
+
+Namespaces: each topic is subscribed relative to the node's namespace (``-r __ns:=/rig1``
+records ``/rig1/drill/joint_states``; ``/clock`` follows a ``/clock:=...`` remap) and stored
+under the name it was given, the contract's (``/drill/joint_states``), so ``report``,
+``replay`` and ``observe`` read a namespaced rig's file like any other.
 """
 
 from __future__ import annotations
@@ -30,7 +35,7 @@ from drill_twin.recording.output import OutputPathError
 from drill_twin.recording.offered_qos import adapt_to_offers
 from drill_twin.recording.writer import (DEFAULT_CHUNK_BYTES, DEFAULT_CHUNK_INTERVAL_S, Counts,
                                          RecordingWriter)
-from drill_twin.ros.topics import RIG_TOPICS
+from drill_twin.ros.topics import RIG_TOPICS, local
 
 NODE_NAME = "drill_recorder"
 DEFAULT_TOPICS = tuple(name for name, _ in RIG_TOPICS)
@@ -128,7 +133,7 @@ class RecorderNode(Node):
             self.destroy_subscription(self._subs.pop(topic))
         self._types[topic], self._reliable[topic] = type_name, reliable
         self._subs[topic] = self.create_subscription(
-            cls, topic, lambda data, t=topic: self._on_message(t, data),
+            cls, local(topic), lambda data, t=topic: self._on_message(t, data),
             self._qos(reliable, latched), raw=True)
 
     def _on_discovery(self) -> None:
@@ -137,13 +142,13 @@ class RecorderNode(Node):
             return
         graph = dict(self.get_topic_names_and_types())
         for topic in list(self._pending):
-            if topic in graph:
+            if self._resolved(topic) in graph:
                 self._pending.discard(topic)
                 reliability, durability = adapt_to_offers(self._offers(topic))
-                self._subscribe(topic, graph[topic][0], reliability == "reliable",
+                self._subscribe(topic, graph[self._resolved(topic)][0], reliability == "reliable",
                                 durability == "transient_local")
         for topic, type_name in list(self._types.items()):
-            seen = graph.get(topic, [])
+            seen = graph.get(self._resolved(topic), [])
             if seen and type_name not in seen:
                 self._warn_once(topic, f"{topic} has type {seen[0]}, not {type_name}; "
                                 "not recorded (give /name:pkg/msg/Type)")
@@ -153,7 +158,11 @@ class RecorderNode(Node):
                 self._subscribe(topic, type_name, reliable=False)
 
     def _offers(self, topic: str) -> list:
-        return [i.qos_profile for i in self.get_publishers_info_by_topic(topic)]
+        return [i.qos_profile for i in self.get_publishers_info_by_topic(local(topic))]
+
+    def _resolved(self, topic: str) -> str:
+        """The graph's name of a recorded topic: in this node's namespace, remapped."""
+        return self.resolve_topic_name(local(topic))
 
     def _warn_once(self, key: str, text: str) -> None:
         if key not in self._warned:
@@ -167,7 +176,7 @@ class RecorderNode(Node):
             return
         now_ns = self.get_clock().now().nanoseconds
         if not self.writer.has_topic(topic):
-            infos = self.get_publishers_info_by_topic(topic)
+            infos = self.get_publishers_info_by_topic(local(topic))
             hashes = [str(i.topic_type_hash) for i in infos if str(i.topic_type_hash)]
             try:
                 self.writer.add_topic(topic, self._types[topic], [i.qos_profile for i in infos],

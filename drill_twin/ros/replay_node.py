@@ -7,6 +7,8 @@ A damaged chunk is skipped (never published) and counted in ``recording.damage``
 stamped message (JointState ``header.stamp``), so that nodes on ``use_sim_time`` follow the
 recorded simulation time either way. Publishers offer the recorded QoS (reliable unless a
 recorded publisher was best effort).
+Each topic is published relative to the node's namespace (as the recorder stores the names
+without one), so a namespace replays into it; ``/clock`` follows a ``/clock:=...`` remap.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from drill_twin.recording import cdr, msgdefs
 from drill_twin.recording.offered_qos import adapt_to_offers
 from drill_twin.recording.reader import Recording
 from drill_twin.ros.recorder_node import message_class
+from drill_twin.ros.topics import local
 
 NODE_NAME = "drill_replay"
 CLOCK_TOPIC, CLOCK_TYPE = "/clock", "rosgraph_msgs/msg/Clock"
@@ -72,7 +75,7 @@ class ReplayNode(Node):
                          else ReliabilityPolicy.BEST_EFFORT),
             durability=(DurabilityPolicy.TRANSIENT_LOCAL if durability == "transient_local"
                         else DurabilityPolicy.VOLATILE))
-        return self.create_publisher(message_class(type_name), topic, profile)
+        return self.create_publisher(message_class(type_name), local(topic), profile)
 
     def publications(self) -> list[tuple[str, str, bool]]:
         """(topic, type, reliable) of every publisher, /clock included (for a bridge)."""

@@ -72,16 +72,17 @@ class SimulatorNode(Node):
         self._diagnostics_every = max(1, round(self.rate_hz))
         self.tick_wall_ns = None          # set by enable_timing() (benchmarks)
         self.state_pub = self.create_publisher(
-            JointState, topics.JOINT_STATES, qos.state_qos(),
+            JointState, topics.local(topics.JOINT_STATES), qos.state_qos(),
             event_callbacks=PublisherEventCallbacks(matched=self._on_matched))
         self.clock_pub = self.create_publisher(
             ClockMsg, topics.CLOCK, qos.clock_qos(),
             event_callbacks=PublisherEventCallbacks(matched=self._on_matched)) \
             if self.lockstep else None
-        self.diagnostics_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS,
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray,
+                                                     topics.local(topics.DIAGNOSTICS),
                                                      qos.diagnostics_qos())
         self.command_sub = self.create_subscription(
-            Float64, topics.MOTOR_TORQUE_CMD, self._on_command, qos.command_qos(),
+            Float64, topics.local(topics.MOTOR_TORQUE_CMD), self._on_command, qos.command_qos(),
             event_callbacks=SubscriptionEventCallbacks(matched=self._on_matched))
         period = min(0.05, self.command_timeout_s / 5)
         self._watchdog = self.create_timer(period, self._on_watchdog, clock=self._steady)

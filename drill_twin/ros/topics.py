@@ -31,6 +31,16 @@ RIG_TOPICS = (
     (BIT_ESTIMATE, "sensor_msgs/msg/JointState"),
 )
 
+
+
+def local(name: str) -> str:
+    """The name a node creates its endpoint with: relative (``drill/joint_states``), so that
+    the node's namespace (``__ns:=/rig1``) moves it (``/rig1/drill/joint_states``); with no
+    namespace it is the contract's name. ``/clock`` stays absolute, as ROS reads it; a
+    namespaced rig remaps it (:mod:`drill_twin.ros.isolation`)."""
+    return name if name == CLOCK else name.lstrip("/")
+
+
 SIMULATOR_NODE = "drill_simulator"
 CONTROLLER_NODE = "drill_controller"
 OBSERVER_NODE = "drill_observer"

@@ -243,6 +243,18 @@ PARAMS: tuple[Param, ...] = (
           "unless a HOST is given (0.0.0.0: every interface). In Foxglove: Open connection "
           "-> Foxglove WebSocket -> ws://localhost:PORT", flag="--foxglove",
           metavar="[HOST:]PORT"),
+    # isolation (drill_twin.ros.isolation, README "Isolation"): process-level, not node
+    # parameters; the node scripts take ROS_DOMAIN_ID and --ros-args -r __ns:=NS
+    Param("domain_id", int, None, "-", "ROS domain of every node of the run (rigs on "
+          "different domains never see each other; default: ROS_DOMAIN_ID, else 0)",
+          minimum=0, maximum=232, flag="--domain-id", metavar="N"),
+    Param("namespace", str, "", "-", "ROS namespace of the run's nodes and topics "
+          "(/rig1: /rig1/drill/joint_states, ..., and /clock remapped to /rig1/clock), so "
+          "that rigs on one domain keep apart (default: none)", flag="--namespace",
+          metavar="NS"),
+    Param("network", bool, False, "-", "let DDS discovery reach other hosts on the LAN "
+          "(default: this host only, unless ROS_AUTOMATIC_DISCOVERY_RANGE, "
+          "ROS_LOCALHOST_ONLY or ROS_STATIC_PEERS say otherwise)", flag="--network"),
 )
 
 BY_NAME: dict[str, Param] = {p.name: p for p in PARAMS}
