@@ -1,0 +1,281 @@
+"""Two rigs at once: apart (two domains; two namespaces on one domain) each is bit for bit the
+lone run; together (one domain and namespace), or with a stray command publisher, the rig
+stops with the guard's one-line message and exit 1, never a silent mix or a hang.
+
+The rigs side by side run in two threads of this process, each with its own rclpy Context
+(its own DDS participant, as two processes would have); a barrier in ``node_hook`` holds
+both until both have their nodes, so they are on the graph together, and the monitors'
+receipt times show that the runs overlapped. The second domain is reserved machine-wide
+(drill_twin.ros.domains), as the session's is in conftest.
+"""
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from drill_twin.recording.reader import describe
+from drill_twin.rig import RigConfig
+from drill_twin.rig.inprocess import run_inprocess
+from drill_twin.ros.domains import reserve_domain_id
+
+SIGNALS = ("time_s", "table_angle_rad", "bit_angle_rad", "table_speed_rad_s",
+           "bit_speed_rad_s", "surface_torque_nm", "bit_torque_nm", "motor_torque_cmd_nm")
+DEADLINE_S = 120.0
+SESSION_DOMAIN = int(os.environ["ROS_DOMAIN_ID"])
+
+
+def _config(**changes) -> RigConfig:
+    # 8 s of case 2 under the stiff PI: stick-slip, where any mixed command shows at once
+    return RigConfig(case="case2", model="distributed", controller="pi", setpoint_rpm=50.0,
+                     duration_s=8.0, **changes)
+
+
+def _same(a, b, estimates=False) -> None:
+    names = SIGNALS + (("bit_speed_estimate_rad_s", "bit_torque_estimate_nm") if estimates
+                       else ())
+    for name in names:
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+
+
+def _side_by_side(configs):
+    """Run ``configs`` at once, one thread each; (results, [(first, last) receipt times])."""
+    barrier = threading.Barrier(len(configs), timeout=60)
+    results, spans, errors, hooks = [None] * len(configs), [None] * len(configs), [], {}
+
+    def run(i, cfg):
+        def hook(sim, ctl, monitor, _executor):
+            hooks[i] = (sim, monitor)
+            barrier.wait()
+
+        try:
+            results[i] = run_inprocess(cfg, node_hook=hook)
+            monitor = hooks[i][1]
+            spans[i] = (monitor.first_state_s, monitor.last_state_s)
+        except BaseException as exc:             # reported in the main thread
+            errors.append(exc)
+            barrier.abort()
+
+    threads = [threading.Thread(target=run, args=(i, c)) for i, c in enumerate(configs)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(DEADLINE_S)
+    assert not any(t.is_alive() for t in threads), "a rig did not finish"
+    if errors:
+        raise errors[0]
+    return results, spans, hooks
+
+
+def _overlapped(spans) -> bool:
+    return max(first for first, _ in spans) < min(last for _, last in spans)
+
+
+def test_two_rigs_on_two_domains_at_once_are_each_the_lone_run():
+    lone = run_inprocess(_config())
+    with reserve_domain_id(1, 101) as other:
+        assert other.domain_id != SESSION_DOMAIN
+        (a, b), spans, _ = _side_by_side([_config(domain_id=SESSION_DOMAIN),
+                                          _config(domain_id=other.domain_id)])
+    assert _overlapped(spans), spans
+    assert len(a.time_s) == 801
+    _same(a, lone)
+    _same(b, lone)
+    assert a.counts == b.counts == {**a.counts, "rejected": 0, "bad_states": 0}
+
+
+def test_two_lockstep_rigs_in_two_namespaces_of_one_domain_are_each_the_lone_run(tmp_path):
+    """Observer included and one rig recording: the namespaced topics (and /clock, remapped
+    under the namespace) are the rig's own, and the file holds the contract's names."""
+    lone = run_inprocess(_config(observer=True))
+    path = tmp_path / "a.mcap"
+    (a, b), spans, hooks = _side_by_side([
+        _config(observer=True, namespace="/rig_a", record=str(path)),
+        _config(observer=True, namespace="rig_b")])
+    assert _overlapped(spans), spans
+    sim_a, sim_b = hooks[0][0], hooks[1][0]
+    assert sim_a.state_pub.topic_name == "/rig_a/drill/joint_states"
+    assert sim_a.clock_pub.topic_name == "/rig_a/clock"
+    assert sim_b.diagnostics_pub.topic_name == "/rig_b/diagnostics"
+    assert sim_b.command_sub.topic_name == "/rig_b/drill/motor_torque_cmd"
+    _same(a, lone, estimates=True)
+    _same(b, lone, estimates=True)
+    assert a.meta["observer_estimates"] == lone.meta["observer_estimates"] > 0
+    info = describe(path)
+    assert info.complete
+    assert set(info.topics) == {"/drill/joint_states", "/drill/motor_torque_cmd", "/clock",
+                                "/diagnostics", "/drill/bit_estimate"}
+    assert info.topics["/drill/joint_states"].count == 801
+    assert info.topics["/clock"].count == 801
+
+
+def test_a_processes_rig_on_its_own_domain_and_namespace_is_the_lone_run(tmp_path):
+    """Every node as its own process (simulator, controller, observer, recorder): the
+    domain reaches them through ROS_DOMAIN_ID, the namespace through --ros-args -r."""
+    from drill_twin.rig.processes import run_processes
+
+    lone = run_inprocess(_config(observer=True))
+    path = tmp_path / "p.mcap"
+    with reserve_domain_id(1, 101) as other:
+        res = run_processes(_config(observer=True, domain_id=other.domain_id,
+                                    namespace="/rig_p", record=str(path),
+                                    command_timeout_s=10.0))
+    _same(res, lone, estimates=True)
+    info = describe(path)
+    assert info.complete and info.topics["/drill/joint_states"].count == 801
+    assert info.topics["/drill/bit_estimate"].count == lone.meta["observer_estimates"]
+
+
+# --- detection: the CLI, as a user runs it ---
+def _rig(*args, record=None):
+    cmd = [sys.executable, "-m", "drill_twin.cli.main", "rig", *args]
+    if record:
+        cmd += ["--record", str(record)]
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ))
+
+
+def _until_progress(proc) -> list:
+    seen = []
+    for line in proc.stderr:
+        seen.append(line)
+        if line.startswith("rig [") and "%" in line:
+            return seen
+    proc.wait(timeout=DEADLINE_S)
+    pytest.fail(f"the rig ended before it made progress (rc {proc.returncode}):\n"
+                + "".join(seen))
+
+
+def _finish(proc, seen=()):
+    try:
+        out, err = proc.communicate(timeout=DEADLINE_S)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, err = proc.communicate()
+        pytest.fail(f"the rig hung:\n{err[-3000:]}")
+    return proc.returncode, out, "".join(seen) + err
+
+
+def _failure_line(err: str) -> str:
+    lines = [line for line in err.splitlines() if line.startswith("drill-twin rig: failed:")]
+    assert len(lines) == 1, err[-3000:]
+    assert "Traceback" not in err, err[-3000:]
+    return lines[0]
+
+
+@pytest.fixture
+def stray(env):
+    """A node of the test that publishes motor torque commands on the session's domain."""
+    from rclpy.node import Node
+    from std_msgs.msg import Float64
+
+    from drill_twin.ros import qos, topics
+
+    def make():
+        node = env.add(Node("rig_test_stray", context=env.context))
+        pub = node.create_publisher(Float64, topics.MOTOR_TORQUE_CMD, qos.command_qos())
+        return node, pub
+    return make
+
+
+@pytest.mark.parametrize("processes", [False, True], ids=["one_process", "processes"])
+def test_a_stray_command_publisher_stops_the_rig_before_it_starts(stray, env, processes):
+    node, _pub = stray()
+    proc = _rig("--duration", "60", "--quiet", *(["--processes"] if processes else []))
+    # the test's executor spins so that the stray node stays discoverable and answers
+    env.spin_until_or_fail(lambda: proc.poll() is not None, "the rig to stop", DEADLINE_S)
+    code, out, err = _finish(proc)
+    assert code == 1, err[-3000:]
+    line = _failure_line(err)
+    assert f"on ROS domain {SESSION_DOMAIN}, namespace /: /drill/motor_torque_cmd has a " \
+           "publisher that is not this rig's (node /rig_test_stray)" in line, line
+    assert "--domain-id N or --namespace NS" in line
+    assert "closed-loop steps" not in out            # no summary of a mixed run
+
+
+def test_a_stray_command_publisher_that_comes_up_mid_run_stops_it(stray, env):
+    proc = _rig("--clock", "realtime", "--duration", "60")
+    seen = _until_progress(proc)
+    t0 = time.monotonic()
+    stray()
+    env.spin_until_or_fail(lambda: proc.poll() is not None, "the rig to stop", DEADLINE_S)
+    latency_s = time.monotonic() - t0
+    code, out, err = _finish(proc, seen)
+    assert code == 1, err[-3000:]
+    assert "(node /rig_test_stray)" in _failure_line(err)
+    assert latency_s < 30.0, latency_s        # far below the 60 s run: it stopped, not ended
+    print(f"stray publisher to rig exit: {latency_s:.2f} s")
+
+
+def test_a_second_rig_on_the_same_domain_and_namespace_stops_both(tmp_path):
+    """A realtime rig runs; a lockstep rig starts on the same domain and namespace. The
+    running one stops with the message. The second stops too, or, if the first was gone
+    before it looked, ran alone, and then its recording is the lone run's bit for bit."""
+    first = _rig("--clock", "realtime", "--duration", "60")
+    seen = _until_progress(first)
+    second_mcap = tmp_path / "second.mcap"
+    second = _rig("--duration", "20", "--quiet", record=second_mcap)
+    code1, _out1, err1 = _finish(first, seen)
+    code2, out2, err2 = _finish(second)
+    assert code1 == 1, err1[-3000:]
+    line = _failure_line(err1)
+    assert "another rig or a stray node" in line and "namespace /:" in line, line
+    assert "drill_simulator" in line or "drill_controller" in line, line
+    if code2 == 1:
+        assert "another rig or a stray node" in _failure_line(err2)
+        return
+    assert code2 == 0, err2[-3000:]
+    lone_mcap = tmp_path / "lone.mcap"
+    run_inprocess(replace(_config(), duration_s=20.0, record=str(lone_mcap)))
+    assert _payloads(second_mcap) == _payloads(lone_mcap)
+
+
+def _payloads(path) -> dict:
+    from drill_twin.recording.reader import Recording
+
+    out = {}
+    for msg in Recording(path).messages({"/drill/joint_states", "/drill/motor_torque_cmd"}):
+        out.setdefault(msg.topic, []).append(bytes(msg.data))
+    return out
+
+
+def test_without_a_discovery_setting_the_rig_stays_on_this_host():
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_LOCALHOST_ONLY",
+                        "ROS_STATIC_PEERS")}
+    proc = subprocess.run([sys.executable, "-m", "drill_twin.cli.main", "rig", "--duration",
+                           "0.5", "--quiet", "--processes"], capture_output=True, text=True,
+                          env=env, timeout=DEADLINE_S)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert (f"drill-twin rig: ROS domain {SESSION_DOMAIN} (ROS_DOMAIN_ID), namespace / (none), "
+            "discovery: this host only (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST; --network to "
+            "open it to the LAN)") in proc.stderr
+    proc = subprocess.run([sys.executable, "-m", "drill_twin.cli.main", "rig", "--duration",
+                           "0.5", "--quiet", "--network", "--namespace", "/rig_net"],
+                          capture_output=True, text=True, env=env, timeout=DEADLINE_S)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "namespace /rig_net, discovery: the network (--network" in proc.stderr
+
+
+def test_bad_isolation_options_are_one_line_exit_2():
+    for args, text in ((["--namespace", "/rig-1"], "--namespace: namespace must be /name"),
+                       (["--domain-id", "233"], "--domain-id: domain_id must be in [0, 232]"),
+                       (["--domain-id", "-1"], "--domain-id: domain_id must be in [0, 232]")):
+        proc = subprocess.run([sys.executable, "-m", "drill_twin.cli.main", "rig", *args],
+                              capture_output=True, text=True, timeout=DEADLINE_S)
+        assert proc.returncode == 2, proc.stderr
+        assert text in proc.stderr and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+
+
+def test_sigint_still_stops_a_namespaced_rig_cleanly():
+    proc = _rig("--clock", "realtime", "--duration", "60", "--namespace", "/rig_sig")
+    seen = _until_progress(proc)
+    proc.send_signal(signal.SIGINT)
+    code, _out, err = _finish(proc, seen)
+    assert code == 130, err[-3000:]
