@@ -45,13 +45,16 @@ def _same(a, b, estimates=False) -> None:
 
 
 def _side_by_side(configs):
-    """Run ``configs`` at once, one thread each; (results, [(first, last) receipt times])."""
+    """Run ``configs`` at once, one thread each: (results, [(first, last) receipt times],
+    {index: (the simulator's endpoint names, the monitor)})."""
     barrier = threading.Barrier(len(configs), timeout=60)
     results, spans, errors, hooks = [None] * len(configs), [None] * len(configs), [], {}
 
     def run(i, cfg):
         def hook(sim, ctl, monitor, _executor):
-            hooks[i] = (sim, monitor)
+            names = {e: getattr(sim, e).topic_name for e in ("state_pub", "clock_pub",
+                                                                 "diagnostics_pub", "command_sub")}
+            hooks[i] = (names, monitor)
             barrier.wait()
 
         try:
@@ -99,11 +102,10 @@ def test_two_lockstep_rigs_in_two_namespaces_of_one_domain_are_each_the_lone_run
         _config(observer=True, namespace="/rig_a", record=str(path)),
         _config(observer=True, namespace="rig_b")])
     assert _overlapped(spans), spans
-    sim_a, sim_b = hooks[0][0], hooks[1][0]
-    assert sim_a.state_pub.topic_name == "/rig_a/drill/joint_states"
-    assert sim_a.clock_pub.topic_name == "/rig_a/clock"
-    assert sim_b.diagnostics_pub.topic_name == "/rig_b/diagnostics"
-    assert sim_b.command_sub.topic_name == "/rig_b/drill/motor_torque_cmd"
+    assert hooks[0][0] == {"state_pub": "/rig_a/drill/joint_states", "clock_pub": "/rig_a/clock",
+                           "diagnostics_pub": "/rig_a/diagnostics",
+                           "command_sub": "/rig_a/drill/motor_torque_cmd"}
+    assert hooks[1][0]["clock_pub"] == "/rig_b/clock"
     _same(a, lone, estimates=True)
     _same(b, lone, estimates=True)
     assert a.meta["observer_estimates"] == lone.meta["observer_estimates"] > 0

@@ -141,7 +141,7 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
         spin_until_complete(executor, monitor.done, stop=signals)
         signals.raise_if_stopped()
         wall = time.monotonic() - start
-        if guard.check():              # during the run, or still there at its end
+        if guard.check(final=True):    # during the run, or still there at its end
             raise RigError(guard.conflict)
         if sim.failure:
             raise RigError(sim.failure)

@@ -236,7 +236,7 @@ def _spin_until_done(executor, monitor, children, cfg, signals, guard) -> float 
         elif time.monotonic() - last_change > stall_s:
             raise RigError(f"no new state for {stall_s:g} s after {n} states; logs:\n"
                            + "\n".join(c.tail() for c in children))
-    if guard.check():                # still there at the end
+    if guard.check(final=True):      # still there at the end
         raise RigError(guard.conflict)
     if cfg.record and recorder_stop_s is None:  # a separate reader: give it the run's tail
         spin_for(executor, 0.3)

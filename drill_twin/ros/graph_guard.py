@@ -12,6 +12,11 @@ reports, in one line, the first one that is not the rig's:
   of the rig's nodes, even while the count still fits (a stray command source that came up
   before the rig's controller).
 
+A count too high while a publisher's node is not known yet (discovery delivers the names a
+little after the endpoints) is already a conflict; its message waits up to ``NAME_WAIT_S``
+for the name, and the rig's last check after the run does not wait: a run with such a writer
+never ends as a success.
+
 Subscribers are not checked: another reader of the rig's topics (a plot, a second recorder)
 changes nothing the rig computes. :func:`conflict` is the rule, pure and tested without DDS;
 :class:`GraphGuard` applies it on a node of the rig: once on demand (:meth:`check`, after the
@@ -22,10 +27,12 @@ control path); the publishers' names are fetched only when a count changes.
 
 from __future__ import annotations
 
+import time
 from collections import Counter
 from typing import Callable, Iterable, Mapping
 
 PERIOD_S = 0.05
+NAME_WAIT_S = 1.0     # a conflict found by the count waits this long for the node's name
 UNKNOWN = ("_NODE_NAMESPACE_UNKNOWN_", "_NODE_NAME_UNKNOWN_")   # rmw before the names arrive
 
 
@@ -84,6 +91,7 @@ class GraphGuard:
         self.polls = 0
         self._counts: dict[str, int] = {}
         self._unsettled: set[str] = set(self.full.values())   # names to (re)read
+        self._pending: dict = {}       # topic: (since, reason) of a conflict awaiting names
         self._timer = None
 
     def start(self, period_s: float = PERIOD_S) -> None:
@@ -99,8 +107,11 @@ class GraphGuard:
             self.node.destroy_timer(self._timer)
             self._timer = None
 
-    def check(self) -> str | None:
-        """One poll; the conflict message (the first one found stays), or None."""
+    def check(self, final: bool = False) -> str | None:
+        """One poll; the conflict message (the first one found stays), or None.
+
+        A count too high while a publisher's node is not known yet is a conflict already;
+        its message waits up to ``NAME_WAIT_S`` for the name (``final``: not at all)."""
         if self.conflict is not None:
             return self.conflict
         self.polls += 1
@@ -113,12 +124,21 @@ class GraphGuard:
                 continue
             infos = self.node.get_publishers_info_by_topic(full, no_mangle=False)
             pubs = [(i.node_namespace, i.node_name) for i in infos]
-            if not any(p[1] == UNKNOWN[1] for p in pubs):
+            unknown = any(p[1] == UNKNOWN[1] for p in pubs)
+            if not unknown:
                 self._unsettled.discard(full)    # re-read only when the count changes
             reason = conflict(full, pubs, self.ours, self.expected.get(full))
+            if reason and unknown and not final:
+                self._pending.setdefault(full, (time.monotonic(), reason))
+                since, first = self._pending[full]
+                if time.monotonic() - since < NAME_WAIT_S:
+                    continue
+                reason = first
             if reason:
                 self._fail(reason)
                 break
+        if final and self.conflict is None and self._pending:
+            self._fail(next(iter(self._pending.values()))[1])
         return self.conflict
 
     def _fail(self, reason: str) -> None:
