@@ -26,6 +26,7 @@ def test_node_help_lists_parameters_with_units(module, own):
     assert proc.stderr == ""
     text = proc.stdout
     assert "--ros-args --params-file" in text
+    assert "-r __ns:=/NS -r /clock:=/NS/clock" in " ".join(text.split())   # isolation
     for needle in own:
         assert needle in text, needle
     lines = {line.split(" = ")[0].strip(): line for line in text.splitlines() if " = " in line}

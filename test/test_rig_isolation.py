@@ -281,3 +281,49 @@ def test_sigint_still_stops_a_namespaced_rig_cleanly():
     proc.send_signal(signal.SIGINT)
     code, _out, err = _finish(proc, seen)
     assert code == 130, err[-3000:]
+
+
+def test_replay_into_a_namespace_publishes_under_it(ros, tmp_path):
+    """A recording (names without a namespace) replays under --namespace: the states and
+    /clock at /rig_r/..., nothing on the contract's own names."""
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+
+    from rig_helpers import spin_until_or_fail
+
+    from drill_twin.case import load_case
+    from drill_twin.physics import simulate
+    from drill_twin.recording.offline import write_result_mcap
+    from drill_twin.ros.isolation import node_arguments
+    from drill_twin.ros.replay_node import ReplayNode
+
+    ctx, ex, nodes = ros
+    res = simulate(load_case("case2"), model="distributed", table_torque_nm=9250.0,
+                   duration_s=0.5, output_dt_s=0.01)
+    path = write_result_mcap(res, tmp_path / "run.mcap")
+    deep = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    got = {"/rig_r/drill/joint_states": [], "/rig_r/clock": [], "/drill/joint_states": [],
+           "/clock": []}
+    listener = Node("listener", context=ctx)
+    nodes.append(listener)
+    ex.add_node(listener)
+    for topic, cls in (("/rig_r/drill/joint_states", JointState), ("/rig_r/clock", Clock),
+                       ("/drill/joint_states", JointState), ("/clock", Clock)):
+        listener.create_subscription(cls, topic, got[topic].append, deep)
+    listener.create_subscription(Float64, "/rig_r/drill/motor_torque_cmd", lambda _m: None,
+                                 deep)
+    rp = ReplayNode(path, context=ctx, start_paused=True, rate=10.0,
+                    cli_args=node_arguments("/rig_r"))
+    nodes.append(rp)
+    ex.add_node(rp)
+    spin_until_or_fail(ex, rp.matched, what="the listener to match")
+    rp.start()
+    n = len(res.time_s)
+    spin_until_or_fail(ex, lambda: rp.finished and len(got["/rig_r/drill/joint_states"]) == n
+                       and len(got["/rig_r/clock"]) == n, what="every message")
+    assert got["/drill/joint_states"] == [] and got["/clock"] == []
+    np.testing.assert_array_equal([m.velocity[1] for m in got["/rig_r/drill/joint_states"]],
+                                  res.bit_speed_rad_s)

@@ -32,6 +32,10 @@ def add_parser(sub) -> None:
     p.add_argument("--wait-subscribers", type=float, default=0.0, metavar="S",
                    help="wait up to S seconds for a subscriber on every topic before starting "
                         "[s] (messages sent before discovery are lost, as with ros2 bag play)")
+    add_options(p, ("domain_id", "namespace"), {"namespace": {
+        "help": "publish under this ROS namespace (/NS/drill/joint_states, ..., /clock at "
+                "/NS/clock), as a rig run with --namespace NS (the file holds the names "
+                "without a namespace)"}})
     add_options(p, ("foxglove",), {"foxglove": {
         "help": "also serve the replayed topics over the Foxglove WebSocket protocol on this "
                 "port, with the recorded sim time as the server's time; bound to 127.0.0.1 "
@@ -55,6 +59,14 @@ def _check(args):
         raise BadInput(f"--rate must be > 0, got {args.rate:g}")
     if args.wait_subscribers < 0:
         raise BadInput("--wait-subscribers must be >= 0 [s]")
+    from drill_twin.cli.options import check_options
+    from drill_twin.ros.isolation import check_namespace
+
+    check_options(args, ("domain_id",))
+    try:
+        check_namespace(args.namespace)
+    except ValueError as exc:
+        raise BadInput(f"--namespace: {exc}") from None
     if args.foxglove is not None:
         from drill_twin.ros.foxglove_address import FoxgloveError, parse_address
 
@@ -102,11 +114,15 @@ def _replay(args) -> int:
     print(f"replaying {info.path} ({info.message_count} messages, {span_s:.1f} s at rate "
           f"{args.rate:g}){note}", flush=True)
     # Python's own SIGINT handling: Ctrl-C raises KeyboardInterrupt -> exit 130
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    from drill_twin.ros.isolation import node_arguments
+
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO, domain_id=args.domain_id)
     node = executor = bridge = None
+    ns_args = node_arguments(args.namespace)
     try:
         node = ReplayNode(info.path, rate=args.rate, topics=args.topics, loop=args.loop,
-                          clock=not args.no_clock, start_paused=True)
+                          clock=not args.no_clock, start_paused=True,
+                          **({"cli_args": ns_args} if ns_args else {}))
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         if args.foxglove is not None:
@@ -150,12 +166,15 @@ def _bridge(node, address: str):
     """A Foxglove bridge subscribed to everything ``node`` publishes (its QoS)."""
     from drill_twin.ros.foxglove_address import FoxgloveError, parse_address
     from drill_twin.ros.foxglove_bridge import BridgeTopic, FoxgloveBridge
+    from drill_twin.ros.isolation import node_arguments
 
     host, port = parse_address(address)
     topics = [BridgeTopic(t, type_name, reliable) for t, type_name, reliable in
               node.publications()]
     try:
-        return FoxgloveBridge(host, port, topics=topics, context=node.context)
+        ns_args = node_arguments(node.get_namespace())   # the replay's namespace and /clock
+        return FoxgloveBridge(host, port, topics=topics, context=node.context,
+                              **({"cli_args": ns_args} if ns_args else {}))
     except FoxgloveError as exc:
         raise BadInput(str(exc)) from None
 

@@ -6,6 +6,14 @@ from __future__ import annotations
 USAGE = ("Set parameters with --ros-args --params-file config/case2_2000m.yaml (the case file, "
          "whose /** entry reaches every node) and -p name:=value (doubles as 1.0).")
 
+ISOLATION = ("Isolation (README, Isolation): ROS_DOMAIN_ID=N puts the node on domain N; "
+             "--ros-args -r __ns:=/NS -r /clock:=/NS/clock puts its topics under /NS "
+             "(/NS/drill/joint_states, ...) and /clock at /NS/clock, as drill-twin rig "
+             "--namespace does for every node; ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST keeps "
+             "discovery on this host (the rig sets it unless --network or the environment "
+             "says otherwise). A node run by hand takes commands from any publisher it "
+             "discovers: the guard against another rig is drill-twin rig's.")
+
 
 def _value_text(value) -> str:
     if value is None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
+import textwrap
 import threading
 
 from drill_twin.run.exits import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
@@ -133,6 +134,7 @@ def run_node(node_class, args=None, prog: str | None = None, description: str | 
     from rclpy.task import Future
     from rclpy.utilities import remove_ros_args
 
+    from drill_twin.ros.node_help import ISOLATION
     from drill_twin.ros.node_help import parameter_help as help_text
     from drill_twin.ros.parent import stop_with_parent
 
@@ -143,7 +145,9 @@ def run_node(node_class, args=None, prog: str | None = None, description: str | 
     parser = argparse.ArgumentParser(
         prog=prog, description=description or node_class.__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog=help_text(node_class) if wants_help and parameter_help else None)
+        epilog=("\n\n".join(([help_text(node_class)] if parameter_help else [])
+                               + [textwrap.fill(ISOLATION, 79)])
+                if wants_help else None))
     row = param("executor")
     parser.add_argument(row.flag, choices=row.choices, default=row.default, help=row.help())
     add_rt_priority_option(parser)
