@@ -32,7 +32,7 @@ from collections import Counter
 from typing import Callable, Iterable, Mapping
 
 PERIOD_S = 0.05
-NAME_WAIT_S = 1.0     # a conflict found by the count waits this long for the node's name
+NAME_WAIT_S = 0.5     # a conflict found by the count waits this long for the node's name
 UNKNOWN = ("_NODE_NAMESPACE_UNKNOWN_", "_NODE_NAME_UNKNOWN_")   # rmw before the names arrive
 
 
