@@ -11,6 +11,17 @@ from drill_twin.ros import isolation
 
 _ENV_LOCK = threading.Lock()       # two rigs of one process: one rclpy.init at a time
 
+# topics of the contract that others may publish on by design (an outside set-point, say):
+# the guard leaves them alone; every other topic of topics.RIG_TOPICS is the rig's own
+OPEN_INPUTS: tuple = ()
+
+
+def guarded_topics() -> list:
+    from drill_twin.ros import topics
+
+    return [t for t, _ in topics.RIG_TOPICS if t not in OPEN_INPUTS]
+
+
 # what each node of the rig publishes on the rig's topics (the processes rig cannot count
 # its children's publishers; a topic missing here is checked by node name only)
 def expected_publishers(cfg) -> dict:
@@ -49,17 +60,16 @@ def where(cfg) -> str:
 def make_guard(monitor, cfg, on_conflict, own_nodes=None, node_names=()):
     """The run's guard on ``monitor`` (a node in the rig's namespace): the rig's topics,
     its nodes (``own_nodes`` here, or the ``node_names`` of its processes), started."""
-    from drill_twin.ros import topics
     from drill_twin.ros.graph_guard import GraphGuard
 
     if own_nodes is not None:
         ours = {(n.get_namespace(), n.get_name()) for n in own_nodes}
-        guard = GraphGuard(monitor, [t for t, _ in topics.RIG_TOPICS], ours,
-                           own_nodes=own_nodes, where=where(cfg), on_conflict=on_conflict)
+        guard = GraphGuard(monitor, guarded_topics(), ours, own_nodes=own_nodes,
+                           where=where(cfg), on_conflict=on_conflict)
     else:
         ns = monitor.get_namespace()
         ours = {(ns, name) for name in (*node_names, monitor.get_name())}
-        guard = GraphGuard(monitor, [t for t, _ in topics.RIG_TOPICS], ours,
+        guard = GraphGuard(monitor, guarded_topics(), ours,
                            expected=expected_publishers(cfg), where=where(cfg),
                            on_conflict=on_conflict)
     guard.start()
