@@ -162,3 +162,22 @@ def test_another_namespace_is_left_alone_and_its_clock_too(env):
     assert other.topic_name == "/rig_b/drill/motor_torque_cmd"
     assert clock.topic_name == "/rig_b/clock"
     assert guard.check() is None
+
+
+def test_a_writer_that_came_and_went_still_stops_the_run(env):
+    """A reader of the rig once matched two writers (its matched events count them all):
+    the graph shows nothing now, but the run may hold the gone writer's messages."""
+    from drill_twin.ros.graph_guard import NAME_WAIT_S
+
+    ctl, guard, seen = _guard_rig(env)
+    matched = {CMD: 1}
+    guard.witnesses.append(matched)
+    env.spin_until_or_fail(lambda: ctl.count_publishers(CMD) == 1, "own publisher")
+    assert guard.check() is None
+    matched[CMD] = 2
+    assert guard.check() is None                 # waits for a name the graph may still give
+    assert guard.check(final=True).endswith(
+        "/drill/motor_torque_cmd: a reader of this rig matched 2 writers where this rig has 1 "
+        "(one of them may be gone); stopped rather than mix its streams (keep rigs apart "
+        "with --domain-id N or --namespace NS)")
+    assert NAME_WAIT_S <= 1.0 and seen == [guard.conflict]

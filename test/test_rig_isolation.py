@@ -90,7 +90,10 @@ def test_two_rigs_on_two_domains_at_once_are_each_the_lone_run():
     assert len(a.time_s) == 801
     _same(a, lone)
     _same(b, lone)
-    assert a.counts == b.counts == {**a.counts, "rejected": 0, "bad_states": 0}
+    for run in (a, b):           # the last answer may or may not be taken (test_rig_lockstep)
+        counts = dict(run.counts)
+        assert counts.pop("received") in (800, 801)
+        assert counts == {"rejected": 0, "clamped": 0, "timeouts": 0, "bad_states": 0}
 
 
 def test_two_lockstep_rigs_in_two_namespaces_of_one_domain_are_each_the_lone_run(tmp_path):
@@ -236,6 +239,28 @@ def test_a_second_rig_on_the_same_domain_and_namespace_stops_both(tmp_path):
     lone_mcap = tmp_path / "lone.mcap"
     run_inprocess(replace(_config(), duration_s=20.0, record=str(lone_mcap)))
     assert _payloads(second_mcap) == _payloads(lone_mcap)
+
+
+def test_two_lockstep_rigs_started_together_on_one_domain_never_mix(tmp_path):
+    """The issue's case: two lockstep rigs started at once, same domain, no namespace. Each
+    stops with the message, or ran alone and is the lone run bit for bit; they overlap (a
+    long run), so at least one saw the other."""
+    paths = [tmp_path / "one.mcap", tmp_path / "two.mcap"]
+    procs = [_rig("--duration", "200", "--quiet", record=p) for p in paths]
+    results = [_finish(p) for p in procs]
+    stopped = [code == 1 for code, _out, _err in results]
+    for code, _out, err in results:
+        assert code in (0, 1), err[-3000:]
+        if code == 1:
+            assert "another rig or a stray node" in _failure_line(err)
+    assert any(stopped), "neither rig saw the other"
+    if not all(stopped):
+        lone_mcap = tmp_path / "lone.mcap"
+        run_inprocess(replace(_config(), duration_s=200.0, record=str(lone_mcap)))
+        lone = _payloads(lone_mcap)
+        for path, gone in zip(paths, stopped):
+            if not gone:
+                assert _payloads(path) == lone
 
 
 def _payloads(path) -> dict:

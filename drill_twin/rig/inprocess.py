@@ -55,6 +55,8 @@ def _wait_matched(executor, checks, timeout_s: float, signals=None, guard=None) 
         missing = [f"{what} ({pub.get_subscription_count()}/{n} subscribers)"
                    for what, pub, n in checks if pub.get_subscription_count() < n]
         if not missing:
+            if guard is not None and guard.check():      # matched: before the first state
+                raise RigError(guard.conflict)
             return
         if time.monotonic() > deadline:
             raise RigError(f"endpoints did not match within {timeout_s:g} s: "
@@ -101,6 +103,10 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
         if recorder is not None:
             nodes.append(recorder)
         rec_topics = _recorder_topics(recorder) if recorder is not None else set()
+        # before the simulator and controller: the guard's readers see every writer theirs do
+        monitor = MonitorNode(cfg.expected_states, wait_for_commands=lockstep,
+                              progress=progress, context=context, **ns)
+        nodes.append(monitor)
         sim = SimulatorNode(context=context, **ns,
                             parameter_overrides=_overrides(cfg.simulator_parameters(
                                 autostart=False)))
@@ -108,9 +114,6 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
         ctl = ControllerNode(context=context, **ns,
                              parameter_overrides=_overrides(cfg.controller_parameters()))
         nodes.append(ctl)
-        monitor = MonitorNode(cfg.expected_states, wait_for_commands=lockstep,
-                              progress=progress, context=context, **ns)
-        nodes.append(monitor)
         bridge = make_bridge(context, cfg)
         if bridge is not None:
             nodes.append(bridge)

@@ -59,18 +59,22 @@ def where(cfg) -> str:
 
 def make_guard(monitor, cfg, on_conflict, own_nodes=None, node_names=()):
     """The run's guard on ``monitor`` (a node in the rig's namespace): the rig's topics,
-    its nodes (``own_nodes`` here, or the ``node_names`` of its processes), started."""
+    its nodes (``own_nodes`` here, or the ``node_names`` of its processes), the writers its
+    readers here matched (``matched_writers``), started."""
     from drill_twin.ros.graph_guard import GraphGuard
+
+    witnesses = [n.matched_writers for n in (own_nodes or [monitor])
+                 if isinstance(getattr(n, "matched_writers", None), dict)]
 
     if own_nodes is not None:
         ours = {(n.get_namespace(), n.get_name()) for n in own_nodes}
         guard = GraphGuard(monitor, guarded_topics(), ours, own_nodes=own_nodes,
-                           where=where(cfg), on_conflict=on_conflict)
+                           where=where(cfg), on_conflict=on_conflict, witnesses=witnesses)
     else:
         ns = monitor.get_namespace()
         ours = {(ns, name) for name in (*node_names, monitor.get_name())}
         guard = GraphGuard(monitor, guarded_topics(), ours,
                            expected=expected_publishers(cfg), where=where(cfg),
-                           on_conflict=on_conflict)
+                           on_conflict=on_conflict, witnesses=witnesses)
     guard.start()
     return guard

@@ -126,6 +126,21 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
     ns = cfg.namespace
     signals = StopSignals().__enter__()       # Ctrl-C / SIGTERM: stop the children, exit 130
     try:
+        monitor = MonitorNode(cfg.expected_states, wait_for_commands=lockstep,
+                              progress=progress, context=context, **node_kwargs(cfg))
+        executor = make_executor(cfg.executor or DEFAULT_EXECUTOR, context)
+        executor.add_node(monitor)
+        bridge = make_bridge(context, cfg)
+        if bridge is not None:
+            executor.add_node(bridge)
+        # the guard's readers (the monitor's) exist before any child: what a child could
+        # match, they match too
+        names = [n for n, wanted in (("recorder", cfg.record), ("controller", True),
+                                     ("observer", cfg.observer), ("simulator", True)) if wanted]
+        guard = make_guard(monitor, cfg, lambda _why: monitor.done.done()
+                           or monitor.done.set_result("conflict"),
+                           node_names=[NODE_NAMES[n] for n in names]
+                           + ([bridge.get_name()] if bridge is not None else []))
         if cfg.record:
             argv = [sys.executable, "-m", "drill_twin.ros.recorder_node", "--output",
                     str(Path(cfg.record).resolve())] + (["--overwrite"] if cfg.overwrite else [])
@@ -134,13 +149,6 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
             if ros_arguments(ns):
                 argv += ["--ros-args", *ros_arguments(ns)]
             children.append(_Child("recorder", argv, log_dir, env))
-        monitor = MonitorNode(cfg.expected_states, wait_for_commands=lockstep,
-                              progress=progress, context=context, **node_kwargs(cfg))
-        executor = make_executor(cfg.executor or DEFAULT_EXECUTOR, context)
-        executor.add_node(monitor)
-        bridge = make_bridge(context, cfg)
-        if bridge is not None:
-            executor.add_node(bridge)
         collector = EstimateCollector(monitor) if cfg.observer else None
         reads_states = cfg.observer and cfg.observer_topic == topics.JOINT_STATES
         sim_params = cfg.simulator_parameters(wait_for_subscribers=2 + rec + reads_states,
@@ -161,10 +169,6 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
         children.append(_Child("simulator", node_command(
             "drill_twin.ros.simulator_node", sim_params, case_file, cfg.executor,
             cfg.rt_priority, ns), log_dir, env))
-        guard = make_guard(monitor, cfg, lambda _why: monitor.done.done()
-                           or monitor.done.set_result("conflict"),
-                           node_names=[NODE_NAMES[c.name] for c in children]
-                           + ([bridge.get_name()] if bridge is not None else []))
         recorder_stop_s = _spin_until_done(executor, monitor, children, cfg, signals, guard)
         if collector is not None:
             delay_s = observer_line(cfg, load_case(case_file)).travel_time_s

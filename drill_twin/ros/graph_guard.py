@@ -17,6 +17,10 @@ little after the endpoints) is already a conflict; its message waits up to ``NAM
 for the name, and the rig's last check after the run does not wait: a run with such a writer
 never ends as a success.
 
+**matched**: one of the rig's readers (the monitor, the recorder) once matched more writers
+than the rig has (its matched events count every match): a writer that came and went before
+a poll could see it, whose messages may sit in the reader's queue, still stops the run.
+
 Subscribers are not checked: another reader of the rig's topics (a plot, a second recorder)
 changes nothing the rig computes. :func:`conflict` is the rule, pure and tested without DDS;
 :class:`GraphGuard` applies it on a node of the rig: once on demand (:meth:`check`, after the
@@ -76,7 +80,7 @@ class GraphGuard:
 
     def __init__(self, node, topics: Iterable[str], ours: set,
                  expected: Mapping[str, int] | None = None, own_nodes=None, where: str = "",
-                 on_conflict: Callable[[str], None] | None = None):
+                 on_conflict: Callable[[str], None] | None = None, witnesses=()):
         from drill_twin.ros.topics import local
 
         self.node, self.ours, self.where = node, set(ours), where
@@ -89,9 +93,10 @@ class GraphGuard:
                              if t in self.full}
         self.conflict: str | None = None
         self.polls = 0
+        self.witnesses = list(witnesses)     # {contract topic: most writers a reader matched}
         self._counts: dict[str, int] = {}
         self._unsettled: set[str] = set(self.full.values())   # names to (re)read
-        self._pending: dict = {}       # topic: (since, reason) of a conflict awaiting names
+        self._pending: dict = {}       # key: (since, reason) of a conflict awaiting names
         self._timer = None
 
     def start(self, period_s: float = PERIOD_S) -> None:
@@ -115,6 +120,14 @@ class GraphGuard:
         if self.conflict is not None:
             return self.conflict
         self.polls += 1
+        now = time.monotonic()
+        for matched in self.witnesses:     # the graph below names the writer, if still there
+            for topic, n in list(matched.items()):
+                expected = self.expected.get(self.full.get(topic))
+                if expected is not None and n > expected:
+                    self._pending.setdefault(("matched", topic), (now, (
+                        f"{self.full[topic]}: a reader of this rig matched {n} writers where "
+                        f"this rig has {expected} (one of them may be gone)")))
         for full in self.full.values():
             n = self.node.count_publishers(full)
             if n != self._counts.get(full):
@@ -129,16 +142,16 @@ class GraphGuard:
                 self._unsettled.discard(full)    # re-read only when the count changes
             reason = conflict(full, pubs, self.ours, self.expected.get(full))
             if reason and unknown and not final:
-                self._pending.setdefault(full, (time.monotonic(), reason))
-                since, first = self._pending[full]
-                if time.monotonic() - since < NAME_WAIT_S:
-                    continue
-                reason = first
+                self._pending.setdefault(full, (now, reason))     # checked below
+                continue
             if reason:
                 self._fail(reason)
                 break
-        if final and self.conflict is None and self._pending:
-            self._fail(next(iter(self._pending.values()))[1])
+        if self.conflict is None:
+            late = [reason for since, reason in self._pending.values()
+                    if final or now - since >= NAME_WAIT_S]
+            if late:
+                self._fail(late[0])
         return self.conflict
 
     def _fail(self, reason: str) -> None:

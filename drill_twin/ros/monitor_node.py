@@ -11,6 +11,7 @@ import time
 from array import array
 
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from rclpy.task import Future
@@ -38,14 +39,24 @@ class MonitorNode(Node):
         self.done = Future()
         self._every = max(1, expected_states // 100)
         self._fast = m.JointStateBytes()    # the simulator's layout, read without messages
-        self.state_sub = self.create_subscription(JointState, topics.local(topics.JOINT_STATES),
-                                                  self._on_state_bytes, qos.state_qos(),
-                                                  raw=True)
-        self.command_sub = self.create_subscription(Float64, topics.local(topics.MOTOR_TORQUE_CMD),
-                                                    self._on_command, qos.command_qos())
+        # {topic: the most writers each reader ever matched} (the rig's graph guard)
+        self.matched_writers: dict[str, int] = {}
+        self.state_sub = self.create_subscription(
+            JointState, topics.local(topics.JOINT_STATES), self._on_state_bytes,
+            qos.state_qos(), raw=True, event_callbacks=self._matched(topics.JOINT_STATES))
+        self.command_sub = self.create_subscription(
+            Float64, topics.local(topics.MOTOR_TORQUE_CMD), self._on_command,
+            qos.command_qos(), event_callbacks=self._matched(topics.MOTOR_TORQUE_CMD))
         self.create_subscription(DiagnosticArray, topics.local(topics.DIAGNOSTICS),
-                                 self._on_diagnostics,
-                                 qos.diagnostics_qos())
+                                 self._on_diagnostics, qos.diagnostics_qos(),
+                                 event_callbacks=self._matched(topics.DIAGNOSTICS))
+
+    def _matched(self, topic: str) -> SubscriptionEventCallbacks:
+        """Keep the cumulative count of writers matched (a writer that came and went too)."""
+        def on_matched(info) -> None:
+            self.matched_writers[topic] = max(self.matched_writers.get(topic, 0),
+                                              info.total_count)
+        return SubscriptionEventCallbacks(matched=on_matched)
 
     def _on_state_bytes(self, data: bytes) -> None:
         row = self._fast.read(data)

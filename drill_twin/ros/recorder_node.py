@@ -25,6 +25,7 @@ import sys
 
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
@@ -71,6 +72,8 @@ class RecorderNode(Node):
         self._received: dict[str, int] = {}
         self._subs, self._types, self._reliable, self._pending = {}, {}, {}, set()
         self._warned: set[str] = set()
+        # {topic: the most writers a subscription of it ever matched} (the rig's graph guard)
+        self.matched_writers: dict[str, int] = {}
         try:
             self.writer = RecordingWriter(
                 p["output_path"], overwrite=p["overwrite"],
@@ -134,7 +137,11 @@ class RecorderNode(Node):
         self._types[topic], self._reliable[topic] = type_name, reliable
         self._subs[topic] = self.create_subscription(
             cls, local(topic), lambda data, t=topic: self._on_message(t, data),
-            self._qos(reliable, latched), raw=True)
+            self._qos(reliable, latched), raw=True, event_callbacks=SubscriptionEventCallbacks(
+                matched=lambda info, t=topic: self._on_matched(t, info)))
+
+    def _on_matched(self, topic: str, info) -> None:
+        self.matched_writers[topic] = max(self.matched_writers.get(topic, 0), info.total_count)
 
     def _on_discovery(self) -> None:
         """Subscribe topics whose type discovery now shows; follow best-effort publishers."""
