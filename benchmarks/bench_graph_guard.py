@@ -45,7 +45,8 @@ def _poll_cost(repeats: int = 2000) -> tuple[float, float]:
     return out["poll"], res.steps / res.wall_time_s
 
 
-def _detection_s() -> float:
+def _detection_s() -> tuple[float, float]:
+    """(stray publisher to the guard's stop, to the rig's RigError after its teardown) [s]."""
     import rclpy
     from rclpy.node import Node
     from std_msgs.msg import Float64
@@ -57,7 +58,9 @@ def _detection_s() -> float:
     started, result = threading.Event(), {}
 
     def rig():
-        def hook(*_):
+        def hook(_sim, _ctl, monitor, _executor):
+            monitor.done.add_done_callback(lambda _f: result.setdefault("done",
+                                                                        time.monotonic()))
             started.set()
         try:
             run_inprocess(RigConfig(clock="realtime", duration_s=60.0), node_hook=hook)
@@ -76,7 +79,9 @@ def _detection_s() -> float:
     thread.join(90)
     node.destroy_node()
     rclpy.shutdown(context=ctx)
-    return result["at"] - t0 if "at" in result else float("nan")
+    if "at" not in result:
+        return float("nan"), float("nan")
+    return result["done"] - t0, result["at"] - t0
 
 
 def main() -> None:
@@ -86,10 +91,12 @@ def main() -> None:
     print(f"poll of the rig's 5 topics: {poll_s * 1e6:.1f} us median; at one poll per "
           f"{PERIOD_S * 1e3:.0f} ms: {poll_s / PERIOD_S * 100:.3f} % of one core "
           f"(a lockstep tick: {1e6 / steps_s:.0f} us, {steps_s:.0f} steps/s)")
-    latencies = [_detection_s() for _ in range(3)]
+    runs = [_detection_s() for _ in range(3)]
+    stop, error = [r[0] for r in runs], [r[1] for r in runs]
     print(f"stray command publisher to the guard's stop (realtime rig): median "
-          f"{statistics.median(latencies):.2f} s (runs: "
-          + ", ".join(f"{x:.2f}" for x in latencies) + f"; name wait <= {NAME_WAIT_S:g} s)")
+          f"{statistics.median(stop):.2f} s (runs: " + ", ".join(f"{x:.2f}" for x in stop)
+          + f"; name wait <= {NAME_WAIT_S:g} s); to the RigError after the teardown: "
+          f"{statistics.median(error):.2f} s")
 
 
 if __name__ == "__main__":
