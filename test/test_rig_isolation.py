@@ -352,3 +352,38 @@ def test_replay_into_a_namespace_publishes_under_it(ros, tmp_path):
     assert got["/drill/joint_states"] == [] and got["/clock"] == []
     np.testing.assert_array_equal([m.velocity[1] for m in got["/rig_r/drill/joint_states"]],
                                   res.bit_speed_rad_s)
+
+
+def test_a_writer_that_came_and_went_before_the_start_still_stops_the_rig():
+    """A stray command publisher matches the rig's readers and is gone before the rig spins
+    (the graph shows nothing by the first poll): the monitor's matched events still count it,
+    so the run fails instead of starting with whatever it may have queued."""
+    import rclpy
+    from rclpy.node import Node
+    from std_msgs.msg import Float64
+
+    from drill_twin.rig import RigError
+    from drill_twin.ros import qos, topics
+    from rig_helpers import spin_until_or_fail
+    from drill_twin.ros.spin import make_executor
+
+    def hook(_sim, _ctl, monitor, _executor):
+        ctx = rclpy.Context()
+        rclpy.init(args=[], context=ctx)
+        ex = make_executor("single", ctx)
+        try:
+            stray = Node("rig_test_passing", context=ctx)
+            ex.add_node(stray)
+            stray.create_publisher(Float64, topics.MOTOR_TORQUE_CMD, qos.command_qos())
+            spin_until_or_fail(ex, lambda: monitor.command_sub.get_publisher_count() == 2,
+                               what="the stray writer to match the monitor")
+            stray.destroy_node()
+            spin_until_or_fail(ex, lambda: monitor.command_sub.get_publisher_count() == 1,
+                               what="the stray writer to be gone")
+        finally:
+            ex.shutdown()
+            rclpy.shutdown(context=ctx)
+
+    with pytest.raises(RigError, match=r"/drill/motor_torque_cmd: a reader of this rig "
+                                       r"matched 2 writers where this rig has 1"):
+        run_inprocess(replace(_config(), duration_s=2.0), node_hook=hook)

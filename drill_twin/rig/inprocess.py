@@ -103,10 +103,6 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
         if recorder is not None:
             nodes.append(recorder)
         rec_topics = _recorder_topics(recorder) if recorder is not None else set()
-        # before the simulator and controller: the guard's readers see every writer theirs do
-        monitor = MonitorNode(cfg.expected_states, wait_for_commands=lockstep,
-                              progress=progress, context=context, **ns)
-        nodes.append(monitor)
         sim = SimulatorNode(context=context, **ns,
                             parameter_overrides=_overrides(cfg.simulator_parameters(
                                 autostart=False)))
@@ -114,6 +110,9 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
         ctl = ControllerNode(context=context, **ns,
                              parameter_overrides=_overrides(cfg.controller_parameters()))
         nodes.append(ctl)
+        monitor = MonitorNode(cfg.expected_states, wait_for_commands=lockstep,
+                              progress=progress, context=context, **ns)
+        nodes.append(monitor)
         bridge = make_bridge(context, cfg)
         if bridge is not None:
             nodes.append(bridge)
