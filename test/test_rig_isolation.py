@@ -23,6 +23,7 @@ import pytest
 from drill_twin.recording.reader import describe
 from drill_twin.rig import RigConfig
 from drill_twin.rig.inprocess import run_inprocess
+from drill_twin.ros import topics
 from drill_twin.ros.domains import reserve_domain_id
 
 SIGNALS = ("time_s", "table_angle_rad", "bit_angle_rad", "table_speed_rad_s",
@@ -114,8 +115,9 @@ def test_two_lockstep_rigs_in_two_namespaces_of_one_domain_are_each_the_lone_run
     assert a.meta["observer_estimates"] == lone.meta["observer_estimates"] > 0
     info = describe(path)
     assert info.complete
-    assert set(info.topics) == {"/drill/joint_states", "/drill/motor_torque_cmd", "/clock",
+    assert set(info.topics) >= {"/drill/joint_states", "/drill/motor_torque_cmd", "/clock",
                                 "/diagnostics", "/drill/bit_estimate"}
+    assert set(info.topics) <= {t for t, _ in topics.RIG_TOPICS}       # no namespace in them
     assert info.topics["/drill/joint_states"].count == 801
     assert info.topics["/clock"].count == 801
 

@@ -47,6 +47,9 @@ class RigConfig:
     ``observer_topic``; the result then carries its estimates.
     ``domain_id``, ``namespace``, ``network``: where the run's nodes live and how far they
     are seen (:mod:`drill_twin.ros.isolation`; README "Isolation").
+    ``scenario``: a scenario file (or shipped name) the simulator runs; build such a config
+    with :meth:`from_scenario` (the scenario sets case, model, duration, set-point and rate;
+    :mod:`drill_twin.rig.scenario`). ``feedback_topic``: what the controller reads.
     """
 
     case: str = run_default("case")
@@ -74,6 +77,17 @@ class RigConfig:
     domain_id: int | None = run_default("domain_id")
     namespace: str = run_default("namespace")
     network: bool = run_default("network")
+    scenario: str | None = run_default("scenario")
+    feedback_topic: str = run_default("feedback_topic")
+
+    @classmethod
+    def from_scenario(cls, scenario, **options) -> "RigConfig":
+        """The config that runs ``scenario`` (path, shipped name or Scenario); ``options``
+        (RigConfig fields, None = not given) that the scenario sets must agree with it.
+        Raises ParamError or ScenarioError (one line)."""
+        from drill_twin.rig.scenario import scenario_config
+
+        return scenario_config(scenario, **options)
 
     @property
     def expected_states(self) -> int:
@@ -110,7 +124,15 @@ class RigConfig:
                                     "duration_s")
         check_dt(case, self.model, self.dt_s)
         schema.timing(self.dt_s, self.publish_rate_hz, self.duration_s)
+        if self.scenario:
+            from drill_twin.rig.scenario import check_scenario
+
+            case = check_scenario(self, case).with_overrides(case)
         self.offline_controller(case)
+        if self.feedback_topic == schema.FEEDBACK_TOPICS[1]:
+            from drill_twin.control.laws import check_surface_feedback
+
+            check_surface_feedback(self.controller)
         if self.observer:
             from drill_twin.rig.observer import check_observer
 
@@ -132,9 +154,16 @@ class RigConfig:
 
     # --- node parameters ---
     def _node_values(self, node: str) -> dict:
+        from drill_twin.rig.scenario import case_parameters, scenario_file
+
         values = self.run_values()
-        return {p.name: p.kind(values[p.name]) for p in schema.node_params(node)
-                if p.name in values}
+        if values.get("scenario"):
+            values["scenario"] = scenario_file(values["scenario"])
+        else:
+            values.pop("scenario", None)          # the node's default: none
+        return {**{p.name: p.kind(values[p.name]) for p in schema.node_params(node)
+                   if p.name in values},
+                **case_parameters(self)}
 
     def simulator_parameters(self, wait_for_subscribers: int = 1,
                              wait_for_clock_subscribers: int = 0, autostart: bool = True) -> dict:
@@ -208,6 +237,9 @@ class RigResult(Trajectory):
                 f"{self.steps} closed-loop steps ({self.time_s[-1]:.2f} s simulated) in "
                 f"{self.wall_time_s:.2f} s wall ({self.steps / max(self.wall_time_s, 1e-9):.0f}"
                 f" steps/s)"]
+        if c.scenario:
+            head.append(f"scenario {Path(c.scenario).stem} ({c.scenario}), the controller on "
+                        f"{c.feedback_topic}")
         if self.counts:
             head.append("commands: " + ", ".join(f"{k} {v}" for k, v in self.counts.items()))
         if self.bit_speed_estimate_rad_s is not None:

@@ -31,7 +31,8 @@ def expected_publishers(cfg) -> dict:
     counts = {topics.JOINT_STATES: 1, topics.MOTOR_TORQUE_CMD: 1,
               topics.CLOCK: 1 if cfg.clock == "lockstep" else 0,
               topics.DIAGNOSTICS: 1 + int(bool(cfg.observer)),
-              topics.BIT_ESTIMATE: int(bool(cfg.observer))}
+              topics.BIT_ESTIMATE: int(bool(cfg.observer)),
+              topics.SPEED_SETPOINT: 1, topics.SURFACE_MEASUREMENTS: 1}   # the simulator's
     return counts
 
 

@@ -9,7 +9,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from drill_twin.ros.topics import JOINT_NAMES
+from drill_twin.ros.topics import JOINT_NAMES, MEASUREMENT_JOINTS
 
 NS_PER_S = 1_000_000_000
 
@@ -117,3 +117,67 @@ def diagnostics_msg(t_ns: int, name: str, level_warn: bool, message: str,
     arr = DiagnosticArray(status=[status])
     arr.header.stamp = time_msg(t_ns)
     return arr
+
+
+class MeasurementBytes:
+    """``/drill/surface_measurements`` messages as CDR bytes (little endian, empty
+    ``frame_id``, joint ``rotary_table``, no position; velocity and effort one value each or
+    empty), filled per message without building message objects (rclpy publishes bytes as
+    they are). :func:`measurement_msg` is the same message as an object."""
+
+    def __init__(self):
+        import struct
+
+        from drill_twin.recording.cdr import joint_state_layout
+
+        self._layouts = {}
+        for speed in (False, True):
+            for torque in (False, True):
+                lay = joint_state_layout(b"", [n.encode() for n in MEASUREMENT_JOINTS],
+                                         {"position": 0, "velocity": int(speed),
+                                          "effort": int(torque)})
+                self._layouts[speed, torque] = (bytearray(lay.template), lay.data["velocity"],
+                                                lay.data["effort"])
+        self._stamp, self._value = struct.Struct("<iI"), struct.Struct("<d")
+
+    def pack(self, t_ns: int, table_speed_rad_s: float | None,
+             surface_torque_nm: float | None) -> bytes:
+        buf, at_speed, at_torque = self._layouts[table_speed_rad_s is not None,
+                                                 surface_torque_nm is not None]
+        self._stamp.pack_into(buf, 4, *divmod(t_ns, NS_PER_S))
+        if table_speed_rad_s is not None:
+            self._value.pack_into(buf, at_speed, table_speed_rad_s)
+        if surface_torque_nm is not None:
+            self._value.pack_into(buf, at_torque, surface_torque_nm)
+        return bytes(buf)
+
+
+def measurement_msg(t_ns: int, table_speed_rad_s: float | None,
+                    surface_torque_nm: float | None) -> JointState:
+    """One ``/drill/surface_measurements`` message: joint ``rotary_table``, the speed sample
+    in ``velocity`` and the torque sample in ``effort``, each empty when None."""
+    msg = JointState(name=list(MEASUREMENT_JOINTS))
+    set_stamp(msg.header.stamp, t_ns)
+    if table_speed_rad_s is not None:
+        msg.velocity = [table_speed_rad_s]
+    if surface_torque_nm is not None:
+        msg.effort = [surface_torque_nm]
+    return msg
+
+
+def read_measurement(msg: JointState) -> tuple[int, float | None, float | None]:
+    """(stamp [ns], table speed or None, surface torque or None) of one
+    ``/drill/surface_measurements`` message. Raises :class:`BadJointState` if it breaks the
+    contract (joint names, array lengths, a non-finite value)."""
+    if tuple(msg.name) != MEASUREMENT_JOINTS:
+        raise BadJointState(f"joint names {list(msg.name)} are not {list(MEASUREMENT_JOINTS)}")
+    values = []
+    for field in ("velocity", "effort"):
+        array = getattr(msg, field)
+        if len(array) > 1:
+            raise BadJointState(f"{len(array)} {field} values for one joint")
+        value = float(array[0]) if len(array) else None
+        if value is not None and not math.isfinite(value):
+            raise BadJointState(f"non-finite {field} {value}")
+        values.append(value)
+    return stamp_ns(msg.header.stamp), values[0], values[1]
