@@ -187,6 +187,7 @@ def stray(env):
     def make():
         node = env.add(Node("rig_test_stray", context=env.context))
         pub = node.create_publisher(Float64, topics.MOTOR_TORQUE_CMD, qos.command_qos())
+        node.create_timer(0.1, lambda: pub.publish(Float64(data=1000.0)))   # it commands
         return node, pub
     return make
 
@@ -194,7 +195,9 @@ def stray(env):
 @pytest.mark.parametrize("processes", [False, True], ids=["one_process", "processes"])
 def test_a_stray_command_publisher_stops_the_rig_before_it_starts(stray, env, processes):
     node, _pub = stray()
-    proc = _rig("--duration", "60", "--quiet", *(["--processes"] if processes else []))
+    # long enough (lockstep, ~60 000 steps) that discovery shows the stray node before the
+    # end: a rig that finishes before it discovers a writer also never got its messages
+    proc = _rig("--duration", "600", "--quiet", *(["--processes"] if processes else []))
     # the test's executor spins so that the stray node stays discoverable and answers
     env.spin_until_or_fail(lambda: proc.poll() is not None, "the rig to stop", DEADLINE_S)
     code, out, err = _finish(proc)
