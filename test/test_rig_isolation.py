@@ -236,7 +236,10 @@ def test_a_second_rig_on_the_same_domain_and_namespace_stops_both(tmp_path):
     assert code1 == 1, err1[-3000:]
     line = _failure_line(err1)
     assert "another rig or a stray node" in line and "namespace /:" in line, line
-    assert "drill_simulator" in line or "drill_controller" in line, line
+    # named by the graph, or (the second rig's writer already gone when the names came) by
+    # the count of writers its readers matched
+    assert ("drill_simulator" in line or "drill_controller" in line
+            or "a reader of this rig matched 2 writers where this rig has 1" in line), line
     if code2 == 1:
         assert "another rig or a stray node" in _failure_line(err2)
         return
