@@ -45,6 +45,8 @@ class RigConfig:
     ``rt_priority``: SCHED_FIFO priority (1..99) of the threads that run the executors.
     ``observer``: also run ``drill_observer`` (:mod:`drill_twin.ros.observer_node`), reading
     ``observer_topic``; the result then carries its estimates.
+    ``domain_id``, ``namespace``, ``network``: where the run's nodes live and how far they
+    are seen (:mod:`drill_twin.ros.isolation`; README "Isolation").
     ``scenario``: a scenario file (or shipped name) the simulator runs; build such a config
     with :meth:`from_scenario` (the scenario sets case, model, duration, set-point and rate;
     :mod:`drill_twin.rig.scenario`). ``feedback_topic``: what the controller reads.
@@ -71,6 +73,10 @@ class RigConfig:
     rt_priority: int | None = run_default("rt_priority")
     observer: bool = run_default("observer")
     observer_topic: str = run_default("surface_topic")
+    # isolation (drill_twin.ros.isolation): None = ROS_DOMAIN_ID; "" = no namespace
+    domain_id: int | None = run_default("domain_id")
+    namespace: str = run_default("namespace")
+    network: bool = run_default("network")
     scenario: str | None = run_default("scenario")
     feedback_topic: str = run_default("feedback_topic")
 
@@ -106,6 +112,12 @@ class RigConfig:
         values = self.run_values()               # in the nodes' order: the case first
         case = load_case(schema.check_values({"case": values.pop("case")})["case"])
         schema.check_values(values)
+        from drill_twin.ros.isolation import check_namespace
+
+        try:
+            check_namespace(self.namespace)
+        except ValueError as exc:
+            raise schema.ParamError(str(exc), "namespace") from None
         if self.duration_s <= 0:
             raise schema.ParamError("duration_s must be > 0 s for a rig run (0 means no end, "
                                     f"for a lone simulator node), got {self.duration_s!r}",

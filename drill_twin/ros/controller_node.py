@@ -80,14 +80,14 @@ class ControllerNode(Node):
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._cmd = Float64()
         self.command_pub = self.create_publisher(
-            Float64, topics.MOTOR_TORQUE_CMD, qos.command_qos(),
+            Float64, topics.local(topics.MOTOR_TORQUE_CMD), qos.command_qos(),
             event_callbacks=PublisherEventCallbacks(matched=self._on_matched))
         # before the feedback subscription: the simulator's change is in the reader before the
         # state it applies to (it waits for the acknowledgement); the EventsExecutor runs the
         # callbacks in arrival order, the SingleThreadedExecutor a node's ready subscriptions
         # in creation order, so either runs this one first (test_rig_sensors.py checks both)
-        self.setpoint_sub = self.create_subscription(Float64, topics.SPEED_SETPOINT,
-                                                     self._on_setpoint, qos.setpoint_qos())
+        self.setpoint_sub = self.create_subscription(
+            Float64, topics.local(topics.SPEED_SETPOINT), self._on_setpoint, qos.setpoint_qos())
         self.state_sub = None             # joined once the answers can reach their readers
         self._join_poll = self.create_timer(0.05, self._join_states, clock=self._steady)
         self._join_states()
@@ -169,7 +169,7 @@ class ControllerNode(Node):
                 self.command_pub.get_subscription_count() >= self.min_command_subscribers \
                 and (self.setpoints or not self.setpoint_sub.get_publisher_count()):
             self.state_sub = self.create_subscription(
-                JointState, self.feedback_topic,
+                JointState, topics.local(self.feedback_topic),
                 self._on_state if self._truth else self._on_measurement,
                 qos.state_qos() if self._truth else qos.measurement_qos())
             self._join_poll.cancel()
