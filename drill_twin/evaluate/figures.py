@@ -1,0 +1,100 @@
+"""The scorecard's figures (PNG; matplotlib imported inside the functions only).
+
+* one per scenario: the bit speed of every controller overlaid with the set-point, and the
+  table torque each applied, against time; the scenario's events as dotted lines, the
+  unscored spin-up shaded; a failed run is drawn up to where it stopped, dashed;
+* the comparison chart: each controller's mean rank overall (bars, the ranking) and per
+  scenario (a grid, failed runs marked).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drill_twin.report.figures import DPI, save_figure
+from drill_twin.units import RPM_PER_RAD_S
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def scenario_figure(path, scenario, trace, runs: list) -> None:
+    """``runs``: (label, RunOutcome) in the scorecard's order; ``trace``: the scenario's
+    :class:`~drill_twin.scenario.trace.ScenarioTrace` (set-point and events)."""
+    plt = _pyplot()
+    fig, (ax_w, ax_t) = plt.subplots(2, 1, figsize=(9.0, 6.0), sharex=True,
+                                     gridspec_kw={"height_ratios": [3, 2]})
+    end = scenario.duration_s
+    t_sp = np.linspace(0.0, end, int(round(end / trace.timeline.control_period_s)) + 1)
+    ax_w.plot(t_sp, trace.setpoint_rad_s(t_sp) * RPM_PER_RAD_S, color="black", lw=1.2,
+              ls="--", label="set-point", zorder=5)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i, (label, o) in enumerate(runs):
+        style = {"color": colors[i % len(colors)], "lw": 0.8,
+                 "ls": "-" if o.ok else ":"}
+        name = label if o.ok else f"{label} (failed)"
+        if len(o.time_s):
+            ax_w.plot(o.time_s, o.bit_speed_rad_s * RPM_PER_RAD_S, label=name, **style)
+            ax_t.plot(o.time_s, o.table_torque_nm / 1e3, **style)
+        else:
+            ax_w.plot([], [], label=f"{name}: no data", **style)
+    for ax in (ax_w, ax_t):
+        ax.axvspan(0.0, scenario.score_from_s, color="0.9", zorder=0)
+        for t in trace.event_times_s:
+            ax.axvline(t, color="0.4", lw=0.8, ls=":")
+        ax.grid(True, alpha=0.3)
+    labels = trace.event_labels
+    top = ax_w.get_ylim()[1]
+    for t in trace.event_times_s:
+        if labels.get(t):
+            ax_w.text(t, top, f" {labels[t]}", fontsize=7, va="top", color="0.3")
+    ax_w.set_ylabel("bit speed [rpm]")
+    ax_t.set_ylabel("table torque [kN m]")
+    ax_t.set_xlabel("time [s]")
+    ax_t.set_xlim(0.0, end)
+    ax_w.set_title(f"{scenario.name}: {scenario.description}" if scenario.description
+                   else scenario.name, fontsize=9)
+    ax_w.legend(fontsize=7, loc="upper right", ncol=2)
+    fig.tight_layout()
+    save_figure(fig, path, DPI)
+    plt.close(fig)
+
+
+def comparison_figure(path, labels: list[str], scenario_names: list[str], ranking,
+                      scenario_ranks: dict) -> None:
+    """Mean rank overall (``ranking``: :func:`drill_twin.metrics.rank`) and per scenario
+    (``scenario_ranks[scenario][controller]``, None for a failed run); lower is better."""
+    plt = _pyplot()
+    fig, (ax_b, ax_g) = plt.subplots(
+        1, 2, figsize=(10.0, 0.6 * len(labels) + 2.4),
+        gridspec_kw={"width_ratios": [1, max(1.5, 0.5 * len(scenario_names))]})
+    order = [r.controller for r in ranking]
+    ax_b.barh(range(len(order)), [r.mean_rank for r in ranking], color="tab:blue")
+    ax_b.set_yticks(range(len(order)), [f"{r.position}. {r.controller}" for r in ranking])
+    ax_b.invert_yaxis()
+    ax_b.set_xlabel("mean rank (1 = best)")
+    ax_b.set_xlim(0.0, max(1.0, len(labels)))
+    ax_b.set_title("overall", fontsize=9)
+    grid = np.array([[np.nan if scenario_ranks[s].get(c) is None else scenario_ranks[s][c]
+                      for s in scenario_names] for c in order])
+    im = ax_g.imshow(grid, cmap="RdYlGn_r", vmin=1.0, vmax=max(1.0, len(labels)),
+                     aspect="auto")
+    for i in range(len(order)):
+        for j in range(len(scenario_names)):
+            v = grid[i, j]
+            ax_g.text(j, i, "failed" if np.isnan(v) else f"{v:.1f}", ha="center",
+                      va="center", fontsize=7)
+    ax_g.set_yticks(range(len(order)), order)
+    ax_g.set_xticks(range(len(scenario_names)), scenario_names, rotation=30, ha="right",
+                    fontsize=7)
+    ax_g.set_title("mean rank per scenario", fontsize=9)
+    fig.colorbar(im, ax=ax_g, shrink=0.8)
+    fig.tight_layout()
+    save_figure(fig, path, DPI)
+    plt.close(fig)

@@ -1,0 +1,33 @@
+"""``python -m drill_twin.evaluate.launch CMD ARG...``: run CMD so that it stops with its parent.
+
+The evaluation starts a user's controller through this shim: it asks the kernel for SIGINT
+when the parent (the evaluation worker) dies (:func:`drill_twin.ros.parent.stop_with_parent`),
+then replaces itself with CMD (``execvp``; the death signal survives the exec), so even a
+worker killed by SIGKILL leaves no controller behind. Plain Python: no drill_twin import
+beyond :mod:`drill_twin.ros.parent`, which imports no rclpy.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+from drill_twin.ros.parent import stop_with_parent
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if not argv:
+        print("usage: python -m drill_twin.evaluate.launch CMD [ARG ...]", file=sys.stderr)
+        return 2
+    stop_with_parent()
+    try:
+        os.execvp(argv[0], argv)
+    except OSError as exc:
+        print(f"cannot start {argv[0]!r}: {exc.strerror}", file=sys.stderr)
+        return 127
+    return 0      # not reached
+
+
+if __name__ == "__main__":
+    sys.exit(main())

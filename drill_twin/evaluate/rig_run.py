@@ -1,0 +1,221 @@
+"""One evaluation run on the lockstep rig, in the worker process (imports rclpy).
+
+* A built-in law: :func:`drill_twin.rig.inprocess.run_inprocess` with the scenario's
+  :class:`~drill_twin.rig.RigConfig` (simulator, controller node, monitor and recorder on one
+  executor), as ``drill-twin rig --scenario FILE --record`` runs it.
+* A user's command: the simulator, the monitor and the recorder here, the controller as its
+  own process (:class:`~drill_twin.evaluate.external.ControllerProcess`). The simulator
+  starts once the controller's endpoints are matched: its command publisher by every reader
+  of commands here, its subscriptions to the set-point and to the states or the surface
+  measurements by those publishers (and any other of our topics the graph shows it reading).
+  While the run goes on the controller is watched: a process that exits fails the run at
+  once; one that stops answering is caught by the simulator's lockstep watchdog
+  (``command_timeout_s``); NaN or infinite commands, which the simulator's gate rejects
+  (keeping the last valid command), fail the run at its end.
+
+Either way the table torque of each period is taken from the simulator itself (what its
+plant stepped with), so the scorecard sees what was applied, whoever sent what.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from drill_twin.evaluate.outcome import RunOutcome
+from drill_twin.ros import topics
+
+DRAIN_S = 0.3
+
+
+class Taps:
+    """What the node hook keeps: the nodes, and the table torque of every plant step."""
+
+    def __init__(self):
+        self.sim = self.monitor = None
+        self.torques, self.steps = [], []
+
+    def hook(self, sim, _ctl, monitor, _executor) -> None:
+        self.sim, self.monitor = sim, monitor
+        step = sim.plant.step
+
+        def tapped(table_torque_nm, steps=1, *args, **kwargs):
+            self.torques.append(float(table_torque_nm))
+            self.steps.append(int(steps))
+            return step(table_torque_nm, steps, *args, **kwargs)
+
+        sim.plant.step = tapped
+
+    def outcome(self, controller: str, scenario: str, ok: bool, reason: str,
+                wall_s: float, recording) -> RunOutcome:
+        """The series the monitor saw and the torque of each period (the last state keeps the
+        last period's, as ``simulate()`` writes its final row)."""
+        from drill_twin.rig.config import MONITOR_COLUMNS
+
+        m = self.monitor
+        n = 0 if m is None else len(m.stamps_ns)
+        if n:
+            v = np.frombuffer(m.values, dtype=float).reshape(-1, 6)[:n]
+            cols = dict(zip(MONITOR_COLUMNS, v.T))
+            t = np.frombuffer(m.stamps_ns, dtype=np.int64)[:n] / 1e9
+        else:
+            cols, t = {c: np.empty(0) for c in MONITOR_COLUMNS}, np.empty(0)
+        per_tick = getattr(self.sim, "steps_per_tick", 1) or 1
+        torque = np.repeat(np.array(self.torques), np.array(self.steps) // per_tick) \
+            if self.torques else np.empty(0)
+        held = np.full(n, np.nan)
+        k = min(n, torque.size)
+        held[:k] = torque[:k]
+        if n and k == n - 1 and k > 0:
+            held[-1] = held[-2]
+        counts = {} if self.sim is None else {**self.sim.gate.counts(),
+                                              "timeouts": self.sim.timeouts}
+        if ok and k < n - 1:
+            ok, reason = False, f"the simulator stepped {k} periods for {n} states"
+        return RunOutcome(controller, scenario, ok, reason, t, cols["table_speed_rad_s"],
+                          cols["bit_speed_rad_s"], cols["surface_torque_nm"],
+                          cols["table_angle_rad"], held, counts, wall_s, recording)
+
+
+def garbage_reason(counts: dict) -> str:
+    """Why a run whose controller sent non-finite commands failed ('' if it did not)."""
+    bad = int(counts.get("rejected", 0))
+    if not bad:
+        return ""
+    return (f"{bad} of {counts.get('received', 0)} motor torque commands were not finite "
+            f"(NaN or inf); the simulator rejected them and held the last valid command")
+
+
+def run_builtin(cfg, label: str, scenario: str) -> RunOutcome:
+    """A built-in law on the rig (``cfg``: a checked RigConfig with its scenario)."""
+    from drill_twin.rig.config import RigError
+    from drill_twin.rig.inprocess import run_inprocess
+
+    taps = Taps()
+    start = time.monotonic()
+    try:
+        run_inprocess(cfg, None, node_hook=taps.hook)
+    except RigError as exc:
+        return taps.outcome(label, scenario, False, str(exc), time.monotonic() - start,
+                            cfg.record)
+    wall = time.monotonic() - start
+    out = taps.outcome(label, scenario, True, "", wall, cfg.record)
+    reason = garbage_reason(out.counts)
+    if reason and out.ok:
+        out.ok, out.reason = False, reason
+    return out
+
+
+# --- a user's controller -------------------------------------------------------------
+def _ours(nodes, topic: str) -> int:
+    return sum(1 for n in nodes for s in n.subscriptions if s.topic_name == topic)
+
+
+def _publisher(node, topic: str):
+    return next((p for p in node.publishers if p.topic_name == topic), None)
+
+
+def _connected(sim, nodes) -> list[str]:
+    """What the controller has not matched yet (empty: it may start)."""
+    missing = []
+    readers = [s for n in nodes for s in n.subscriptions if s.topic_name == topics.MOTOR_TORQUE_CMD]
+    if not readers or any(s.get_publisher_count() < 1 for s in readers):
+        missing.append(f"a publisher on {topics.MOTOR_TORQUE_CMD}")
+
+    def reads(topic):
+        pub = _publisher(sim, topic)
+        return pub is not None and pub.get_subscription_count() >= _ours(nodes, topic) + 1
+
+    feedback = [t for t in (topics.JOINT_STATES, getattr(topics, "SURFACE_MEASUREMENTS", None))
+                if t]
+    if not any(reads(t) for t in feedback):
+        missing.append("a subscription to " + " or ".join(feedback))
+    setpoint = getattr(topics, "SPEED_SETPOINT", None)
+    if setpoint and not reads(setpoint):
+        missing.append(f"a subscription to {setpoint}")
+    if not missing:        # anything else of ours the graph shows it reading: matched too
+        for topic in (*feedback, topics.CLOCK):
+            pub = _publisher(sim, topic)
+            if pub is not None and pub.get_subscription_count() < sim.count_subscribers(topic):
+                missing.append(f"its subscription to {topic}")
+    return missing
+
+
+def run_external(cfg, argv, label: str, scenario: str, domain_id: int, log_path,
+                 start_timeout_s: float) -> RunOutcome:
+    """A user's controller command on the rig (``cfg``: the scenario's checked RigConfig;
+    its ``controller`` field is unused)."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
+
+    from drill_twin.evaluate.external import ControllerProcess
+    from drill_twin.rig.inprocess import _overrides, _teardown, make_recorder
+    from drill_twin.ros.monitor_node import MonitorNode
+    from drill_twin.ros.simulator_node import SimulatorNode
+    from drill_twin.ros.spin import StopSignals, make_executor, spin_for, spin_until_complete
+
+    child = ControllerProcess(argv, domain_id, log_path)    # first: it starts meanwhile
+    context = rclpy.Context()
+    rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
+    taps, nodes, executor = Taps(), [], None
+    start = time.monotonic()
+    signals = StopSignals().__enter__()
+    ok, reason = True, ""
+    try:
+        if cfg.record:
+            nodes.append(make_recorder(context, cfg))
+        sim = SimulatorNode(context=context, parameter_overrides=_overrides(
+            cfg.simulator_parameters(autostart=False)))
+        nodes.append(sim)
+        monitor = MonitorNode(cfg.expected_states, wait_for_commands=False, context=context)
+        nodes.append(monitor)
+        taps.hook(sim, None, monitor, None)
+        executor = make_executor(cfg.executor, context)
+        for node in nodes:
+            executor.add_node(node)
+        deadline = time.monotonic() + start_timeout_s
+        while (missing := _connected(sim, nodes)):
+            signals.raise_if_stopped()
+            if child.returncode is not None:
+                ok, reason = False, child.exit_reason(child.returncode) + " before the run began"
+                break
+            if time.monotonic() > deadline:
+                ok, reason = False, (f"the controller did not connect within "
+                                     f"{start_timeout_s:g} s: no " + ", no ".join(missing))
+                break
+            executor.spin_once(timeout_sec=0.05)
+        if ok:
+            sim.stop_future.add_done_callback(
+                lambda _f: monitor.done.done() or monitor.done.set_result("stalled"))
+            start = time.monotonic()
+            sim.start()
+            while not monitor.done.done():
+                spin_until_complete(executor, monitor.done, 0.2, stop=signals)
+                signals.raise_if_stopped()
+                code = child.returncode
+                if code is not None and not monitor.done.done():
+                    spin_for(executor, 0.05)        # states already on their way
+                    if not monitor.done.done():
+                        t_s = sim.tick / cfg.publish_rate_hz
+                        ok, reason = False, (f"{child.exit_reason(code)} at t = {t_s:.2f} s, "
+                                             f"before the run finished")
+                        break
+            if ok and sim.failure:
+                ok, reason = False, sim.failure
+            if cfg.record:
+                spin_for(executor, DRAIN_S)
+    except ExternalShutdownException:
+        raise KeyboardInterrupt from None
+    finally:
+        try:
+            child.stop()
+        finally:
+            _teardown(context, executor, nodes)
+            signals.__exit__()
+    out = taps.outcome(label, scenario, ok, reason, time.monotonic() - start, cfg.record)
+    bad = garbage_reason(out.counts)
+    if bad and out.ok:
+        out.ok, out.reason = False, bad
+    return out

@@ -1,0 +1,183 @@
+"""An evaluation from start to end: check everything, run the jobs, write the scorecard.
+
+:func:`prepare` loads the scenarios, builds and checks every run's
+:class:`~drill_twin.rig.RigConfig` and the output folder before anything runs
+(:class:`~drill_twin.evaluate.plan.PlanError` or the core's ValueErrors otherwise);
+:func:`execute` runs the jobs on the workers (:mod:`drill_twin.evaluate.pool`) and returns
+the outcomes; :func:`write_outputs` scores them and writes ``scorecard.csv``,
+``scorecard.md``, ``figures/<scenario>.png`` and ``comparison.png``. The recordings are
+``runs/<controller>__<scenario>.mcap``, the logs ``logs/``.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from drill_twin.evaluate.outcome import RunOutcome, score_outcome, trace
+from drill_twin.evaluate.plan import PlanError
+
+SUBDIRS = ("runs", "figures", "logs")
+OWN_FILES = {"runs": ".mcap", "figures": ".png", "logs": ".log"}
+
+
+@dataclass
+class Evaluation:
+    specs: list
+    scenarios: list                 # loaded Scenario objects, in the order given
+    out: Path
+    workers: int
+    command_timeout_s: float
+    start_timeout_s: float
+    dt_s: float
+    jobs: list = field(default_factory=list)     # one dict per run (the worker's job line)
+
+    @property
+    def labels(self) -> list[str]:
+        return [s.label for s in self.specs]
+
+    @property
+    def names(self) -> list[str]:
+        return [s.name for s in self.scenarios]
+
+
+def check_out_dir(out, overwrite: bool) -> Path:
+    """An empty (or, with ``overwrite``, any) writable folder, created if missing; our own
+    old outputs in it are removed when overwriting."""
+    p = Path(out)
+    if p.exists() and not p.is_dir():
+        raise PlanError(f"--out {out}: exists and is not a folder")
+    if p.is_dir() and any(p.iterdir()) and not overwrite:
+        raise PlanError(f"--out {out}: the folder is not empty; pass --overwrite to replace "
+                        f"its scorecard")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        for sub in SUBDIRS:
+            (p / sub).mkdir(exist_ok=True)
+        fd, probe = tempfile.mkstemp(dir=p / "runs", prefix=".write_probe_")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise PlanError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
+    if overwrite:
+        for sub, suffix in OWN_FILES.items():
+            for f in (p / sub).iterdir():
+                if f.is_file() and (f.suffix == suffix or f.name.endswith(suffix + ".controller")):
+                    f.unlink()
+    return p
+
+
+def prepare(specs, scenario_files, out, overwrite: bool, workers: int,
+            command_timeout_s: float, start_timeout_s: float) -> Evaluation:
+    """Everything checked before any run (one-line errors: PlanError, ScenarioError,
+    ParamError, CaseError, DtError)."""
+    from drill_twin.evaluate.worker import job_config
+    from drill_twin.scenario import load_scenario
+
+    if workers < 1:
+        raise PlanError(f"--workers must be >= 1, got {workers}")
+    scenarios = [load_scenario(f) for f in scenario_files]
+    if not scenarios:
+        raise PlanError("--scenarios: no scenario files given")
+    seen = {}
+    for f, sc in zip(scenario_files, scenarios):
+        if sc.name in seen:
+            raise PlanError(f"two scenarios are named {sc.name!r} ({seen[sc.name]} and {f}); "
+                            "scenario names must be unique")
+        seen[sc.name] = f
+    ev = Evaluation(list(specs), scenarios, Path(out), workers, command_timeout_s,
+                    start_timeout_s, 0.0)
+    for spec in specs:
+        for sc in scenarios:
+            name = f"{spec.slug}__{sc.name}"
+            job = {"index": len(ev.jobs), "controller": spec.to_dict(),
+                   "scenario": str(Path(sc.source).resolve()), "scenario_name": sc.name,
+                   "duration_s": float(sc.duration_s), "command_timeout_s": command_timeout_s,
+                   "start_timeout_s": start_timeout_s, "name": name,
+                   "record": str((Path(out) / "runs" / f"{name}.mcap").resolve())}
+            cfg = job_config(job)
+            cfg.record = None          # the folder is checked below, as a whole
+            try:
+                cfg.check()
+            except ValueError as exc:
+                raise PlanError(f"{spec.label} on {sc.name}: {exc}") from None
+            ev.dt_s = cfg.dt_s
+            ev.jobs.append(job)
+    ev.out = check_out_dir(out, overwrite)
+    for job in ev.jobs:
+        job["log"] = str((ev.out / "logs" / f"{job['name']}.log").resolve())
+    return ev
+
+
+def execute(ev: Evaluation, report=None) -> dict:
+    """Run every job; ``{(controller, scenario): RunOutcome}``. ``report(i, n, outcome)``
+    after each run."""
+    from drill_twin.evaluate.pool import run_jobs
+
+    outcomes: dict = {}
+    with tempfile.TemporaryDirectory(prefix="drill_twin_evaluate_") as tmp:
+        for job in ev.jobs:
+            job["outcome"] = str(Path(tmp) / f"{job['index']}.npz")
+
+        def done(job):
+            keep(job, RunOutcome.load(job["outcome"]))
+
+        def lost(job, reason):
+            keep(job, RunOutcome.failed(job["controller"]["label"], job["scenario_name"],
+                                        reason))
+
+        def keep(job, outcome):
+            if outcome.recording and not Path(outcome.recording).exists():
+                outcome.recording = None
+            outcomes[(outcome.controller, outcome.scenario)] = outcome
+            if report is not None:
+                report(len(outcomes), len(ev.jobs), outcome)
+
+        run_jobs(ev.jobs, ev.workers, done, lost, ev.out / "logs")
+    return outcomes
+
+
+def scorecards(ev: Evaluation, outcomes: dict) -> dict:
+    """``{controller: {scenario: Scorecard or None (failed)}}``."""
+    return {label: {sc.name: score_outcome(outcomes[(label, sc.name)], sc, ev.dt_s)
+                    for sc in ev.scenarios} for label in ev.labels}
+
+
+def write_outputs(ev: Evaluation, outcomes: dict, cards: dict) -> list[Path]:
+    """Write the scorecard files and figures of the scored runs; the paths written."""
+    from drill_twin.evaluate import figures, tables
+    from drill_twin.metrics import rank
+
+    traces = {sc.name: trace(sc, ev.dt_s) for sc in ev.scenarios}
+    written = []
+    csv_path = ev.out / "scorecard.csv"
+    csv_path.write_text(tables.csv_text(ev.labels, ev.names, outcomes, cards))
+    written.append(csv_path)
+    fig_paths = {}
+    for sc in ev.scenarios:
+        path = ev.out / "figures" / f"{sc.name}.png"
+        figures.scenario_figure(path, sc, traces[sc.name],
+                                [(label, outcomes[(label, sc.name)]) for label in ev.labels])
+        fig_paths[sc.name] = f"figures/{sc.name}.png"
+        written.append(path)
+    comparison = ev.out / "comparison.png"
+    ranks = tables.scenario_ranks(cards, ev.names)
+    per = {s: {c: (ranks[s][c] if cards[c][s] is not None else None) for c in ev.labels}
+           for s in ev.names}
+    figures.comparison_figure(comparison, ev.labels, ev.names, rank(cards), per)
+    written.append(comparison)
+    md = ev.out / "scorecard.md"
+    md.write_text(tables.markdown_text(ev.specs, ev.scenarios, outcomes, cards, fig_paths,
+                                       "comparison.png"))
+    written.insert(0, md)
+    return written
+
+
+def ranking_lines(cards: dict) -> list[str]:
+    from drill_twin.metrics import rank
+
+    return [f"{r.position}. {r.controller}: mean rank {r.mean_rank:.2f}"
+            + (f", {r.failed_runs} failed run(s)" if r.failed_runs else "")
+            for r in rank(cards)]
