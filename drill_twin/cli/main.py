@@ -13,7 +13,8 @@ import sys
 
 from drill_twin.run.exits import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK
 
-SUBCOMMANDS = ("simulate", "observe", "identify", "demo", "rig", "replay", "report", "sweep", "map",
+SUBCOMMANDS = ("simulate", "observe", "identify", "demo", "rig", "evaluate", "replay", "report",
+               "sweep", "map",
                "paper")
 
 

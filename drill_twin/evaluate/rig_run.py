@@ -189,7 +189,6 @@ def run_external(cfg, argv, label: str, scenario: str, domain_id: int, log_path,
         if ok:
             sim.stop_future.add_done_callback(
                 lambda _f: monitor.done.done() or monitor.done.set_result("stalled"))
-            start = time.monotonic()
             sim.start()
             while not monitor.done.done():
                 spin_until_complete(executor, monitor.done, 0.2, stop=signals)

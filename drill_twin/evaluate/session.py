@@ -64,7 +64,7 @@ def check_out_dir(out, overwrite: bool) -> Path:
     if overwrite:
         for sub, suffix in OWN_FILES.items():
             for f in (p / sub).iterdir():
-                if f.is_file() and (f.suffix == suffix or f.name.endswith(suffix + ".controller")):
+                if f.is_file() and f.suffix == suffix:
                     f.unlink()
     return p
 
@@ -108,6 +108,8 @@ def prepare(specs, scenario_files, out, overwrite: bool, workers: int,
     ev.out = check_out_dir(out, overwrite)
     for job in ev.jobs:
         job["log"] = str((ev.out / "logs" / f"{job['name']}.log").resolve())
+        job["controller_log"] = str((ev.out / "logs" / f"{job['name']}.controller.log")
+                                    .resolve())
     return ev
 
 

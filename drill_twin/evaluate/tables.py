@@ -76,11 +76,12 @@ def csv_text(controllers: list[str], scenarios: list[str], outcomes: dict, cards
     return buf.getvalue()
 
 
-def _cell(value, scale: float = 1.0, digits: int = 3, percent: bool = False) -> str:
+def _cell(value, scale: float = 1.0, digits: int = 3, percent: bool = False,
+          inf_text: str = "inf") -> str:
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return "–"
     if math.isinf(value):
-        return "not suppressed" if not percent else "–"
+        return inf_text
     v = value * scale * (100.0 if percent else 1.0)
     return f"{v:.{digits}f}" + (" %" if percent else "")
 
@@ -108,7 +109,8 @@ def _metric_cells(card) -> list[str]:
             cells.append(f"{_cell(card.surface_torque_rms_nm, scale, digits)} / "
                          f"{_cell(card.surface_torque_peak_nm, scale, digits)}")
         else:
-            cells.append(_cell(getattr(card, attr), scale, digits, pct))
+            cells.append(_cell(getattr(card, attr), scale, digits, pct,
+                               "not suppressed" if attr == "worst_suppression_s" else "inf"))
     return cells
 
 
@@ -124,7 +126,8 @@ def markdown_text(specs: list, scenarios: list, outcomes: dict, cards: dict,
     out = ["# Controller scorecard", "",
            f"{len(labels)} controller(s) on {len(names)} scenario(s), each run on the lockstep "
            "rig and recorded (`runs/`). The metrics and the ranking rule are defined in "
-           "drill_twin's `docs/scorecard.md`; lower is better for every ranked metric.", "", "## Ranking", "",
+           "drill_twin's `docs/scorecard.md`; lower is better for every ranked metric.", "",
+           "## Ranking", "",
            "| position | controller | mean rank | failed runs |", "|---|---|---|---|"]
     for r in ranking:
         out.append(f"| {r.position} | {r.controller} | {r.mean_rank:.2f} | {r.failed_runs} |")

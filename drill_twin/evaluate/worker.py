@@ -45,7 +45,7 @@ def run_job(job: dict, domain_id: int):
         cfg = job_config(job)
         if spec.external:
             return run_external(cfg, spec.command, spec.label, job["scenario_name"], domain_id,
-                                job["log"] + ".controller", job["start_timeout_s"])
+                                job["controller_log"], job["start_timeout_s"])
         cfg.match_timeout_s = job["start_timeout_s"]
         return run_builtin(cfg, spec.label, job["scenario_name"])
     except KeyboardInterrupt:

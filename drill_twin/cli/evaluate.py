@@ -1,0 +1,140 @@
+"""``drill-twin evaluate``: score controllers over a battery of scenarios on the lockstep rig."""
+
+from __future__ import annotations
+
+import sys
+
+from drill_twin.cli.common import BadInput, HelpFormatter, interrupt_on_signals
+from drill_twin.run.exits import EXIT_FAILED, EXIT_OK
+
+GAIN_OPTIONS = (("kp", "N m s/rad", "proportional gain, table side"),
+                ("ki", "N m/rad", "integral gain, table side"),
+                ("impedance", "N m s/rad", "ztorque: torque scaling xi"),
+                ("torque-filter", "s", "ztorque: high-pass time constant"),
+                ("table-torque", "N m", "open_loop: table torque"))
+
+
+def add_parser(sub) -> None:
+    from drill_twin.run.schema import param
+
+    p = sub.add_parser(
+        "evaluate", help="score controllers (built-in laws or your own ROS 2 node) over a set "
+                         "of scenarios on the lockstep rig: scorecard.md/.csv, figures, MCAP",
+        description="Run every controller through every scenario on the lockstep rig, each "
+                    "run recorded to MCAP, and write the scorecard: scorecard.md, "
+                    "scorecard.csv (one row per controller and scenario; the same inputs "
+                    "give the same file, byte for byte), figures/<scenario>.png (the "
+                    "controllers' bit speed overlaid with the set-point) and comparison.png. "
+                    "A controller of your own is any program that speaks the topic contract "
+                    "(reads /drill/speed_setpoint and /drill/joint_states or "
+                    "/drill/surface_measurements, publishes /drill/motor_torque_cmd); it is "
+                    "started with '--ros-args -p use_sim_time:=true' on the run's own ROS "
+                    "domain, and a run in which it crashes, stops answering or sends NaN/inf "
+                    "is reported as failed, with the reason. Exit code 1 if any run failed "
+                    "(the scorecard is still written). Metrics and ranking: docs/scorecard.md.",
+        formatter_class=HelpFormatter)
+    p.add_argument("--controller", action="append", default=[], metavar="LAW[:GAIN=X,...]",
+                   help="a built-in law (open_loop, pi, soft_torque, ztorque), optionally "
+                        "with gains (kp, ki, impedance, torque-filter, table-torque; SI, as "
+                        "the rig's options): 'pi:kp=6000'; repeatable (default: the four laws "
+                        "when no --controller-cmd is given either)")
+    p.add_argument("--controller-cmd", action="append", default=[], metavar="[NAME=]CMD",
+                   help="a command that starts your controller node, 'python3 my_ctl.py' "
+                        "(split as a shell would, not run by one); named NAME, else after "
+                        "its .py file or program; repeatable")
+    for flag, unit, text in GAIN_OPTIONS:
+        p.add_argument(f"--{flag}", type=float, default=None, metavar="X",
+                       help=f"{text} [{unit}] for every --controller law that has it "
+                            f"(default: derived from the case)")
+    p.add_argument("--scenarios", nargs="+", default=None, metavar="DIR|FILE",
+                   help="scenario files, folders of them (*.yaml) or shipped names "
+                        "(standard/steady_60rpm) (default: the standard battery, "
+                        "scenarios/standard)")
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="output folder (must be empty or new, unless --overwrite)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="write into a non-empty --out, replacing an earlier scorecard")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="runs in parallel, each on its own ROS domain (default: the cores "
+                        "this process may use, at most the number of runs)")
+    timeout = param("command_timeout_s")
+    p.add_argument("--command-timeout", type=float, default=5.0, metavar="S",
+                   help="the lockstep watchdog: a controller that leaves a state unanswered "
+                        f"this long fails the run [s]; {timeout.constraint(with_unit=False)}")
+    p.add_argument("--start-timeout", type=float, default=60.0, metavar="S",
+                   help="a controller must connect (its endpoints matched) within this "
+                        "time of its start [s]")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.set_defaults(func=run)
+
+
+def _plan(args):
+    from drill_twin.cli.common import bad_input_from
+    from drill_twin.evaluate.plan import GAIN_FLAGS, PlanError, controllers, scenario_files
+    from drill_twin.evaluate.session import prepare
+    from drill_twin.run.schema import ParamError, param
+    from drill_twin.scenario import ScenarioError, shipped_scenarios
+    from drill_twin.sweep.executor import default_workers
+
+    with bad_input_from(ParamError):
+        param("command_timeout_s").check(args.command_timeout)
+    if not args.start_timeout > 0 or args.start_timeout != args.start_timeout:
+        raise BadInput(f"--start-timeout must be > 0 s, got {args.start_timeout:g}")
+    shared = {GAIN_FLAGS[flag]: getattr(args, flag.replace("-", "_"))
+              for flag, *_ in GAIN_OPTIONS if getattr(args, flag.replace("-", "_")) is not None}
+    laws = args.controller
+    if not laws and not args.controller_cmd:
+        from drill_twin.control import LAWS
+
+        laws = list(LAWS)
+    from drill_twin.case import CaseError
+    from drill_twin.physics import DtError
+
+    with bad_input_from(PlanError, ScenarioError, ParamError, CaseError, DtError, ValueError):
+        specs = controllers(laws, args.controller_cmd, shared)
+        files = scenario_files(args.scenarios) if args.scenarios else shipped_scenarios()
+        if not files:
+            raise PlanError("no scenarios: the standard battery is not installed; give "
+                            "--scenarios")
+        n_jobs = len(specs) * len(files)
+        workers = args.workers if args.workers is not None else \
+            max(1, min(default_workers(), n_jobs))
+        return prepare(specs, files, args.out, args.overwrite, workers, args.command_timeout,
+                       args.start_timeout)
+
+
+def run(args) -> int:
+    import time
+
+    from drill_twin.evaluate.session import execute, ranking_lines, scorecards, write_outputs
+
+    ev = _plan(args)
+    quiet = args.quiet
+    n = len(ev.jobs)
+    start = time.monotonic()
+    if not quiet:
+        print(f"evaluate: {n} run(s), {len(ev.specs)} controller(s) x {len(ev.scenarios)} "
+              f"scenario(s), {min(ev.workers, n)} worker(s); output in {ev.out}",
+              file=sys.stderr, flush=True)
+
+    def report(i, total, o):
+        if quiet:
+            return
+        state = "ok" if o.ok else f"FAILED: {o.reason}"
+        print(f"[{i:{len(str(total))}d}/{total}] {o.controller} on {o.scenario}: {state} "
+              f"({o.wall_s:.1f} s)", file=sys.stderr, flush=True)
+
+    with interrupt_on_signals():
+        outcomes = execute(ev, report)
+        cards = scorecards(ev, outcomes)
+        write_outputs(ev, outcomes, cards)
+    failed = [o for o in outcomes.values() if not o.ok]
+    print("\n".join(ranking_lines(cards)))
+    print(f"wrote {ev.out / 'scorecard.md'}, scorecard.csv, {len(ev.scenarios)} figure(s) and "
+          f"comparison.png; {n} recording(s) in {ev.out / 'runs'}"
+          + ("" if quiet else f" ({time.monotonic() - start:.1f} s)"))
+    if failed:
+        print(f"drill-twin evaluate: {len(failed)} of {n} run(s) failed (see scorecard.md)",
+              file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
