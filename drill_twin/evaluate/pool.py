@@ -21,7 +21,7 @@ from pathlib import Path
 
 from drill_twin.ros.parent import child_environment
 
-STOP_GRACE_S = 10.0
+STOP_GRACE_S = 5.0
 
 
 class Worker:
@@ -93,6 +93,8 @@ def run_jobs(jobs: list[dict], workers: int, on_done, on_lost, log_dir: Path) ->
                     worker = Worker(log_dir / f"worker{slot}.log")
                     with lock:
                         live.append(worker)
+                    if stopping.is_set():       # interrupted while it started
+                        break
             except Exception as exc:       # could not start: this job fails, the slot ends
                 results.put(("lost", job, str(exc)))
                 return

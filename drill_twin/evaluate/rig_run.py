@@ -156,11 +156,11 @@ def run_external(cfg, argv, label: str, scenario: str, domain_id: int, log_path,
     from drill_twin.ros.simulator_node import SimulatorNode
     from drill_twin.ros.spin import StopSignals, make_executor, spin_for, spin_until_complete
 
+    start = time.monotonic()
     child = ControllerProcess(argv, domain_id, log_path)    # first: it starts meanwhile
     context = rclpy.Context()
     rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
     taps, nodes, executor = Taps(), [], None
-    start = time.monotonic()
     signals = StopSignals().__enter__()
     ok, reason = True, ""
     try:
@@ -183,7 +183,7 @@ def run_external(cfg, argv, label: str, scenario: str, domain_id: int, log_path,
                 break
             if time.monotonic() > deadline:
                 ok, reason = False, (f"the controller did not connect within "
-                                     f"{start_timeout_s:g} s: no " + ", no ".join(missing))
+                                     f"{start_timeout_s:g} s; missing: " + ", ".join(missing))
                 break
             executor.spin_once(timeout_sec=0.05)
         if ok:

@@ -83,7 +83,11 @@ class _Redirect:
 
 
 def main() -> int:
+    import signal
+
     stop_with_parent()
+    # SIGTERM as Ctrl-C: between runs too, the worker ends with its clean-up
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     from drill_twin.ros.domains import reserve_domain_id
 
     domain = reserve_domain_id(*DOMAIN_RANGE)
@@ -95,15 +99,15 @@ def main() -> int:
     import rclpy  # noqa: F401  (after ROS_DOMAIN_ID: the rigs live on the reserved domain)
 
     channel.write(json.dumps({"ready": True, "domain_id": domain.domain_id}) + "\n")
-    for line in sys.stdin:
-        job = json.loads(line)
-        try:
+    try:
+        for line in sys.stdin:
+            job = json.loads(line)
             with _Redirect(job["log"]):
                 outcome = run_job(job, domain.domain_id)
                 outcome.save(job["outcome"])
-        except KeyboardInterrupt:
-            return 130
-        channel.write(json.dumps({"index": job["index"]}) + "\n")
+            channel.write(json.dumps({"index": job["index"]}) + "\n")
+    except KeyboardInterrupt:      # Ctrl-C or SIGTERM (during a run: after its clean stop)
+        return 130
     return 0
 
 

@@ -1,0 +1,183 @@
+"""Pieces of the ``drill-twin evaluate`` tests: short scenarios, a controller written from
+scratch (plain rclpy, no drill_twin import) and the processes an evaluation leaves behind."""
+
+from __future__ import annotations
+
+import os
+import sys
+import textwrap
+from pathlib import Path
+
+# 60 rpm = 6.28 rad/s and 90 rpm = 9.42 rad/s: the test controller misbehaves (its mode) only
+# above 8 rad/s, so in scenario "fast" and never in "slow"
+SCENARIOS = {
+    "slow": """
+        name: slow
+        description: 2 s at 60 rpm, set-point up to 70 rpm at 1 s
+        case: case2
+        model: distributed
+        duration_s: 2.0
+        speed_setpoint_rpm: 60.0
+        score_from_s: 0.5
+        controller: {law: pi, control_period_s: 0.01}
+        events:
+          - {at_s: 1.0, set: {speed_setpoint_rpm: 70.0}, label: faster}
+        """,
+    "fast": """
+        name: fast
+        description: 2 s at 90 rpm, weight on bit up at 1 s, noisy sensed feedback
+        case: case2
+        model: distributed
+        duration_s: 2.0
+        speed_setpoint_rpm: 90.0
+        score_from_s: 0.5
+        controller: {law: pi, control_period_s: 0.01, feedback: sensed}
+        sensors:
+          table_speed: {sample_rate_hz: 50.0, latency_s: 0.02, noise_std_rpm: 0.5,
+                        resolution_rpm: 0.1, seed: 3}
+        events:
+          - {at_s: 1.0, set: {weight_on_bit_n: 120000.0}, label: WOB up}
+        """,
+}
+
+CONTROLLER = '''
+"""A table-speed PI written from scratch: plain rclpy, no drill_twin."""
+import math
+import sys
+
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.utilities import remove_ros_args
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+
+ARGS = remove_ros_args(args=sys.argv)[1:]
+MODE = ARGS[0] if ARGS else "good"        # good | crash | hang | nan
+MISBEHAVE_ABOVE_RAD_S = 8.0
+AFTER_STATES = 50
+KP, KI, LIMIT = 400.0, 400.0, 2500.0      # motor side [N m s/rad], [N m/rad], [N m]
+
+
+class MyController(Node):
+    def __init__(self):
+        super().__init__("my_controller")
+        reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.setpoint = 0.0
+        self.states = 0
+        self.integral = 0.0
+        self.last_stamp = None
+        self.pub = self.create_publisher(Float64, "/drill/motor_torque_cmd", reliable)
+        self.create_subscription(Float64, "/drill/speed_setpoint", self.on_setpoint, latched)
+        self.create_subscription(JointState, "/drill/joint_states", self.on_state, reliable)
+        print(f"my_controller up, mode {MODE}, use_sim_time "
+              f"{self.get_parameter('use_sim_time').value}", flush=True)
+
+    def on_setpoint(self, msg):
+        self.setpoint = msg.data
+
+    def on_state(self, msg):
+        self.states += 1
+        bad = MODE != "good" and self.setpoint > MISBEHAVE_ABOVE_RAD_S \\
+            and self.states > AFTER_STATES
+        if bad and MODE == "crash":
+            raise RuntimeError("controller bug on purpose")
+        if bad and MODE == "hang":
+            return
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        dt = 0.01 if self.last_stamp is None else stamp - self.last_stamp
+        self.last_stamp = stamp
+        speed = msg.velocity[list(msg.name).index("rotary_table")]
+        error = self.setpoint - speed
+        self.integral += error * dt
+        u = max(-LIMIT, min(LIMIT, KP * error + KI * self.integral))
+        self.pub.publish(Float64(data=math.nan if bad else u))
+
+
+def main():
+    rclpy.init(args=sys.argv)
+    node = MyController()
+    try:
+        rclpy.spin(node)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
+'''
+
+
+def write_scenarios(folder: Path, names=("slow", "fast"), **changes) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    for name in names:
+        text = textwrap.dedent(SCENARIOS[name])
+        for key, value in changes.items():
+            text = text.replace(f"{key}: 2.0", f"{key}: {value}")
+        (folder / f"{name}.yaml").write_text(text)
+    return folder
+
+
+def write_controller(folder: Path) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "my_ctl.py"
+    path.write_text(CONTROLLER)
+    return path
+
+
+def controller_cmd(path: Path, mode: str = "good", name: str | None = None) -> str:
+    cmd = f"{sys.executable} {path}" + ("" if mode == "good" else f" {mode}")
+    return f"{name}={cmd}" if name else cmd
+
+
+def descendants(pid: int) -> set[int]:
+    """Every live process below ``pid`` (from /proc)."""
+    children: dict[int, list[int]] = {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            stat = Path(f"/proc/{entry}/stat").read_text()
+        except OSError:
+            continue
+        ppid = int(stat.rsplit(")", 1)[1].split()[1])
+        children.setdefault(ppid, []).append(int(entry))
+    out, todo = set(), [pid]
+    while todo:
+        for c in children.get(todo.pop(), []):
+            out.add(c)
+            todo.append(c)
+    return out
+
+
+def alive(pids) -> list[int]:
+    """The pids that still run (a zombie does not count)."""
+    left = []
+    for p in pids:
+        try:
+            state = Path(f"/proc/{p}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            continue
+        if state != "Z":
+            left.append(p)
+    return left
+
+
+def processes_mentioning(text: str) -> list[int]:
+    """Live processes whose command line contains ``text``."""
+    found = []
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit() or int(entry) == os.getpid():
+            continue
+        try:
+            cmd = Path(f"/proc/{entry}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except OSError:
+            continue
+        if text in cmd:
+            found.append(int(entry))
+    return alive(found)

@@ -1,0 +1,211 @@
+"""``drill-twin evaluate`` end to end: built-in laws and a controller written from scratch in
+this test (plain rclpy, started by --controller-cmd as its own process), scored over short
+scenarios on the lockstep rig; failures reported with their reasons; the CSV reproducible
+byte for byte and the same on one worker as on two; the built-in law's scorecard equal to
+the offline run's; Ctrl-C stops everything.
+"""
+
+from __future__ import annotations
+
+import csv
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from evaluate_helpers import (alive, controller_cmd, descendants, processes_mentioning,
+                              write_controller, write_scenarios)
+
+from drill_twin.cli.main import main
+
+
+def _evaluate(*argv) -> int:
+    return main(["evaluate", "--quiet", *map(str, argv)])
+
+
+def _rows(out) -> dict:
+    with open(out / "scorecard.csv", newline="") as f:
+        return {(r["controller"], r["scenario"]): r for r in csv.DictReader(f)}
+
+
+@pytest.fixture(scope="module")
+def battery(tmp_path_factory):
+    """pi and the test's own controller on two scenarios, two workers."""
+    root = tmp_path_factory.mktemp("evaluate")
+    scenarios = write_scenarios(root / "scenarios")
+    ctl = write_controller(root / "ctl")
+    args = ("--controller", "pi", "--controller-cmd", controller_cmd(ctl, name="mine"),
+            "--scenarios", scenarios)
+    out = root / "out2"
+    code = _evaluate(*args, "--workers", 2, "--out", out)
+    return {"root": root, "args": args, "out": out, "code": code, "scenarios": scenarios,
+            "ctl": ctl}
+
+
+def test_own_controller_is_scored_beside_a_builtin_law(battery):
+    out = battery["out"]
+    assert battery["code"] == 0
+    rows = _rows(out)
+    assert sorted(rows) == [(c, s) for c in ("mine", "pi") for s in ("fast", "slow")]
+    for (c, s), r in rows.items():
+        assert r["status"] == "ok", r
+        assert int(r["states"]) == 201 and int(r["commands_received"]) >= 200
+        assert int(r["commands_rejected"]) == 0
+        assert float(r["speed_error_rms_rad_s"]) > 0
+    # two different controllers: different trajectories
+    assert rows[("mine", "slow")]["drive_energy_j"] != rows[("pi", "slow")]["drive_energy_j"]
+    # it was started with sim time, on the run's domain, and stopped
+    log = (out / "logs" / "mine__slow.controller.log").read_text()
+    assert "my_controller up, mode good, use_sim_time True" in log
+    md = (out / "scorecard.md").read_text()
+    assert "| 1 |" in md and "![slow](figures/slow.png)" in md
+    for f in ("figures/slow.png", "figures/fast.png", "comparison.png"):
+        assert (out / f).stat().st_size > 10_000
+    assert not processes_mentioning(str(battery["ctl"]))
+
+
+def test_every_run_is_recorded_to_mcap(battery):
+    from drill_twin.recording.reader import describe
+
+    for name in ("pi__slow", "mine__fast"):
+        info = describe(battery["out"] / "runs" / f"{name}.mcap")
+        counts = {name: t.count for name, t in info.topics.items()}
+        assert info.complete
+        assert counts["/drill/joint_states"] == 201 and counts["/drill/speed_setpoint"] >= 1
+
+
+def test_the_builtin_scorecard_is_the_offline_one(battery):
+    """The lockstep rig gives the offline closed loop bit for bit, so the rig's scorecard,
+    as written to the CSV, is the offline run's sampled at the control period."""
+    from drill_twin.evaluate.tables import number
+    from drill_twin.metrics import score_result
+    from drill_twin.physics import simulate
+    from drill_twin.scenario import load_scenario
+
+    rows = _rows(battery["out"])
+    for name in ("slow", "fast"):
+        sc = load_scenario(battery["scenarios"] / f"{name}.yaml")
+        card = score_result(simulate(scenario=sc, output_dt_s=0.01)).to_dict()
+        row = rows[("pi", name)]
+        for key in ("severity", "stick_fraction", "speed_error_rms_rad_s",
+                    "surface_torque_rms_nm", "surface_torque_peak_nm", "drive_energy_j",
+                    "torque_limit_fraction", "worst_suppression_s"):
+            assert row[key] == number(card[key]), (name, key)
+
+
+def test_scorecard_csv_is_byte_identical_again_and_on_one_worker(battery):
+    first = (battery["out"] / "scorecard.csv").read_bytes()
+    again = battery["root"] / "again"
+    assert _evaluate(*battery["args"], "--workers", 2, "--out", again) == 0
+    one = battery["root"] / "one"
+    assert _evaluate(*battery["args"], "--workers", 1, "--out", one) == 0
+    assert (again / "scorecard.csv").read_bytes() == first
+    assert (one / "scorecard.csv").read_bytes() == first
+
+
+def test_crashing_hanging_and_garbage_controllers_fail_their_run_only(tmp_path):
+    scenarios = write_scenarios(tmp_path / "scenarios")
+    ctl = write_controller(tmp_path / "ctl")
+    out = tmp_path / "out"
+    code = _evaluate("--scenarios", scenarios, "--out", out, "--command-timeout", 3,
+                     *[a for mode in ("crash", "hang", "nan")
+                       for a in ("--controller-cmd", controller_cmd(ctl, mode, name=mode))])
+    assert code == 1                      # some runs failed; the scorecard is still written
+    rows = _rows(out)
+    for mode in ("crash", "hang", "nan"):
+        assert rows[(mode, "slow")]["status"] == "ok"          # the other scenario still ran
+        assert rows[(mode, "slow")]["speed_error_rms_rad_s"] != ""
+        assert rows[(mode, "fast")]["status"] == "failed"
+        assert rows[(mode, "fast")]["speed_error_rms_rad_s"] == ""
+    assert rows[("crash", "fast")]["reason"] == (
+        "the controller process exited with code 1 (RuntimeError: controller bug on purpose) "
+        "at t = 0.50 s, before the run finished")
+    assert rows[("hang", "fast")]["reason"].startswith(
+        "lockstep stalled: no motor torque command answered step 50 (t = 0.500 s) within "
+        "command_timeout_s = 3 s")
+    assert rows[("nan", "fast")]["reason"].startswith(
+        "151 of 201 motor torque commands were not finite (NaN or inf)")
+    md = (out / "scorecard.md").read_text()
+    assert "- hang on fast: lockstep stalled" in md
+    assert not processes_mentioning(str(ctl))
+
+
+def test_a_controller_that_never_connects_fails_at_the_start_timeout(tmp_path):
+    scenarios = write_scenarios(tmp_path / "scenarios", names=("slow",))
+    mute = f"mute={sys.executable} -c 'import time; time.sleep(120)'"
+    out = tmp_path / "out"
+    assert _evaluate("--scenarios", scenarios, "--out", out, "--start-timeout", 3,
+                     "--controller-cmd", mute) == 1
+    rows = _rows(out)
+    assert rows[("mute", "slow")]["reason"] == (
+        "the controller did not connect within 3 s; missing: a publisher on "
+        "/drill/motor_torque_cmd, a subscription to /drill/joint_states or "
+        "/drill/surface_measurements, a subscription to /drill/speed_setpoint")
+    assert not processes_mentioning("time.sleep(120)")
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--controller", "pid"], "unknown law 'pid'"),
+    (["--controller", "pi:impedance=3"], "pi has no gain 'impedance'"),
+    (["--controller", "pi:kp=abc"], "'abc' is not a number"),
+    (["--controller", "open_loop", "--kp", "5"], "--kp applies to no controller given"),
+    (["--controller", "pi", "--controller", "pi"], "two controllers are named 'pi'"),
+    (["--controller-cmd", "no_such_program_xyz run"], "program 'no_such_program_xyz' not found"),
+    (["--controller-cmd", f"{sys.executable} /nonexistent/ctl.py"], "no such file"),
+    (["--controller", "pi", "--workers", "0"], "--workers must be >= 1"),
+    (["--controller", "pi", "--command-timeout", "-1"], "command_timeout_s must be"),
+    (["--controller", "pi", "--scenarios", "/nonexistent/x.yaml"], "scenario file not found"),
+])
+def test_bad_options_exit_2_on_one_line_before_any_work(tmp_path, capsys, argv, message):
+    write_scenarios(tmp_path / "sc")
+    if "--scenarios" not in argv:
+        argv = argv + ["--scenarios", str(tmp_path / "sc")]
+    out = tmp_path / "out"
+    assert _evaluate(*argv, "--out", out) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("drill-twin evaluate: error: ") and "\n" not in err, err
+    assert message in err, err
+    assert not out.exists()                # nothing was started or written
+
+
+def test_a_non_empty_out_is_refused_and_a_bad_scenario_named(tmp_path, capsys):
+    sc = write_scenarios(tmp_path / "sc", names=("slow",))
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "mine.txt").write_text("keep me")
+    assert _evaluate("--controller", "pi", "--scenarios", sc, "--out", out) == 2
+    assert "not empty; pass --overwrite" in capsys.readouterr().err
+    (sc / "bad.yaml").write_text((sc / "slow.yaml").read_text().replace("duration_s",
+                                                                         "duraton_s"))
+    assert _evaluate("--controller", "pi", "--scenarios", sc, "--out", tmp_path / "o2") == 2
+    err = capsys.readouterr().err.strip()
+    assert "bad.yaml:" in err and "unknown key 'duraton_s'" in err and "\n" not in err
+    assert (out / "mine.txt").read_text() == "keep me"
+
+
+def test_ctrl_c_stops_every_run_and_child_and_exits_130(tmp_path):
+    scenarios = write_scenarios(tmp_path / "sc", names=("slow",), duration_s=600.0)
+    ctl = write_controller(tmp_path / "ctl")
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "drill_twin.cli.main", "evaluate",
+                             "--controller", "pi", "--controller-cmd", controller_cmd(ctl),
+                             "--scenarios", str(scenarios), "--out", str(out), "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    seen: set[int] = set()
+    deadline = time.monotonic() + 120
+    running = f"{ctl} --ros-args"       # the controller itself (the command line gains these)
+    while not processes_mentioning(running) or not list((out / "runs").glob("*.mcap")):
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "the runs did not start"
+        seen |= descendants(proc.pid)
+        time.sleep(0.1)            # polling a condition with a deadline, not a synchronisation
+    seen |= descendants(proc.pid)
+    proc.send_signal(signal.SIGINT)
+    _out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "interrupted" in err and "Traceback" not in err
+    assert len(seen) >= 3                  # two workers and the controller, at least
+    assert not alive(seen)
+    assert not processes_mentioning(running)
