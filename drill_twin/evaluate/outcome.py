@@ -1,8 +1,9 @@
 """What one evaluation run gives back, and its scorecard (plain numpy; no ROS).
 
 A worker returns a :class:`RunOutcome`: the states the rig published (one per control
-period, the truth), the table torque the simulator applied in each period, the command
-counts of its gate, and whether the run counts (``ok``) or failed, with the reason. The
+period, the truth), the table torque the simulator applied in each period (the last state
+keeps the last period's, as ``simulate()`` writes its final row), the command counts of its
+gate, and whether the run counts (``ok``) or failed, with the reason. The
 scorecard of a run is :func:`drill_twin.metrics.score` on those series, with the
 scenario's set-point, events and scoring window: exactly what ``score_result`` computes for
 an offline run sampled at the control period.
@@ -58,29 +59,6 @@ class RunOutcome:
     @classmethod
     def failed(cls, controller: str, scenario: str, reason: str, **kw) -> "RunOutcome":
         return cls(controller, scenario, False, reason, **kw)
-
-
-def applied_table_torque(commands_nm, n_states: int, gear_ratio: float,
-                         max_motor_torque_nm: float) -> np.ndarray:
-    """The table torque held over each control period of a lockstep run, from the motor
-    commands in arrival order: in lockstep every command answers the newest state and
-    advances one period, so command k is applied over period k, through the simulator's gate
-    (:class:`~drill_twin.ros.command_gate.CommandGate`: NaN/inf keeps the last valid one, a
-    command beyond the limit is clamped). The last state (the end of the run) keeps the
-    torque of the last period, as ``simulate()`` writes its final row."""
-    from drill_twin.ros.command_gate import CommandGate
-
-    gate = CommandGate(max_motor_torque_nm)
-    held = np.empty(n_states)
-    periods = max(0, n_states - 1)
-    for k, cmd in zip(range(periods), commands_nm):
-        gate.accept(cmd)
-        held[k] = gear_ratio * gate.motor_torque_nm
-    if len(commands_nm) < periods:
-        raise ValueError(f"{len(commands_nm)} commands for {periods} control periods")
-    if n_states:
-        held[-1] = held[-2] if n_states > 1 else gear_ratio * gate.motor_torque_nm
-    return held
 
 
 def trace(scenario, dt_s: float):

@@ -1,0 +1,85 @@
+"""The plain parts of ``drill-twin evaluate``: controller specs, the CSV's number format and
+ranks, the Markdown, and that none of it loads ROS (the workers do)."""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from drill_twin.evaluate.outcome import RunOutcome
+from drill_twin.evaluate.plan import PlanError, builtin, controllers, external
+from drill_twin.evaluate.tables import CSV_COLUMNS, csv_text, number, scenario_ranks
+from drill_twin.metrics import score
+
+
+def test_builtin_specs_take_the_rigs_gain_names_and_shared_gains():
+    spec = builtin("pi:kp=6000,ki_nm_rad=30", {"kp_nm_s_rad": 1.0, "impedance_nm_s_rad": 2.0})
+    assert spec.law == "pi" and spec.label == "pi:kp=6000,ki_nm_rad=30"
+    assert dict(spec.gains) == {"kp_nm_s_rad": 6000.0, "ki_nm_rad": 30.0}   # its own win
+    z = builtin("ztorque", {"kp_nm_s_rad": 1.0, "impedance_nm_s_rad": 2.0})
+    assert dict(z.gains) == {"kp_nm_s_rad": 1.0, "impedance_nm_s_rad": 2.0}
+    assert builtin("open_loop:table-torque=9000").gains == (("table_torque_nm", 9000.0),)
+    assert builtin("pi:kp=6000").slug == "pi_kp_6000"
+    with pytest.raises(PlanError, match="has no gain 'torque-filter'"):
+        builtin("soft_torque:torque-filter=1")
+    with pytest.raises(PlanError, match="not a finite number"):
+        builtin("pi:kp=nan")
+
+
+def test_external_specs_are_named_and_checked():
+    py = sys.executable
+    assert external(f"{py} {__file__}").label == "test_evaluate_plan"
+    assert external(f"mine={py} {__file__} --fast").command == (py, __file__, "--fast")
+    assert external("true").label == "true"
+    with pytest.raises(PlanError, match="the command is empty"):
+        external("   ")
+    with pytest.raises(PlanError, match="No closing quotation"):
+        external(f"{py} 'oops")
+    with pytest.raises(PlanError, match="two controllers are named 'true'"):
+        controllers([], ["true", "true"], {})
+    with pytest.raises(PlanError, match="--impedance applies to no controller given"):
+        controllers(["pi"], [], {"impedance_nm_s_rad": 3.0})
+
+
+def test_numbers_have_a_fixed_precision():
+    assert number(1 / 3) == "0.333333" and number(123456789.0) == "1.23457e+08"
+    assert number(math.inf) == "inf" and number(math.nan) == "" and number(None) == ""
+    assert number(-0.0) == "0"
+
+
+def _card(bit_speed, energy_scale=1.0):
+    t = np.arange(5.0)
+    return score(t, bit_speed, 2.0, [1.0, 2.0, 3.0, 2.0, 1.0],
+                 [energy_scale] * 5, np.arange(5.0), 10.0, window_s=2.0, hold_s=1.0)
+
+
+def test_csv_rows_in_the_order_given_failed_runs_rank_last():
+    cards = {"b": {"s1": _card([2.0] * 5), "s2": None},
+             "a": {"s1": _card([1.0, 3.0, 1.0, 3.0, 2.0], 2.0), "s2": _card([2.0] * 5)}}
+    outcomes = {("b", "s1"): RunOutcome("b", "s1", True, counts={"received": 5}),
+                ("b", "s2"): RunOutcome.failed("b", "s2", "it crashed, badly"),
+                ("a", "s1"): RunOutcome("a", "s1", True), ("a", "s2"): RunOutcome("a", "s2", True)}
+    text = csv_text(["b", "a"], ["s1", "s2"], outcomes, cards)
+    lines = text.splitlines()
+    assert lines[0] == ",".join(CSV_COLUMNS)
+    assert [ln.split(",")[:3] for ln in lines[1:]] == [
+        ["b", "s1", "ok"], ["b", "s2", "failed"], ["a", "s1", "ok"], ["a", "s2", "ok"]]
+    assert '"it crashed, badly"' in lines[2]
+    ranks = scenario_ranks(cards, ["s1", "s2"])
+    assert ranks["s2"] == {"a": 1.0, "b": 2.0}       # the failed run is last everywhere
+    assert ranks["s1"]["b"] < ranks["s1"]["a"]         # b is steadier and cheaper on s1
+    assert csv_text(["b", "a"], ["s1", "s2"], outcomes, cards) == text
+
+
+def test_the_plain_modules_load_no_ros():
+    probe = ("import sys, drill_twin.cli.evaluate, drill_twin.evaluate.session, "
+             "drill_twin.evaluate.pool, drill_twin.evaluate.external, "
+             "drill_twin.evaluate.launch, drill_twin.evaluate.figures, "
+             "drill_twin.evaluate.tables; "
+             "print(' '.join(m for m in sys.modules if m.split('.')[0] == 'rclpy'))")
+    proc = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == ""
