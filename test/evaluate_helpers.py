@@ -53,7 +53,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 ARGS = remove_ros_args(args=sys.argv)[1:]
-MODE = ARGS[0] if ARGS else "good"        # good | crash | hang | nan
+MODE = ARGS[0] if ARGS else "good"        # good | sensed | crash | hang | nan
 MISBEHAVE_ABOVE_RAD_S = 8.0
 AFTER_STATES = 50
 KP, KI, LIMIT = 400.0, 400.0, 2500.0      # motor side [N m s/rad], [N m/rad], [N m]
@@ -71,25 +71,42 @@ class MyController(Node):
         self.last_stamp = None
         self.pub = self.create_publisher(Float64, "/drill/motor_torque_cmd", reliable)
         self.create_subscription(Float64, "/drill/speed_setpoint", self.on_setpoint, latched)
-        self.create_subscription(JointState, "/drill/joint_states", self.on_state, reliable)
+        if MODE == "sensed":          # what the rig's sensors read, not the truth
+            self.speed, self.newest = 0.0, -1
+            self.create_subscription(JointState, "/drill/surface_measurements",
+                                     self.on_measurement, reliable)
+        else:
+            self.create_subscription(JointState, "/drill/joint_states", self.on_state,
+                                     reliable)
         print(f"my_controller up, mode {MODE}, use_sim_time "
               f"{self.get_parameter('use_sim_time').value}", flush=True)
 
     def on_setpoint(self, msg):
         self.setpoint = msg.data
 
+    def on_measurement(self, msg):
+        """A tick ends with the first message stamped later than every one before."""
+        if msg.velocity:
+            self.speed = msg.velocity[0]
+        stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+        if stamp > self.newest:
+            self.newest = stamp
+            self.answer(stamp * 1e-9, self.speed)
+
     def on_state(self, msg):
+        stamp = (msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec) * 1e-9
+        self.answer(stamp, msg.velocity[list(msg.name).index("rotary_table")])
+
+    def answer(self, stamp, speed):
         self.states += 1
-        bad = MODE != "good" and self.setpoint > MISBEHAVE_ABOVE_RAD_S \\
+        bad = MODE in ("crash", "hang", "nan") and self.setpoint > MISBEHAVE_ABOVE_RAD_S \\
             and self.states > AFTER_STATES
         if bad and MODE == "crash":
             raise RuntimeError("controller bug on purpose")
         if bad and MODE == "hang":
             return
-        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         dt = 0.01 if self.last_stamp is None else stamp - self.last_stamp
         self.last_stamp = stamp
-        speed = msg.velocity[list(msg.name).index("rotary_table")]
         error = self.setpoint - speed
         self.integral += error * dt
         u = max(-LIMIT, min(LIMIT, KP * error + KI * self.integral))

@@ -32,11 +32,13 @@ def _rows(out) -> dict:
 
 @pytest.fixture(scope="module")
 def battery(tmp_path_factory):
-    """pi and the test's own controller on two scenarios, two workers."""
+    """pi and the test's own controller (on the truth, and on the surface measurements) on
+    two scenarios, two workers."""
     root = tmp_path_factory.mktemp("evaluate")
     scenarios = write_scenarios(root / "scenarios")
     ctl = write_controller(root / "ctl")
     args = ("--controller", "pi", "--controller-cmd", controller_cmd(ctl, name="mine"),
+            "--controller-cmd", controller_cmd(ctl, "sensed", name="sensed"),
             "--scenarios", scenarios)
     out = root / "out2"
     code = _evaluate(*args, "--workers", 2, "--out", out)
@@ -48,14 +50,17 @@ def test_own_controller_is_scored_beside_a_builtin_law(battery):
     out = battery["out"]
     assert battery["code"] == 0
     rows = _rows(out)
-    assert sorted(rows) == [(c, s) for c in ("mine", "pi") for s in ("fast", "slow")]
+    assert sorted(rows) == [(c, s) for c in ("mine", "pi", "sensed") for s in ("fast", "slow")]
     for (c, s), r in rows.items():
         assert r["status"] == "ok", r
         assert int(r["states"]) == 201 and int(r["commands_received"]) >= 200
         assert int(r["commands_rejected"]) == 0
         assert float(r["speed_error_rms_rad_s"]) > 0
-    # two different controllers: different trajectories
+    # different controllers: different trajectories; the ideal sensors of "slow" read the
+    # truth of each tick, so the same law on them runs the same trajectory
     assert rows[("mine", "slow")]["drive_energy_j"] != rows[("pi", "slow")]["drive_energy_j"]
+    assert rows[("sensed", "slow")]["drive_energy_j"] == rows[("mine", "slow")]["drive_energy_j"]
+    assert rows[("sensed", "fast")]["drive_energy_j"] != rows[("mine", "fast")]["drive_energy_j"]
     # it was started with sim time, on the run's domain, and stopped
     log = (out / "logs" / "mine__slow.controller.log").read_text()
     assert "my_controller up, mode good, use_sim_time True" in log

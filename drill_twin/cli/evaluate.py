@@ -5,13 +5,13 @@ from __future__ import annotations
 import sys
 
 from drill_twin.cli.common import BadInput, HelpFormatter, interrupt_on_signals
+from drill_twin.cli.rig import GAIN_OPTIONS as RIG_GAINS
 from drill_twin.run.exits import EXIT_FAILED, EXIT_OK
 
-GAIN_OPTIONS = (("kp", "N m s/rad", "proportional gain, table side"),
-                ("ki", "N m/rad", "integral gain, table side"),
-                ("impedance", "N m s/rad", "ztorque: torque scaling xi"),
-                ("torque-filter", "s", "ztorque: high-pass time constant"),
-                ("table-torque", "N m", "open_loop: table torque"))
+# the rig's gain options (drill-twin rig --kp ...) and its open-loop torque, as (flag, unit,
+# text); each applies to every --controller law that has the gain
+GAIN_OPTIONS = tuple((flag, unit, text) for flag, _name, unit, text in RIG_GAINS) + \
+    (("table-torque", "N m", "open_loop: table torque"),)
 
 
 def add_parser(sub) -> None:

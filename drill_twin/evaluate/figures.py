@@ -24,31 +24,45 @@ def _pyplot():
     return plt
 
 
+ZOOM_AFTER_S = 300.0      # a longer scenario also gets its last ZOOM_S seconds drawn apart
+ZOOM_S = 60.0
+
+
 def scenario_figure(path, scenario, trace, runs: list) -> None:
     """``runs``: (label, RunOutcome) in the scorecard's order; ``trace``: the scenario's
-    :class:`~drill_twin.scenario.trace.ScenarioTrace` (set-point and events)."""
+    :class:`~drill_twin.scenario.trace.ScenarioTrace` (set-point and events). A scenario
+    longer than ``ZOOM_AFTER_S`` gets a second column: its last ``ZOOM_S`` seconds."""
     plt = _pyplot()
-    fig, (ax_w, ax_t) = plt.subplots(2, 1, figsize=(9.0, 6.0), sharex=True,
-                                     gridspec_kw={"height_ratios": [3, 2]})
     end = scenario.duration_s
+    zoom = end > ZOOM_AFTER_S
+    fig, axes = plt.subplots(2, 2 if zoom else 1, figsize=(12.0 if zoom else 9.0, 6.0),
+                             sharex="col", squeeze=False,
+                             gridspec_kw={"height_ratios": [3, 2],
+                                          "width_ratios": [2, 1] if zoom else [1]})
     t_sp = np.linspace(0.0, end, int(round(end / trace.timeline.control_period_s)) + 1)
-    ax_w.plot(t_sp, trace.setpoint_rad_s(t_sp) * RPM_PER_RAD_S, color="black", lw=1.2,
-              ls="--", label="set-point", zorder=5)
+    sp_rpm = trace.setpoint_rad_s(t_sp) * RPM_PER_RAD_S
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for i, (label, o) in enumerate(runs):
-        style = {"color": colors[i % len(colors)], "lw": 0.8,
-                 "ls": "-" if o.ok else ":"}
-        name = label if o.ok else f"{label} (failed)"
-        if len(o.time_s):
-            ax_w.plot(o.time_s, o.bit_speed_rad_s * RPM_PER_RAD_S, label=name, **style)
-            ax_t.plot(o.time_s, o.table_torque_nm / 1e3, **style)
-        else:
-            ax_w.plot([], [], label=f"{name}: no data", **style)
-    for ax in (ax_w, ax_t):
-        ax.axvspan(0.0, scenario.score_from_s, color="0.9", zorder=0)
-        for t in trace.event_times_s:
-            ax.axvline(t, color="0.4", lw=0.8, ls=":")
-        ax.grid(True, alpha=0.3)
+    spans = [(0.0, end)] + ([(end - ZOOM_S, end)] if zoom else [])
+    for col, (lo, hi) in enumerate(spans):
+        ax_w, ax_t = axes[0, col], axes[1, col]
+        ax_w.plot(t_sp, sp_rpm, color="black", lw=1.2, ls="--", label="set-point", zorder=5)
+        for i, (label, o) in enumerate(runs):
+            style = {"color": colors[i % len(colors)], "lw": 0.8, "alpha": 0.85,
+                     "ls": "-" if o.ok else ":"}
+            name = label if o.ok else f"{label} (failed)"
+            if len(o.time_s):
+                ax_w.plot(o.time_s, o.bit_speed_rad_s * RPM_PER_RAD_S, label=name, **style)
+                ax_t.plot(o.time_s, o.table_torque_nm / 1e3, **style)
+            else:
+                ax_w.plot([], [], label=f"{name}: no data", **style)
+        for ax in (ax_w, ax_t):
+            ax.axvspan(0.0, scenario.score_from_s, color="0.9", zorder=0)
+            for t in trace.event_times_s:
+                ax.axvline(t, color="0.4", lw=0.8, ls=":")
+            ax.grid(True, alpha=0.3)
+            ax.set_xlim(lo, hi)
+        ax_t.set_xlabel("time [s]" if col == 0 else f"time [s], the last {ZOOM_S:g} s")
+    ax_w, ax_t = axes[0, 0], axes[1, 0]
     labels = trace.event_labels
     top = ax_w.get_ylim()[1]
     for t in trace.event_times_s:
@@ -56,11 +70,9 @@ def scenario_figure(path, scenario, trace, runs: list) -> None:
             ax_w.text(t, top, f" {labels[t]}", fontsize=7, va="top", color="0.3")
     ax_w.set_ylabel("bit speed [rpm]")
     ax_t.set_ylabel("table torque [kN m]")
-    ax_t.set_xlabel("time [s]")
-    ax_t.set_xlim(0.0, end)
     ax_w.set_title(f"{scenario.name}: {scenario.description}" if scenario.description
-                   else scenario.name, fontsize=9)
-    ax_w.legend(fontsize=7, loc="upper right", ncol=2)
+                   else scenario.name, fontsize=9, loc="left")
+    axes[0, -1].legend(fontsize=7, loc="upper right", ncol=2)
     fig.tight_layout()
     save_figure(fig, path, DPI)
     plt.close(fig)

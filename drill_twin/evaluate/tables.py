@@ -83,7 +83,10 @@ def _cell(value, scale: float = 1.0, digits: int = 3, percent: bool = False,
     if math.isinf(value):
         return inf_text
     v = value * scale * (100.0 if percent else 1.0)
-    return f"{v:.{digits}f}" + (" %" if percent else "")
+    text = f"{v:.{digits}f}"
+    if float(text) == 0.0:
+        text = text.lstrip("-")          # no "-0.000"
+    return text + (" %" if percent else "")
 
 
 # (header, Scorecard attribute, scale, digits, percent) of the Markdown tables
