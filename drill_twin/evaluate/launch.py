@@ -3,13 +3,14 @@
 The evaluation starts a user's controller through this shim: it asks the kernel for SIGINT
 when the parent (the evaluation worker) dies (:func:`drill_twin.ros.parent.stop_with_parent`),
 then replaces itself with CMD (``execvp``; the death signal survives the exec), so even a
-worker killed by SIGKILL leaves no controller behind. Plain Python: no drill_twin import
+worker killed by SIGKILL leaves no controller behind; SIGINT is reset to its default first. Plain Python: no drill_twin import
 beyond :mod:`drill_twin.ros.parent`, which imports no rclpy.
 """
 
 from __future__ import annotations
 
 import os
+import signal
 import sys
 
 from drill_twin.ros.parent import stop_with_parent
@@ -21,6 +22,9 @@ def main(argv=None) -> int:
         print("usage: python -m drill_twin.evaluate.launch CMD [ARG ...]", file=sys.stderr)
         return 2
     stop_with_parent()
+    # an evaluation started with SIGINT ignored (nohup, `cmd &` in a script) must not pass
+    # that on: the controller is stopped with SIGINT first
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
     try:
         os.execvp(argv[0], argv)
     except OSError as exc:
