@@ -8,6 +8,7 @@ the offline run's; Ctrl-C stops everything.
 from __future__ import annotations
 
 import csv
+import os
 import signal
 import subprocess
 import sys
@@ -214,3 +215,37 @@ def test_ctrl_c_stops_every_run_and_child_and_exits_130(tmp_path):
     assert len(seen) >= 3                  # two workers and the controller, at least
     assert not alive(seen)
     assert not processes_mentioning(running)
+
+
+def test_a_worker_killed_mid_run_fails_that_run_only_and_leaves_no_controller(tmp_path):
+    """SIGKILL to the worker running the long scenario: its controller goes with it (the
+    kernel's parent-death signal), the run is reported failed, a fresh worker runs the rest."""
+    scenarios = write_scenarios(tmp_path / "sc", names=("slow",), duration_s=600.0)
+    write_scenarios(tmp_path / "sc", names=("fast",))
+    ctl = write_controller(tmp_path / "ctl")
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "drill_twin.cli.main", "evaluate",
+                             "--controller-cmd", controller_cmd(ctl, name="mine"),
+                             "--scenarios", str(scenarios), "--out", str(out), "--workers", "1",
+                             "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    running = f"{ctl} --ros-args"
+    deadline = time.monotonic() + 120
+    while not processes_mentioning(running) or not (out / "runs" / "mine__slow.mcap").exists():
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "the long run did not start"
+        time.sleep(0.1)            # polling a condition with a deadline, not a synchronisation
+    (worker,) = [p for p in descendants(proc.pid) if p in processes_mentioning(
+        "drill_twin.evaluate.worker")]
+    os.kill(worker, signal.SIGKILL)
+    _out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 1, err
+    rows = _rows(out)
+    assert rows[("mine", "slow")]["status"] == "failed"
+    assert rows[("mine", "slow")]["reason"] == (
+        "the evaluation worker died during the run (exit code -9); see logs/mine__slow.log")
+    assert rows[("mine", "fast")]["status"] == "ok"
+    deadline = time.monotonic() + 30
+    while processes_mentioning(running):       # SIGINT from the kernel: it stops by itself
+        assert time.monotonic() < deadline, "the killed worker's controller is still running"
+        time.sleep(0.1)

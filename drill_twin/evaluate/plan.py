@@ -27,6 +27,11 @@ class PlanError(ValueError):
     """A bad controller, scenario or job set (one line)."""
 
 
+def slug(text: str) -> str:
+    """``text`` as a file-name part (controllers' labels, scenarios' names)."""
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_.") or "unnamed"
+
+
 @dataclass(frozen=True)
 class ControllerSpec:
     """One controller of the scorecard: ``law`` (built in) with ``gains`` (SI, by gain name),
@@ -44,7 +49,7 @@ class ControllerSpec:
     @property
     def slug(self) -> str:
         """The label as a file-name part."""
-        return re.sub(r"[^A-Za-z0-9_.-]+", "_", self.label).strip("_") or "controller"
+        return slug(self.label)
 
     def describe(self) -> str:
         if self.external:

@@ -103,9 +103,10 @@ def run_jobs(jobs: list[dict], workers: int, on_done, on_lost, log_dir: Path) ->
                 continue
             if stopping.is_set():
                 return
-            code = worker.proc.wait()
+            worker.stop()
             results.put(("lost", job, f"the evaluation worker died during the run (exit "
-                                      f"code {code}); see logs/worker{slot}.log"))
+                                      f"code {worker.proc.returncode}); see "
+                                      f"logs/{job['name']}.log"))
             worker = None
         if worker is not None:
             worker.stop()

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from drill_twin.evaluate.outcome import RunOutcome, score_outcome, trace
-from drill_twin.evaluate.plan import PlanError
+from drill_twin.evaluate.plan import PlanError, slug
 
 SUBDIRS = ("runs", "figures", "logs")
 OWN_FILES = {"runs": ".mcap", "figures": ".png", "logs": ".log"}
@@ -83,15 +83,15 @@ def prepare(specs, scenario_files, out, overwrite: bool, workers: int,
         raise PlanError("--scenarios: no scenario files given")
     seen = {}
     for f, sc in zip(scenario_files, scenarios):
-        if sc.name in seen:
-            raise PlanError(f"two scenarios are named {sc.name!r} ({seen[sc.name]} and {f}); "
-                            "scenario names must be unique")
-        seen[sc.name] = f
+        if slug(sc.name) in seen:
+            raise PlanError(f"two scenarios are named {sc.name!r} ({seen[slug(sc.name)]} and "
+                            f"{f}); scenario names must be unique")
+        seen[slug(sc.name)] = f
     ev = Evaluation(list(specs), scenarios, Path(out), workers, command_timeout_s,
                     start_timeout_s, 0.0)
     for spec in specs:
         for sc in scenarios:
-            name = f"{spec.slug}__{sc.name}"
+            name = f"{spec.slug}__{slug(sc.name)}"
             job = {"index": len(ev.jobs), "controller": spec.to_dict(),
                    "scenario": str(Path(sc.source).resolve()), "scenario_name": sc.name,
                    "duration_s": float(sc.duration_s), "command_timeout_s": command_timeout_s,
@@ -113,12 +113,28 @@ def prepare(specs, scenario_files, out, overwrite: bool, workers: int,
     return ev
 
 
-def execute(ev: Evaluation, report=None) -> dict:
+def figure_path(ev: Evaluation, scenario) -> Path:
+    return ev.out / "figures" / f"{slug(scenario.name)}.png"
+
+
+def draw_figure(ev: Evaluation, scenario, outcomes: dict) -> Path:
+    """The scenario's figure, every controller's run overlaid."""
+    from drill_twin.evaluate import figures
+
+    path = figure_path(ev, scenario)
+    figures.scenario_figure(path, scenario, trace(scenario, ev.dt_s),
+                            [(label, outcomes[(label, scenario.name)]) for label in ev.labels])
+    return path
+
+
+def execute(ev: Evaluation, report=None, figures: bool = True) -> dict:
     """Run every job; ``{(controller, scenario): RunOutcome}``. ``report(i, n, outcome)``
-    after each run."""
+    after each run. With ``figures``, a scenario's figure is drawn as soon as its last run
+    is in, while the other runs go on."""
     from drill_twin.evaluate.pool import run_jobs
 
     outcomes: dict = {}
+    by_name = {sc.name: sc for sc in ev.scenarios}
     with tempfile.TemporaryDirectory(prefix="drill_twin_evaluate_") as tmp:
         for job in ev.jobs:
             job["outcome"] = str(Path(tmp) / f"{job['index']}.npz")
@@ -136,6 +152,8 @@ def execute(ev: Evaluation, report=None) -> dict:
             outcomes[(outcome.controller, outcome.scenario)] = outcome
             if report is not None:
                 report(len(outcomes), len(ev.jobs), outcome)
+            if figures and all((label, outcome.scenario) in outcomes for label in ev.labels):
+                draw_figure(ev, by_name[outcome.scenario], outcomes)
 
         run_jobs(ev.jobs, ev.workers, done, lost, ev.out / "logs")
     return outcomes
@@ -148,21 +166,21 @@ def scorecards(ev: Evaluation, outcomes: dict) -> dict:
 
 
 def write_outputs(ev: Evaluation, outcomes: dict, cards: dict) -> list[Path]:
-    """Write the scorecard files and figures of the scored runs; the paths written."""
+    """Write the scorecard files (and the scenario figures :func:`execute` did not draw)
+    of the scored runs; the paths written."""
     from drill_twin.evaluate import figures, tables
     from drill_twin.metrics import rank
 
-    traces = {sc.name: trace(sc, ev.dt_s) for sc in ev.scenarios}
     written = []
     csv_path = ev.out / "scorecard.csv"
     csv_path.write_text(tables.csv_text(ev.labels, ev.names, outcomes, cards))
     written.append(csv_path)
     fig_paths = {}
     for sc in ev.scenarios:
-        path = ev.out / "figures" / f"{sc.name}.png"
-        figures.scenario_figure(path, sc, traces[sc.name],
-                                [(label, outcomes[(label, sc.name)]) for label in ev.labels])
-        fig_paths[sc.name] = f"figures/{sc.name}.png"
+        path = figure_path(ev, sc)
+        if not path.exists():
+            draw_figure(ev, sc, outcomes)
+        fig_paths[sc.name] = f"figures/{path.name}"
         written.append(path)
     comparison = ev.out / "comparison.png"
     ranks = tables.scenario_ranks(cards, ev.names)
