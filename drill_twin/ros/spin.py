@@ -50,13 +50,19 @@ class StopSignals:
     """``with StopSignals() as stop:`` turns SIGINT and SIGTERM into ``stop.signum``, which
     :func:`spin_until_complete` polls, instead of a KeyboardInterrupt raised inside whatever
     callback happens to run (the executor would log it as FATAL and the callback would stop
-    half-way). Outside the main thread it installs nothing and never fires."""
+    half-way). Outside the main thread it installs nothing and never fires.
+
+    A busy executor (a lockstep rig: every callback queues the next event) never returns
+    from a timed spin, so a signal also completes the wake-up future that
+    :func:`spin_until_complete` spins on (:meth:`wake_for`); from a helper thread, because
+    the handler runs in the main thread, which may hold that future's lock just then."""
 
     SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
     def __init__(self):
         self.signum: int | None = None
         self._saved: dict = {}
+        self._wakes: dict = {}            # id(future) -> (future, its wake-up future)
 
     def __enter__(self) -> "StopSignals":
         if threading.current_thread() is threading.main_thread():
@@ -66,11 +72,34 @@ class StopSignals:
 
     def _on_signal(self, signum, _frame) -> None:
         self.signum = signum
+        if self._wakes:
+            threading.Thread(target=self._wake_all, daemon=True).start()
+
+    def _wake_all(self) -> None:
+        for _future, wake in list(self._wakes.values()):
+            if not wake.done():
+                wake.set_result(None)
+
+    def wake_for(self, future):
+        """A future that completes when ``future`` does or a signal is caught (one per
+        future: a spin in slices reuses it)."""
+        from rclpy.task import Future
+
+        held = self._wakes.get(id(future))
+        if held is not None and held[0] is future:
+            return held[1]
+        wake = Future()
+        self._wakes[id(future)] = (future, wake)
+        future.add_done_callback(lambda _f: wake.done() or wake.set_result(None))
+        if self.signum is not None and not wake.done():
+            wake.set_result(None)
+        return wake
 
     def __exit__(self, *_exc) -> None:
         for sig, handler in self._saved.items():
             signal.signal(sig, handler)
         self._saved.clear()
+        self._wakes.clear()
 
     def raise_if_stopped(self) -> None:
         if self.signum is not None:
@@ -84,10 +113,13 @@ def spin_until_complete(executor, future, timeout_s: float | None = None,
 
     Spins in short slices: the experimental EventsExecutor does not return from an unbounded
     spin on SIGINT (it busy-waits on the shut-down context), and a caught signal is noticed
-    between slices.
+    between slices. It does not return at a slice's end either while every callback queues
+    another event (a lockstep rig), so with ``stop`` it spins on ``stop.wake_for(future)``,
+    which a caught signal completes: Ctrl-C stops a lockstep run at once.
     """
     import time
 
+    target = future if stop is None else stop.wake_for(future)
     deadline = None if timeout_s is None else time.monotonic() + timeout_s
     while not future.done():
         if stop is not None and stop.signum is not None:
@@ -95,7 +127,7 @@ def spin_until_complete(executor, future, timeout_s: float | None = None,
         left = SLICE_S if deadline is None else min(SLICE_S, deadline - time.monotonic())
         if left <= 0:
             return False
-        executor.spin_until_future_complete(future, timeout_sec=left)
+        executor.spin_until_future_complete(target, timeout_sec=left)
     return True
 
 
