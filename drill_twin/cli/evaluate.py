@@ -69,9 +69,12 @@ def add_parser(sub) -> None:
 
 
 def _plan(args):
+    from drill_twin.case import CaseError
     from drill_twin.cli.common import bad_input_from
+    from drill_twin.control import LAWS
     from drill_twin.evaluate.plan import GAIN_FLAGS, PlanError, controllers, scenario_files
     from drill_twin.evaluate.session import prepare
+    from drill_twin.physics import DtError
     from drill_twin.run.schema import ParamError, param
     from drill_twin.scenario import ScenarioError, shipped_scenarios
     from drill_twin.sweep.executor import default_workers
@@ -83,13 +86,8 @@ def _plan(args):
     shared = {GAIN_FLAGS[flag]: getattr(args, flag.replace("-", "_"))
               for flag, *_ in GAIN_OPTIONS if getattr(args, flag.replace("-", "_")) is not None}
     laws = args.controller
-    if not laws and not args.controller_cmd:
-        from drill_twin.control import LAWS
-
+    if not laws and not args.controller_cmd:        # the four built-in laws
         laws = list(LAWS)
-    from drill_twin.case import CaseError
-    from drill_twin.physics import DtError
-
     with bad_input_from(PlanError, ScenarioError, ParamError, CaseError, DtError, ValueError):
         specs = controllers(laws, args.controller_cmd, shared)
         files = scenario_files(args.scenarios) if args.scenarios else shipped_scenarios()
@@ -129,9 +127,10 @@ def run(args) -> int:
         cards = scorecards(ev, outcomes)
         write_outputs(ev, outcomes, cards)
     failed = [o for o in outcomes.values() if not o.ok]
+    recorded = sum(1 for o in outcomes.values() if o.recording)
     print("\n".join(ranking_lines(cards)))
     print(f"wrote {ev.out / 'scorecard.md'}, scorecard.csv, {len(ev.scenarios)} figure(s) and "
-          f"comparison.png; {n} recording(s) in {ev.out / 'runs'}"
+          f"comparison.png; {recorded} recording(s) in {ev.out / 'runs'}"
           + ("" if quiet else f" ({time.monotonic() - start:.1f} s)"))
     if failed:
         print(f"drill-twin evaluate: {len(failed)} of {n} run(s) failed (see scorecard.md)",

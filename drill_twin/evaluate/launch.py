@@ -3,8 +3,9 @@
 The evaluation starts a user's controller through this shim: it asks the kernel for SIGINT
 when the parent (the evaluation worker) dies (:func:`drill_twin.ros.parent.stop_with_parent`),
 then replaces itself with CMD (``execvp``; the death signal survives the exec), so even a
-worker killed by SIGKILL leaves no controller behind; SIGINT is reset to its default first. Plain Python: no drill_twin import
-beyond :mod:`drill_twin.ros.parent`, which imports no rclpy.
+worker killed by SIGKILL leaves no controller behind; SIGINT is reset to its default first.
+Plain Python: no drill_twin import beyond :mod:`drill_twin.ros.parent`, which imports no
+rclpy.
 """
 
 from __future__ import annotations

@@ -119,7 +119,8 @@ def _publisher(node, topic: str):
 def _connected(sim, nodes) -> list[str]:
     """What the controller has not matched yet (empty: it may start)."""
     missing = []
-    readers = [s for n in nodes for s in n.subscriptions if s.topic_name == topics.MOTOR_TORQUE_CMD]
+    readers = [s for n in nodes for s in n.subscriptions
+               if s.topic_name == topics.MOTOR_TORQUE_CMD]
     if not readers or any(s.get_publisher_count() < 1 for s in readers):
         missing.append(f"a publisher on {topics.MOTOR_TORQUE_CMD}")
 
