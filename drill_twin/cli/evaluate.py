@@ -120,7 +120,7 @@ def run(args) -> int:
             return
         state = "ok" if o.ok else f"FAILED: {o.reason}"
         print(f"[{i:{len(str(total))}d}/{total}] {o.controller} on {o.scenario}: {state} "
-              f"({o.wall_s:.1f} s)", file=sys.stderr, flush=True)
+              f"({o.wall_s:.1f} s, {o.cpu_s:.1f} s CPU)", file=sys.stderr, flush=True)
 
     with interrupt_on_signals():
         outcomes = execute(ev, report)

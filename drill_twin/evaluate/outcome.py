@@ -37,12 +37,13 @@ class RunOutcome:
     counts: dict = field(default_factory=dict)
     wall_s: float = 0.0
     recording: str | None = None
+    cpu_s: float = 0.0              # CPU time of the worker process during the run
 
     def save(self, path) -> None:
         """To an ``.npz`` (the worker's hand-over to the parent)."""
         meta = {"controller": self.controller, "scenario": self.scenario, "ok": self.ok,
                 "reason": self.reason, "counts": self.counts, "wall_s": self.wall_s,
-                "recording": self.recording}
+                "recording": self.recording, "cpu_s": self.cpu_s}
         import json
 
         np.savez(path, meta=np.array(json.dumps(meta)),

@@ -128,13 +128,11 @@ def _connected(sim, nodes) -> list[str]:
         pub = _publisher(sim, topic)
         return pub is not None and pub.get_subscription_count() >= _ours(nodes, topic) + 1
 
-    feedback = [t for t in (topics.JOINT_STATES, getattr(topics, "SURFACE_MEASUREMENTS", None))
-                if t]
+    feedback = (topics.JOINT_STATES, topics.SURFACE_MEASUREMENTS)
     if not any(reads(t) for t in feedback):
         missing.append("a subscription to " + " or ".join(feedback))
-    setpoint = getattr(topics, "SPEED_SETPOINT", None)
-    if setpoint and not reads(setpoint):
-        missing.append(f"a subscription to {setpoint}")
+    if not reads(topics.SPEED_SETPOINT):
+        missing.append(f"a subscription to {topics.SPEED_SETPOINT}")
     if not missing:        # anything else of ours the graph shows it reading: matched too
         for topic in (*feedback, topics.CLOCK):
             pub = _publisher(sim, topic)

@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import os
 import sys
+import time
 
 from drill_twin.ros.parent import stop_with_parent
 
@@ -103,7 +104,9 @@ def main() -> int:
         for line in sys.stdin:
             job = json.loads(line)
             with _Redirect(job["log"]):
+                cpu = time.process_time()
                 outcome = run_job(job, domain.domain_id)
+                outcome.cpu_s = time.process_time() - cpu
                 outcome.save(job["outcome"])
             channel.write(json.dumps({"index": job["index"]}) + "\n")
     except KeyboardInterrupt:      # Ctrl-C or SIGTERM (during a run: after its clean stop)
