@@ -9,8 +9,9 @@ in this order:
 1. the timeline's change of period k is applied to the plant (``Plant.set_case``, through
    :class:`~drill_twin.scenario.driver.PeriodDriver`, the offline run's own driver): so the
    state of tick k is read after it, as offline;
-2. ``setpoint_rad_s``: the set-point to publish on ``/drill/speed_setpoint`` (at tick 0, and
-   whenever it changes), else ``None``;
+2. ``setpoint_rad_s``: the set-point to publish on ``/drill/speed_setpoint`` (at tick 0
+   unless :meth:`ScenarioTicks.announce` gave it before the start, and whenever it
+   changes), else ``None``;
 3. ``measurements``: the ``/drill/surface_measurements`` messages of tick k, ``(stamp [ns],
    table speed [rad/s] or None, surface torque [N m] or None)``: the samples the sensors
    (:class:`~drill_twin.sensors.SensorBank`, the offline run's) deliver at tick k, oldest
@@ -49,11 +50,14 @@ class ScenarioTicks:
 
     def __init__(self, plant, control_period_s: float, tick_ns: int, timeline=None,
                  sensors=None, setpoint_rad_s: float = 0.0):
-        from drill_twin.sensors import SensorModel
+        from drill_twin.sensors import CHANNELS, SensorModel
 
         self.plant, self.timeline, self.tick_ns = plant, timeline, int(tick_ns)
         self.driver = None if timeline is None else PeriodDriver(timeline, plant)
-        self.bank = (SensorModel() if sensors is None else sensors).bind(control_period_s)
+        model = SensorModel() if sensors is None else sensors
+        self.bank = model.bind(control_period_s)
+        # ideal channels deliver the truth of each tick at once: what the bank would return
+        self._ideal = all(model.channel(c).ideal for c in CHANNELS)
         self.setpoint_rad_s = float(setpoint_rad_s if timeline is None
                                     else timeline.initial_setpoint_rad_s)
         self._unpublished = True          # publish at the first tick
@@ -77,6 +81,15 @@ class ScenarioTicks:
             if k < tl.n_periods:
                 scratch.set_case(tl.case(k))
 
+    def announce(self) -> float:
+        """The set-point in force during period 0, to publish before the run starts (it is
+        latched, so every reader holds it before the first state); tick 0 then publishes
+        only a change."""
+        if self.timeline is not None:
+            self.setpoint_rad_s = self.timeline.setpoint_rad_s(0)
+        self._unpublished = False
+        return self.setpoint_rad_s
+
     def set_setpoint(self, setpoint_rad_s: float) -> None:
         """A live set-point (no scenario): published at the next tick."""
         if self.timeline is not None:
@@ -92,9 +105,8 @@ class ScenarioTicks:
             raise ValueError(f"ticks run in order: expected {self.next_tick}, got {k}")
         self.next_tick += 1
         if self.driver is not None and k < self.timeline.n_periods:
-            before = self.driver.setpoint_rad_s
             self.driver.apply(k)
-            if self.driver.setpoint_rad_s != before:
+            if self.driver.setpoint_rad_s != self.setpoint_rad_s:
                 self.setpoint_rad_s = self.driver.setpoint_rad_s
                 self._unpublished = True
         setpoint = None
@@ -102,9 +114,11 @@ class ScenarioTicks:
             setpoint, self._unpublished = self.setpoint_rad_s, False
         p = self.plant
         surface, _bit = p.torques_nm()
+        now_ns = k * self.tick_ns
+        if self._ideal:
+            return TickOutput(setpoint, [(now_ns, p.table_speed_rad_s, surface)])
         out = [(m.sample_tick * self.tick_ns, m.table_speed_rad_s, m.surface_torque_nm)
                for m in self.bank.observe(k, p.table_speed_rad_s, surface)]
-        now_ns = k * self.tick_ns
         if not out or out[-1][0] != now_ns:
             out.append((now_ns, None, None))
         return TickOutput(setpoint, out)
