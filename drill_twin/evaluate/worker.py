@@ -31,7 +31,9 @@ def job_config(job: dict):
     spec = ControllerSpec.from_dict(job["controller"])
     options = dict(record=job["record"], overwrite=True,
                    command_timeout_s=job["command_timeout_s"])
-    if not spec.external:
+    if spec.external:      # no controller node runs; the config still names a law to check
+        options.update(controller="pi")
+    else:
         options.update(controller=spec.law, gains=dict(spec.gains))
     return RigConfig.from_scenario(job["scenario"], **options)
 
