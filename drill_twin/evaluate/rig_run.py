@@ -147,10 +147,10 @@ def run_external(cfg, argv, label: str, scenario: str, domain_id: int, log_path,
     its ``controller`` field is unused)."""
     import rclpy
     from rclpy.executors import ExternalShutdownException
-    from rclpy.signals import SignalHandlerOptions
 
     from drill_twin.evaluate.external import ControllerProcess
     from drill_twin.rig.inprocess import _overrides, _teardown, make_recorder
+    from drill_twin.rig.isolation import init_context
     from drill_twin.ros.monitor_node import MonitorNode
     from drill_twin.ros.simulator_node import SimulatorNode
     from drill_twin.ros.spin import StopSignals, make_executor, spin_for, spin_until_complete
@@ -158,7 +158,7 @@ def run_external(cfg, argv, label: str, scenario: str, domain_id: int, log_path,
     start = time.monotonic()
     child = ControllerProcess(argv, domain_id, log_path)    # first: it starts meanwhile
     context = rclpy.Context()
-    rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
+    init_context(context, cfg)          # the worker's domain and discovery range
     taps, nodes, executor = Taps(), [], None
     signals = StopSignals().__enter__()
     ok, reason = True, ""
