@@ -48,6 +48,7 @@ WORK = {
     "paper": [("drill_twin.paper.experiment", "run_case")],
     "identify": [("drill_twin.calibration", "_start_for")],
     "replay": [("drill_twin.ros.replay_node", "ReplayNode")],
+    "evaluate": [("drill_twin.evaluate.session", "execute")],
 }
 
 
@@ -124,6 +125,8 @@ def base_argv(command: str, files) -> list:
                 "60000:70000:10000", "--rpm-range", "50:60:10", "--duration", "10",
                 "--workers", "1", "--out", str(out / "map.csv"), "--overwrite", "--quiet"],
         "paper": ["paper", "--out", str(out / "paper"), "--quiet"],
+        "evaluate": ["evaluate", "--controller", "pi", "--scenarios", "standard/steady_60rpm",
+                     "--out", str(out / "evaluate"), "--overwrite", "--quiet"],
     }[command]
 
 
@@ -169,7 +172,7 @@ OPTIONS = number_options()
 def test_every_command_with_numbers_is_covered(files):
     commands = {c for c, _f, _k in OPTIONS}
     assert commands >= {"simulate", "rig", "sweep", "map", "paper", "replay", "report",
-                        "observe", "identify"}, commands
+                        "observe", "identify", "evaluate"}, commands
     for command in commands:
         base_argv(command, files)            # KeyError: a new command needs a base run here
 

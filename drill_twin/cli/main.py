@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import sys
 
-SUBCOMMANDS = ("simulate", "observe", "identify", "demo", "rig", "replay", "report", "sweep", "map",
+SUBCOMMANDS = ("simulate", "observe", "identify", "demo", "rig", "evaluate", "replay", "report",
+               "sweep", "map",
                "paper")
 
 
