@@ -209,6 +209,7 @@ END_TO_END = [   # (argv after the base run's, the words of the one line)
     ("replay", ["--rate=1e-300"], "--rate must be in [0.001, 1000]"),   # a 3e300 s replay
     ("replay", ["--wait-subscribers=1e9"], "--wait-subscribers must be in [0, 3600] s"),
     ("replay", ["--rate=inf"], "--rate must be in [0.001, 1000]"),   # all at once
+    ("evaluate", ["--start-timeout=1e300"], "--start-timeout must be in (0, 3600] s"),
 ]
 
 

@@ -14,6 +14,9 @@ GAIN_OPTIONS = tuple((flag, unit, text) for flag, _name, unit, text in RIG_GAINS
     (("table-torque", "N m", "open_loop: table torque"),)
 
 
+START_TIMEOUT_MAX_S = 3600.0     # --start-timeout: an hour, not a hang
+
+
 def add_parser(sub) -> None:
     from drill_twin.run.schema import param
 
@@ -63,7 +66,7 @@ def add_parser(sub) -> None:
                         f"this long fails the run [s]; {timeout.constraint(with_unit=False)}")
     p.add_argument("--start-timeout", type=float, default=60.0, metavar="S",
                    help="a controller must connect (its endpoints matched) within this "
-                        "time of its start [s]")
+                        f"time of its start [s]; at most {START_TIMEOUT_MAX_S:g}")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=run)
 
@@ -81,8 +84,9 @@ def _plan(args):
 
     with bad_input_from(ParamError):
         param("command_timeout_s").check(args.command_timeout)
-    if not args.start_timeout > 0 or args.start_timeout != args.start_timeout:
-        raise BadInput(f"--start-timeout must be > 0 s, got {args.start_timeout:g}")
+    if not 0 < args.start_timeout <= START_TIMEOUT_MAX_S:    # also NaN; never a hang
+        raise BadInput(f"--start-timeout must be in (0, {START_TIMEOUT_MAX_S:g}] s, got "
+                       f"{args.start_timeout:g}")
     shared = {GAIN_FLAGS[flag]: getattr(args, flag.replace("-", "_"))
               for flag, *_ in GAIN_OPTIONS if getattr(args, flag.replace("-", "_")) is not None}
     laws = args.controller
