@@ -126,3 +126,31 @@ def test_an_existing_output_exits_2_and_is_left_alone(tmp_path):
     assert proc.returncode == 2
     assert "exists; pass --overwrite" in err
     assert path.read_bytes() == b"previous run"
+
+
+def test_ctrl_c_pressed_again_while_it_closes_still_finishes_the_file(rig, tmp_path):
+    """The first SIGINT stops it; more SIGINTs, sent for as long as it runs, land in its
+    clean-up and must not cut it short (a KeyboardInterrupt there left a half-written file
+    and a traceback)."""
+    ex, js, cmd = rig
+    path = tmp_path / "run.mcap"
+    proc = _recording(rig, path)
+    publish(ex, js, cmd, 0, 200)
+    spin_until_or_fail(ex, lambda: visible(path) == 400, 20, "the chunk to reach the disk")
+    sent = 0
+    while proc.poll() is None and sent < 20000:      # until it has exited
+        proc.send_signal(signal.SIGINT)
+        sent += 1
+        try:
+            proc.wait(timeout=0.002)
+        except subprocess.TimeoutExpired:
+            pass
+    out, err = proc.communicate(timeout=30)
+    assert sent > 1, "it exited at the first signal: the test saw no clean-up"
+    assert "total: received 400, written 400" in out, err[-2000:]
+    assert describe(path).complete
+    # until the file is closed and the node destroyed, nothing is interrupted; a signal
+    # that lands after that, in the interpreter's own exit, may end it by that signal
+    closing = err[:err.index("] [drill_recorder]: closed ")]
+    assert "Traceback" not in closing and "KeyboardInterrupt" not in closing, err[-2000:]
+    assert proc.returncode in (0, -signal.SIGINT), err[-2000:]

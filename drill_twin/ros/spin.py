@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import signal
 import sys
 import textwrap
@@ -235,15 +236,32 @@ def run_node(node_class, args=None, prog: str | None = None, description: str | 
     except (KeyboardInterrupt, ExternalShutdownException):
         code = EXIT_OK
     finally:
-        if executor is not None:
-            executor.shutdown()
-        if node is not None:
-            if finish is not None:
-                code = finish(node, code)
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+        with _ctrl_c_held():             # a second Ctrl-C must not cut the clean-up short
+            if executor is not None:
+                executor.shutdown()
+            if node is not None:
+                if finish is not None:
+                    code = finish(node, code)
+                node.destroy_node()
+            if rclpy.ok():
+                rclpy.shutdown()
     return code
+
+
+@contextlib.contextmanager
+def _ctrl_c_held():
+    """SIGINT ignored while a node closes (its recording finished, its node destroyed):
+    the signal that stopped it may come again (a user pressing twice, the kernel's parent
+    death signal beside the rig's own), and a KeyboardInterrupt there would leave a file
+    half-written. SIGTERM and SIGKILL still end a clean-up that hangs."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    saved = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, saved)
 
 
 def _bad_input(prog: str, exc) -> int:
