@@ -9,6 +9,7 @@ import sys
 import pytest
 
 from drill_twin.recording.reader import describe
+from proc_helpers import child_pids, exited
 
 DEADLINE_S = 60.0
 
@@ -53,32 +54,14 @@ def test_node_processes_stop_when_the_rig_is_killed(tmp_path):
     cmd = [sys.executable, "-m", "drill_twin.cli.main", "rig", "--clock", "realtime",
            "--duration", "120", "--processes", "--record", str(mcap)]
     proc, _seen = _run_until_progress(cmd, dict(os.environ))
-    children = _children(proc.pid)
+    children = child_pids(proc.pid)
     assert len(children) == 3, children          # recorder, controller, simulator
     proc.kill()
     proc.wait(timeout=DEADLINE_S)
-    left = [pid for pid in children if not _exited(pid, DEADLINE_S)]
+    left = [pid for pid in children if not exited(pid, DEADLINE_S)]
     for pid in left:
         os.kill(pid, signal.SIGKILL)
     assert not left, f"node processes {left} outlived their rig"
     assert describe(mcap).complete
 
 
-def _children(pid: int) -> list:
-    with open(f"/proc/{pid}/task/{pid}/children") as f:
-        return [int(p) for p in f.read().split()]
-
-
-def _exited(pid: int, timeout_s: float) -> bool:
-    """Wait for ``pid`` to exit: a pidfd becomes readable when the process terminates."""
-    import select
-
-    try:
-        fd = os.pidfd_open(pid)
-    except ProcessLookupError:
-        return True
-    try:
-        ready, _, _ = select.select([fd], [], [], timeout_s)
-    finally:
-        os.close(fd)
-    return bool(ready)

@@ -17,7 +17,6 @@ runs. A sample that lands there did not reach the program and is taken again (at
 """
 
 import os
-import select
 import signal
 import subprocess
 import sys
@@ -26,6 +25,7 @@ import uuid
 from pathlib import Path
 
 import pytest
+from proc_helpers import child_pids, exited
 
 DRILL_TWIN = Path(sys.executable).parent / "drill-twin"
 DELAYS_S = (0.0, 0.15, 0.3, 0.45, 0.6, 0.8, 1.0, 1.3, 1.6, 2.0, 2.5, 3.2)
@@ -52,27 +52,6 @@ def _marked(marker: str) -> list:
     return found
 
 
-def _children(pid: int) -> list:
-    try:
-        with open(f"/proc/{pid}/task/{pid}/children") as f:
-            return [int(p) for p in f.read().split()]
-    except OSError:
-        return []
-
-
-def _exited(pid: int, timeout_s: float) -> bool:
-    """Wait for ``pid`` to end: a pidfd becomes readable when the process terminates."""
-    try:
-        fd = os.pidfd_open(pid)
-    except ProcessLookupError:
-        return True
-    try:
-        ready, _, _ = select.select([fd], [], [], timeout_s)
-    finally:
-        os.close(fd)
-    return bool(ready)
-
-
 def _interrupt_once(extra: list, delay_s: float):
     """Spawn the rig, SIGINT after ``delay_s``; (exit code, stderr, processes left, stage)."""
     marker = uuid.uuid4().hex
@@ -81,7 +60,7 @@ def _interrupt_once(extra: list, delay_s: float):
                             stderr=subprocess.PIPE, text=True, env=env)
     try:
         time.sleep(delay_s)              # the stimulus, not a synchronisation
-        children = _children(proc.pid)
+        children = child_pids(proc.pid)
         proc.send_signal(signal.SIGINT)
         _out, err = proc.communicate(timeout=EXIT_TIMEOUT_S)
     finally:
@@ -89,7 +68,7 @@ def _interrupt_once(extra: list, delay_s: float):
             proc.kill()
             proc.wait(timeout=EXIT_TIMEOUT_S)
     left = [pid for pid in set(children) | set(_marked(f"{MARK}={marker}"))
-            if not _exited(pid, EXIT_TIMEOUT_S)]
+            if not exited(pid, EXIT_TIMEOUT_S)]
     for pid in left:
         os.kill(pid, signal.SIGKILL)
     stage = ("run" if "rig [" in err else "nodes" if "[drill_simulator]" in err or children

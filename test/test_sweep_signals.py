@@ -7,7 +7,6 @@ resource tracker running under PID 1.
 """
 
 import os
-import select
 import signal
 import subprocess
 import sys
@@ -16,6 +15,7 @@ import psutil
 import pytest
 
 from drill_twin.cli.main import main
+from proc_helpers import exited
 
 DEADLINE_S = 30.0
 COMMANDS = {
@@ -55,19 +55,6 @@ def _start(argv, out):
                 + "".join(seen))
 
 
-def _exited(pid: int, timeout_s: float) -> bool:
-    """A pidfd becomes readable when the process has terminated."""
-    try:
-        fd = os.pidfd_open(pid)
-    except ProcessLookupError:
-        return True
-    try:
-        ready, _, _ = select.select([fd], [], [], timeout_s)
-    finally:
-        os.close(fd)
-    return bool(ready)
-
-
 @pytest.mark.parametrize("command, sig, target", [
     ("sweep", signal.SIGTERM, "process"),
     ("sweep", signal.SIGTERM, "group"),
@@ -91,7 +78,7 @@ def test_signal_flushes_finished_cells_and_leaves_no_process(tmp_path, reference
         proc.kill()
         _, err = proc.communicate()
     err = "".join(seen) + err
-    left = [p.pid for p in tree if not _exited(p.pid, DEADLINE_S)]
+    left = [p.pid for p in tree if not exited(p.pid, DEADLINE_S)]
     for pid in left:
         os.kill(pid, signal.SIGKILL)
     assert not left, f"processes {left} outlived the {command}"
