@@ -9,7 +9,7 @@ import math
 from hypothesis import strategies as st
 from rcl_interfaces.msg import ParameterType
 
-from drill_twin.case.schema import KEYS_BY_NAME
+from drill_twin.case.schema import keys_by_name
 from drill_twin.run.schema import BY_NAME
 
 INT64 = (-2 ** 63, 2 ** 63 - 1)
@@ -26,7 +26,7 @@ JUNK = st.one_of(st.sampled_from(EXTREMES), _floats, st.integers(*INT64),
 
 
 def _bounds(name: str):
-    rule = KEYS_BY_NAME.get(name) or BY_NAME.get(name)
+    rule = keys_by_name().get(name) or BY_NAME.get(name)
     if rule is None:
         return None, None
     return rule.minimum, rule.maximum

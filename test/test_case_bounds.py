@@ -12,14 +12,14 @@ import re
 
 import pytest
 
-from drill_twin.case import CASE_KEYS, Case, CaseError, case_path, load_case
+from drill_twin.case import Case, CaseError, case_keys, case_path, load_case
 from drill_twin.case.loader import range_text
 from drill_twin.case.schema import DIAMETER_PAIRS, MIN_WALL_M
 from drill_twin.physics import max_dt_s
 
 BASE = case_path("case2").read_text()
-NUMBER_KEYS = [k for k in CASE_KEYS if k.kind is float and not k.array]
-ARRAY_KEYS = [k for k in CASE_KEYS if k.kind is float and k.array]   # bounds per element
+NUMBER_KEYS = [k for k in case_keys() if k.kind is float and not k.array]
+ARRAY_KEYS = [k for k in case_keys() if k.kind is float and k.array]   # bounds per element
 
 
 def _set(key, value_text, text=BASE):
@@ -72,7 +72,7 @@ def test_the_reported_absurd_values_are_one_line_errors(tmp_path, key, value):
     for call in (lambda: load_case(path),
                  lambda: load_case("case2").with_changes(**{key: float(value)})):
         msg = _one_line_error(call)
-        assert f"'{key}' must be in {range_text(next(k for k in CASE_KEYS if k.name == key))}" \
+        assert f"'{key}' must be in {range_text(next(k for k in case_keys() if k.name == key))}" \
             in msg, msg
 
 

@@ -16,7 +16,7 @@ import yaml
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from drill_twin.case import CASE_KEYS, Case, CaseError, case_path, load_case
+from drill_twin.case import Case, CaseError, case_keys, case_path, load_case
 from drill_twin.case.derived import OVERRIDES, Derived
 from drill_twin.case.loader import validate_parameters
 from drill_twin.physics import max_dt_s
@@ -24,8 +24,8 @@ from drill_twin.physics import max_dt_s
 BASE_CASE = load_case("case2")
 BASE_PARAMS = BASE_CASE.to_dict()
 BASE_TEXT = case_path("case2").read_text()
-NAMES = [k.name for k in CASE_KEYS]
-NUMBER_KEYS = [k for k in CASE_KEYS if k.kind is float and not k.array]
+NAMES = [k.name for k in case_keys()]
+NUMBER_KEYS = [k for k in case_keys() if k.kind is float and not k.array]
 
 # --- values: every type a YAML file or a Python caller can hand over ---
 EXTREME_FLOATS = [0.0, -0.0, 1e-320, 5e-324, 1e-300, 1e300, 1.7976931348623157e308, -1e300,

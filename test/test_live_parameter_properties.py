@@ -27,7 +27,7 @@ from rclpy.parameter_client import AsyncParameterClient
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
-from drill_twin.case import CASE_KEYS
+from drill_twin.case import case_keys
 from drill_twin.case.schema import LIVE_KEYS
 from drill_twin.control import LAWS
 from drill_twin.live import topics
@@ -42,7 +42,7 @@ from rig_helpers import RosEnv, Stepper, make_simulator, overrides, plant_row
 RATE_HZ = 10.0
 MOTOR_NM = 1500.0
 STEPS = 15
-CASE_KEY_NAMES = {k.name for k in CASE_KEYS}
+CASE_KEY_NAMES = {k.name for k in case_keys()}
 RUNS = max(2, settings().max_examples // 6)
 MACHINE_SETTINGS = settings(max_examples=RUNS, stateful_step_count=STEPS, deadline=None)
 SAFE_TIMEOUT_S = 2.0          # a command timeout from here up never trips in this test

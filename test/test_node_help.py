@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from drill_twin.case import CASE_KEYS
+from drill_twin.case import case_keys
 
 
 @pytest.mark.parametrize("module, own", [
@@ -30,7 +30,7 @@ def test_node_help_lists_parameters_with_units(module, own):
     for needle in own:
         assert needle in text, needle
     lines = {line.split(" = ")[0].strip(): line for line in text.splitlines() if " = " in line}
-    for key in CASE_KEYS:                        # every case key, with its unit where it has one
+    for key in case_keys():                      # every case key, with its unit where it has one
         assert key.name in lines, key.name
         if key.kind is not str:
             assert f"[{key.unit}]" in lines[key.name], lines[key.name]

@@ -141,12 +141,13 @@ def test_a_live_remap_keeps_the_motion(name):
 
 @pytest.mark.parametrize("law", list(laws.LAWS))
 def test_every_law_provides_the_contract(law):
-    from drill_twin.case.schema import KEYS_BY_NAME, LIVE_KEYS
+    from drill_twin.case.schema import LIVE_KEYS, keys_by_name
 
     module = laws.LAWS[law]
     assert all(hasattr(module, name) for name in laws.PROVIDES)
-    assert module.NAME == law and set(module.CASE_KEYS) <= set(KEYS_BY_NAME)
-    assert set(getattr(module, "LIVE_KEYS", ())) <= set(LIVE_KEYS) & set(module.CASE_KEYS)
+    own = {key.name for key in module.CASE_KEYS}        # its own keys are case keys
+    assert module.NAME == law and all(keys_by_name()[k.name] == k for k in module.CASE_KEYS)
+    assert set(getattr(module, "LIVE_KEYS", ())) <= set(LIVE_KEYS) | own
     case = load_case("case2").with_changes(bit_rock_law=law)
     block = laws.law_block(case, 6, model_named("lumped").layout)
     assert block.size == laws.LAW_SLOTS + module.N_PARAMS and block[1] == 6.0
@@ -179,8 +180,7 @@ from drill_twin.compiled import njit
 from drill_twin.physics.laws import karnopp
 
 NAME = "coulomb_test"
-CASE_KEYS = ("weight_on_bit_n", "bit_radius_m", "static_friction_coefficient",
-             "coulomb_friction_coefficient")
+CASE_KEYS = ()          # it reads the schema's keys only (the paper's friction coefficients)
 N_STATE = 0
 T_S, T_C = 2, 3
 N_PARAMS = 2

@@ -101,9 +101,9 @@ def test_value_out_of_the_case_schemas_range():
 
 
 def test_weight_on_bit_outside_the_case_schemas_bounds():
-    from drill_twin.case.schema import KEYS_BY_NAME
+    from drill_twin.case.schema import keys_by_name
 
-    top = KEYS_BY_NAME["weight_on_bit_n"].maximum
+    top = keys_by_name()["weight_on_bit_n"].maximum
     for value in (-5.0, 2 * top):
         msg = error(BASE.replace("{weight_on_bit_n: 100000.0}", f"{{weight_on_bit_n: {value}}}"))
         assert f"events[0].set.weight_on_bit_n: must be in [0, {top:g}] [N], got {value:g}" \

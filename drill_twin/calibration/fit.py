@@ -31,7 +31,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from drill_twin.case.schema import KEYS_BY_NAME
+from drill_twin.case.schema import keys_by_name
 
 RANK_TOLERANCE = 1e-8     # relative singular value below which J is rank deficient
 MAX_ITERATIONS = 25      # per pass: a stick-slip cost is never smooth to the last digit
@@ -77,9 +77,9 @@ def check_keys(names) -> list[str]:
 
     out = []
     for name in names:
-        key = KEYS_BY_NAME.get(name)
+        key = keys_by_name().get(name)
         if key is None:
-            close = get_close_matches(name, KEYS_BY_NAME, n=1)
+            close = get_close_matches(name, keys_by_name(), n=1)
             hint = f" (did you mean '{close[0]}'?)" if close else ""
             raise ValueError(f"unknown case key '{name}'{hint}")
         if key.kind is not float:
@@ -96,7 +96,7 @@ def check_keys(names) -> list[str]:
 
 
 def _bounds(name, scale):
-    key = KEYS_BY_NAME[name]
+    key = keys_by_name()[name]
     lo = -np.inf if key.minimum is None else key.minimum
     if key.exclusive_min:
         lo = lo + 1e-12 * max(abs(scale), 1.0)
@@ -203,7 +203,7 @@ def _verdicts(problem, jac, fun, clusters, explain):
     q = float(student_t.ppf(0.975, dof))
     out = []
     for i, name in enumerate(problem.names):
-        key, scale = KEYS_BY_NAME[name], problem.scale[i]
+        key, scale = keys_by_name()[name], problem.scale[i]
         value, start = float(problem.x[i] * scale), float(getattr(problem.case, name))
         hw = q * math.sqrt(cov[i, i]) * scale if np.isfinite(cov[i, i]) else math.inf
         span = (key.maximum - key.minimum) if key.maximum is not None else math.inf
@@ -256,7 +256,7 @@ def _probe(case, names, residuals, start_groups, explain, diff_step):
         trial = replace(case, **{name: value + diff_step * max(abs(value), 1.0)})
         moved = np.concatenate(list(residuals(trial).values()))
         if moved.shape == base.shape and np.array_equal(moved, base):
-            key = KEYS_BY_NAME[name]
+            key = keys_by_name()[name]
             hint = explain(name)
             lost[name] = KeyFit(name, key.unit, float(value), None, None,
                                 "changing it does not change the surface data"

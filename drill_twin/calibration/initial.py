@@ -102,11 +102,11 @@ def start_case(case, guess: dict):
     kept at most mu_sb)."""
     from dataclasses import replace
 
-    from drill_twin.case.schema import KEYS_BY_NAME
+    from drill_twin.case.schema import keys_by_name
 
     values = {}
     for name, value in guess.items():
-        key = KEYS_BY_NAME[name]
+        key = keys_by_name()[name]
         lo = -np.inf if key.minimum is None else key.minimum
         hi = np.inf if key.maximum is None else key.maximum
         values[name] = float(np.clip(value, lo, hi))
@@ -158,7 +158,7 @@ def scan_keys(case, keys, residuals, seconds: float = SCAN_S):
     per cent away from it, where a local step of the least-squares fit stalls."""
     from dataclasses import replace
 
-    from drill_twin.case.schema import KEYS_BY_NAME
+    from drill_twin.case.schema import keys_by_name
 
     view = residuals.head(seconds) if hasattr(residuals, "head") else residuals
 
@@ -168,7 +168,7 @@ def scan_keys(case, keys, residuals, seconds: float = SCAN_S):
     best_cost = cost(case)
     for factors in SCAN_FACTORS:
         for name in keys:
-            key, value = KEYS_BY_NAME[name], getattr(case, name)
+            key, value = keys_by_name()[name], getattr(case, name)
             for f in factors:
                 v = float(value * f)
                 if f == 1.0 or (key.minimum is not None and v < key.minimum) or \

@@ -41,7 +41,7 @@ from drill_twin.calibration.fit import FitResult, KeyFit, check_keys
 from drill_twin.calibration.predict import (PREDICTED, _predict_loop, on_steps,
                                             samples_per_output, set_wob, start_state,
                                             stuck_band_rad_s, wob_slots)
-from drill_twin.case.schema import KEYS_BY_NAME
+from drill_twin.case.schema import keys_by_name
 from drill_twin.physics.models import model_named
 
 MATCHABLE = ("surface_torque_nm", "bit_speed_rad_s", "bit_torque_nm")
@@ -206,7 +206,7 @@ class _Keys:
     def bounds(self):
         lo, hi = [], []
         for n, s in zip(self.names, self.scale):
-            key = KEYS_BY_NAME[n]
+            key = keys_by_name()[n]
             lo.append((key.minimum if key.minimum is not None else -np.inf) / s)
             hi.append((key.maximum if key.maximum is not None else np.inf) / s)
         return np.array(lo), np.array(hi)
@@ -241,7 +241,7 @@ def fit_twin(case, model: str, run, names, dt_s: float = 1e-3, match=("surface_t
         skip = 2.0 * travel_time_s(case, model, dt)
     residuals = TwinResiduals(model, run, dt, match, segment_s, skip, case)
     free = [n for n in names if n not in drive]
-    verdicts = {n: KeyFit(n, KEYS_BY_NAME[n].unit, float(getattr(case, n)), None, None,
+    verdicts = {n: KeyFit(n, keys_by_name()[n].unit, float(getattr(case, n)), None, None,
                           "the replay prescribes the top speed, so the drive's keys do not "
                           "act on the predicted channels") for n in drive}
     base = residuals(case)
@@ -255,7 +255,7 @@ def fit_twin(case, model: str, run, names, dt_s: float = 1e-3, match=("surface_t
             moved = base
         if np.array_equal(moved, base):
             free.remove(n)
-            verdicts[n] = KeyFit(n, KEYS_BY_NAME[n].unit, v, None, None,
+            verdicts[n] = KeyFit(n, keys_by_name()[n].unit, v, None, None,
                                  "changing it does not change the matched channels")
     fitted_case, message = case, "no key to fit"
     if free:
@@ -272,7 +272,7 @@ def fit_twin(case, model: str, run, names, dt_s: float = 1e-3, match=("surface_t
         samples = _bootstrap(keys, residuals, x_hat, f_scale, bootstrap, seed, progress)
         fitted = {}
         for i, n in enumerate(free):
-            key = KEYS_BY_NAME[n]
+            key = keys_by_name()[n]
             value = float(x_hat[i] * keys.scale[i])
             start = float(getattr(case, n))
             lo, hi = (np.percentile(samples[:, i], [2.5, 97.5]) * keys.scale[i]

@@ -12,6 +12,12 @@ bit-side lump (which also enters the lumped J_ds unless that is given). Each is 
 ``case.geometry_pipe_stiffness_nm_rad`` the geometry's value. A derived value is a
 :class:`Derived` float, so that ``dataclasses.replace`` on a case (a new pipe length) derives
 it again instead of freezing the old one.
+
+The keys a bit-rock law declares (its ``CASE_KEYS``: :func:`drill_twin.case.schema.law_keys`)
+are no fields of :class:`Case`: they live in its :class:`LawValues` mapping ``law_values``,
+and ``case.<key>`` reads them there as if they were, so ``Case(**params)``,
+``dataclasses.replace(case, key=value)``, ``case.to_dict()`` and ``case.with_changes(...)``
+take and give them like every other key, whichever law registered them.
 """
 
 from __future__ import annotations
@@ -19,13 +25,14 @@ from __future__ import annotations
 import math
 import numbers
 import os
-from dataclasses import asdict, dataclass, replace
+from collections.abc import Mapping
+from dataclasses import MISSING, asdict, dataclass, fields, replace
 from functools import cached_property
 
 from drill_twin.case.loader import (case_path, range_error, read_document, ros_parameters,
                                    validate_parameters)
 from drill_twin.case.schema import (DEFAULT_BIT_INERTIA_KG_M2, DEFAULT_BIT_ROCK_LAW,
-                                   DEFAULT_FRICTION_NODE_SPACING_M, KEYS_BY_NAME)
+                                   DEFAULT_FRICTION_NODE_SPACING_M, keys_by_name, law_keys)
 from drill_twin.case.string import Section, WellPath, build_sections, polar_moment_m4
 
 
@@ -76,9 +83,38 @@ def _geometry_bha_inertia(case) -> float:
 OVERRIDES = ("pipe_stiffness_nm_rad", "lumped_bit_inertia_kg_m2", "bha_inertia_kg_m2")
 
 
-@dataclass(frozen=True)
+class LawValues(Mapping):
+    """The values of the bit-rock laws' own case keys, {key: value}, read-only and hashable
+    (so a Case stays a frozen, hashable value)."""
+
+    __slots__ = ("_values",)
+
+    def __init__(self, values=()):
+        self._values = dict(values)
+
+    def __getitem__(self, name):
+        return self._values[name]
+
+    def __iter__(self):
+        return iter(self._values)
+
+    def __len__(self):
+        return len(self._values)
+
+    def __hash__(self):
+        return hash(tuple(self._values.items()))
+
+    def __repr__(self):
+        return f"LawValues({self._values!r})"
+
+
+@dataclass(frozen=True, init=False)
 class Case:
-    """A validated parameter set (one ``config/case*.yaml``). SI units throughout."""
+    """A validated parameter set (one ``config/case*.yaml``). SI units throughout.
+
+    ``Case(**params)`` takes every case key by name: a field, or a bit-rock law's key (kept
+    in ``law_values``, read as ``case.<key>``); a name that is neither is a TypeError.
+    """
 
     case_name: str
     shear_modulus_pa: float
@@ -130,19 +166,46 @@ class Case:
     string_axial_damping_n_s_m2: float = 0.0
     hook_stiffness_n_m: float = 0.0
     block_speed_m_s: float = 0.0
-    rgd_intrinsic_specific_energy_pa: float = 6.0e7
-    rgd_force_ratio: float = 0.6
-    rgd_contact_strength_pa: float = 6.0e7
-    rgd_wear_flat_length_m: float = 0.011
-    rgd_contact_friction_coefficient: float = 0.6
-    rgd_bit_constant: float = 2.0
-    bit_blade_count: float = 4.0
+    # --- the bit-rock laws' own keys (each law's CASE_KEYS), by name ---
+    law_values: LawValues = LawValues()
+
+    def __init__(self, law_values: Mapping = LawValues(), **params):
+        values = dict(law_values)
+        for f in _FIELDS:
+            if f.name in params:
+                value = params.pop(f.name)
+            elif f.default is not MISSING:
+                value = f.default
+            else:
+                raise TypeError(f"Case() missing the key {f.name!r}")
+            object.__setattr__(self, f.name, value)
+        if params:                     # the rest: keys of the registered laws
+            law = {k.name for k in law_keys()}
+            strange = [n for n in params if n not in law]
+            if strange:
+                raise TypeError(f"Case() got an unexpected key {strange[0]!r}")
+            values.update(params)
+        object.__setattr__(self, "law_values", LawValues(values))
+
+    def __getattr__(self, name: str):
+        """A bit-rock law's key (only asked when no field or property has the name); a key
+        of a law registered after this case was made reads as its default."""
+        if not name.startswith("__"):
+            values = self.__dict__.get("law_values")
+            if values is not None and name in values:
+                return values[name]
+            key = next((k for k in law_keys() if k.name == name), None)
+            if key is not None:
+                return key.default
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     def to_dict(self) -> dict:
-        """The case keys as given (an override key not given is 0)."""
+        """The case keys as given (an override key not given is 0), the laws' keys too."""
         out = asdict(self)
         for name in OVERRIDES:
             out[name] = type(self).__dict__[name].given(self)
+        law = out.pop("law_values")
+        out.update({k.name: law.get(k.name, k.default) for k in law_keys()})
         return out
 
     @property
@@ -173,13 +236,14 @@ class Case:
             return value
 
         def as_double(name, value):
-            key = KEYS_BY_NAME.get(name)
+            key = by_name.get(name)
             if key is None or key.kind is not float:
                 return value
             if key.array and not isinstance(value, (str, bytes)) and hasattr(value, "__iter__"):
                 return tuple(double(name, v) for v in value)
             return double(name, value)
 
+        by_name = keys_by_name()
         changes = {k: as_double(k, v) for k, v in changes.items()}
         if "pipe_length_m" in changes and "section_lengths_m" not in changes \
                 and self.section_lengths_m and self.section_lengths_m[0] == self.pipe_length_m:
@@ -293,6 +357,9 @@ class Case:
                  "wave_speed_m_s", "wave_travel_time_s", "static_friction_torque_nm",
                  "coulomb_friction_torque_nm")
         return {n: float(getattr(self, n)) for n in names}
+
+
+_FIELDS = tuple(f for f in fields(Case) if f.name != "law_values")
 
 
 def load_case(name_or_path: str | os.PathLike = "case2") -> Case:

@@ -1,8 +1,9 @@
 """Strict loading of case files (ROS 2 parameter-file YAML) and of plain dicts.
 
 A case file has exactly one top-level entry (``/**`` or a node name) holding
-``ros__parameters``. Every key of :data:`drill_twin.case.schema.CASE_KEYS` must be present,
-no other key may be, and each value must have its type and lie in its range. Any violation
+``ros__parameters``. Every required key of :func:`drill_twin.case.schema.case_keys` (the
+schema's own and the bit-rock laws') must be present, no other key may be, and each value
+must have its type and lie in its range. Any violation
 raises :class:`CaseError` naming the key; nothing is loaded half-way. The parameters this
 module checks become a :class:`~drill_twin.case.Case` in :func:`drill_twin.case.derived.load_case`.
 """
@@ -16,7 +17,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from drill_twin.case.errors import CaseError
-from drill_twin.case.schema import CASE_KEYS, DIAMETER_PAIRS, KEYS_BY_NAME, MIN_WALL_M
+from drill_twin.case.schema import DIAMETER_PAIRS, MIN_WALL_M, case_keys, keys_by_name
 from drill_twin.case.string import check_string
 
 MAX_ARRAY = 1000   # sections or survey stations in one case
@@ -119,7 +120,7 @@ def range_error(name: str, value: Any, source: str, what: str | None = None) -> 
     """The one out-of-range message: key, interval with unit, why, and the value given.
 
     ``what`` names an array element (``'section_lengths_m'[2]``) instead of the key."""
-    key = KEYS_BY_NAME[name]
+    key = keys_by_name()[name]
     why = f" ({key.why})" if key.why else ""
     return CaseError(f"{source}: {what or repr(name)} must be in {range_text(key)}{why}, "
                      f"got {shown(value)}")
@@ -185,11 +186,10 @@ def _check_array(key, value: Any, source: str) -> tuple:
     return tuple(_check_item(key, v, source, f"'{key.name}'[{i}]") for i, v in enumerate(items))
 
 
-def _check_value(name: str, value: Any, source: str) -> Any:
-    key = KEYS_BY_NAME[name]
+def _check_value(key, value: Any, source: str) -> Any:
     if key.array:
         return _check_array(key, value, source)
-    return _check_item(key, value, source, repr(name))
+    return _check_item(key, value, source, repr(key.name))
 
 
 def unknown_keys_error(unknown, known, source: str) -> CaseError:
@@ -207,14 +207,16 @@ def validate_parameters(params: Mapping[str, Any], source: str = "case") -> dict
     """Check a full parameter mapping against the schema and return a clean copy."""
     if not isinstance(params, Mapping):
         raise CaseError(f"{source}: expected a mapping of key: value, got {type(params).__name__}")
-    unknown = sorted((k for k in params if k not in KEYS_BY_NAME), key=str)
+    keys = case_keys()                 # asked now: a law registered since has its keys here
+    names = [k.name for k in keys]
+    unknown = sorted((k for k in params if k not in names), key=str)
     if unknown:
-        raise unknown_keys_error(unknown, KEYS_BY_NAME, source)
-    missing = [k.name for k in CASE_KEYS if k.name not in params and not k.optional]
+        raise unknown_keys_error(unknown, names, source)
+    missing = [k.name for k in keys if k.name not in params and not k.optional]
     if missing:
         raise CaseError(f"{source}: missing key(s) {', '.join(repr(m) for m in missing)}")
-    clean = {k.name: _check_value(k.name, params[k.name], source) if k.name in params
-             else k.default for k in CASE_KEYS}
+    clean = {k.name: _check_value(k, params[k.name], source) if k.name in params
+             else k.default for k in keys}
     for inner, outer in DIAMETER_PAIRS:
         if clean[inner] > clean[outer] - 2.0 * MIN_WALL_M:
             raise CaseError(f"{source}: '{inner}' ({clean[inner]} m) must be smaller than "

@@ -1,7 +1,9 @@
 """The case-file schema: every key, its type, unit and allowed range.
 
-One entry per key of ``config/case*.yaml``. The loader checks a file against this table, so
-a misspelled, missing, mistyped or out-of-range key is an error that names the key.
+One entry per key of ``config/case*.yaml``, except the keys of a bit-rock law, which the law's
+module declares (its ``CASE_KEYS``, :mod:`drill_twin.physics.laws`) and :func:`case_keys`
+joins to this table's. The loader checks a file against them all, so a misspelled, missing,
+mistyped or out-of-range key is an error that names the key.
 
 Every number has a lower and an upper bound that no real drill string crosses; ``why`` says
 where the bound comes from and is shown in the error. The bounds keep each derived constant
@@ -11,42 +13,13 @@ never an overflow or an allocation that cannot succeed. (What a run may allocate
 time step is the memory budget's business: :mod:`drill_twin.physics.budget`.)
 """
 
-from dataclasses import dataclass
+from drill_twin.case.key import Key
+from drill_twin.case.key import option as _opt
 
-REQUIRED = object()   # marks a key that every case file must give
 # defaults of the optional multi_section keys (not paper values: docs/multi_section.md)
 DEFAULT_BIT_INERTIA_KG_M2 = 25.0
 DEFAULT_FRICTION_NODE_SPACING_M = 100.0
 DEFAULT_BIT_ROCK_LAW = "stribeck"      # drill_twin.physics.laws checks the name at run time
-
-
-@dataclass(frozen=True)
-class Key:
-    """One case parameter.
-
-    ``minimum``/``maximum`` bound the value (for a string key: its length); ``exclusive_min``
-    makes the minimum strict. ``why`` says where the bounds come from. ``array`` makes the
-    value a ROS 2 array of ``kind`` (double or string array; the bounds hold for each
-    element; an empty array is the default). A key with a ``default`` is optional: a file
-    without it gets the default (``()`` for an array: :mod:`drill_twin.case.string` says what
-    that means).
-    """
-
-    name: str
-    kind: type
-    unit: str
-    description: str
-    minimum: float | None = None
-    maximum: float | None = None
-    exclusive_min: bool = False
-    why: str = ""
-    array: bool = False
-    default: object = REQUIRED
-    zero_allowed: bool = False     # 0 is also allowed (an override key: 0 = from geometry)
-
-    @property
-    def optional(self) -> bool:
-        return self.default is not REQUIRED
 
 
 def _num(name, unit, description, lo, hi, why):
@@ -78,7 +51,7 @@ MU = (0.0, 2.0, "bit-rock friction coefficients are below ~1")
 # 1 mm; a thinner wall makes the polar moment vanish in rounding (a 'pipe' of zero stiffness).
 MIN_WALL_M = 1.0e-3
 
-CASE_KEYS: tuple[Key, ...] = (
+PAPER_KEYS: tuple[Key, ...] = (
     Key("case_name", str, "-", "name of the case, used in outputs", minimum=1, maximum=100,
         why="a name of 1 to 100 printable characters on one line"),
     # any drill-string metal: aluminium G 26 GPa, titanium 44, steel 80, tungsten alloy ~160
@@ -130,12 +103,6 @@ CASE_KEYS: tuple[Key, ...] = (
 )
 
 
-def _opt(name, unit, description, lo, hi, why, default, kind=float, array=False,
-         exclusive_min=False):
-    return Key(name, kind, unit, description, minimum=lo, maximum=hi, why=why, array=array,
-               default=default, exclusive_min=exclusive_min)
-
-
 # --- the multi_section string: all optional, so the paper's files load unchanged.
 # Without section_* keys the sections are the drill pipe, HWDP and collars above.
 STRING_KEYS: tuple[Key, ...] = (
@@ -181,8 +148,9 @@ STRING_KEYS: tuple[Key, ...] = (
          "steps of wave travel, at least one)", 0.01, LENGTH_M[1],
          "no finer than 1 cm; no coarser than a string", DEFAULT_FRICTION_NODE_SPACING_M),
 )
-# --- the bit-rock law: which one (drill_twin.physics.laws); its parameters are keys above
-LAW_KEYS: tuple[Key, ...] = (
+# --- the bit-rock law: which one (drill_twin.physics.laws); the law's own parameters are
+# keys of its module (its CASE_KEYS: law_keys() below), the paper's are keys above
+LAW_CHOICE: tuple[Key, ...] = (
     _opt("bit_rock_law", "-", f"the bit-rock friction law, a name of drill_twin.physics.laws "
          f"(default {DEFAULT_BIT_ROCK_LAW}: the paper's Stribeck law with the Karnopp switch)",
          1, 100, "a law's name", DEFAULT_BIT_ROCK_LAW, kind=str),
@@ -214,13 +182,10 @@ OVERRIDE_KEYS: tuple[Key, ...] = (
         why="from a lab rig's disc (~1e-4) to ten whole BHAs; 0: from the geometry"),
 )
 
-# --- the axial side and the Richard-Germay-Detournay law: all optional
-# (docs/model.md, Axial-torsional lumped model), so every other case file loads and runs
-# unchanged. The ranges:
-# steels and drill-pipe alloys (aluminium 70 GPa, titanium 110, steel 200-210); the rock and
-# bit values of Richard, Germay & Detournay (J. Sound Vib. 2007), Detournay & Defourny
-# (Int. J. Rock Mech. 1992: eps 10-300 MPa for sandstones to granites, zeta 0.5-0.8) and
-# Aarsnes & van de Wouw (J. Sound Vib. 2019).
+# --- the axial side: all optional (docs/model.md, Axial-torsional lumped model), so every
+# other case file loads and runs unchanged (the rgd law's own keys are in its module,
+# drill_twin/physics/laws/rgd.py). The ranges: steels and drill-pipe alloys (aluminium
+# 70 GPa, titanium 110, steel 200-210), Aarsnes & van de Wouw (J. Sound Vib. 2019).
 AXIAL_KEYS: tuple[Key, ...] = (
     _opt("axial_dynamics", "-", "1.0: the axial motion of the bit is a state of the "
          "axial-torsional model (weight on bit from the hoist and the bit-rock law); 0.0: "
@@ -239,27 +204,37 @@ AXIAL_KEYS: tuple[Key, ...] = (
     _opt("block_speed_m_s", "m/s", "the hoist's block speed, down positive: the driller's "
          "rate-of-penetration set-point (default 0: the block held)", -1.0, 1.0,
          "drilling is 1-100 m/h (3e-4 to 3e-2 m/s); tripping up to ~1 m/s", 0.0),
-    _opt("rgd_intrinsic_specific_energy_pa", "Pa", "eps, the rock's intrinsic specific "
-         "energy (default 60 MPa)", 1.0e6, 1.0e9,
-         "10-300 MPa for sandstones to granites (Detournay & Defourny 1992)", 6.0e7),
-    _opt("rgd_force_ratio", "-", "zeta, ratio of the cutting forces' axial to tangential "
-         "part (default 0.6)", 0.1, 2.0, "0.5-0.8 measured (Detournay & Defourny 1992)", 0.6),
-    _opt("rgd_contact_strength_pa", "Pa", "sigma, the contact stress under the wear flats "
-         "(default 60 MPa)", 0.0, 1.0e9, "of the order of eps (Richard et al. 2007)", 6.0e7),
-    _opt("rgd_wear_flat_length_m", "m", "l, total length of the cutters' wear flats "
-         "(default 11 mm)", 0.0, 0.1, "a sharp bit 0, a worn PDC bit ~1-20 mm", 0.011),
-    _opt("rgd_contact_friction_coefficient", "-", "mu, friction coefficient of the wear-flat "
-         "contact (default 0.6)", *MU[:2], "rock-steel friction is ~0.4-0.9", 0.6),
-    _opt("rgd_bit_constant", "-", "gamma, the bit's geometry constant in the contact torque "
-         "a^2 mu gamma sigma l / 2 (default 2: gamma = 1 in codes writing gamma mu a W_f)",
-         0.0, 10.0, "of order 1-2 for drag bits (Richard et al. 2007)", 2.0),
-    _opt("bit_blade_count", "-", "N, blades (cutter rows) of the bit: the depth of cut comes "
-         "from one blade passage, 2 pi / N (default 4.0; a whole number)", 1.0, 20.0,
-         "drag bits have 1 to ~12 blades", 4.0),
 )
-CASE_KEYS = CASE_KEYS + STRING_KEYS + LAW_KEYS + OVERRIDE_KEYS + AXIAL_KEYS
+# the schema's own keys; each bit-rock law adds its own (its CASE_KEYS): case_keys()
+CORE_KEYS = PAPER_KEYS + STRING_KEYS + LAW_CHOICE + OVERRIDE_KEYS + AXIAL_KEYS
+_CORE_BY_NAME = {k.name: k for k in CORE_KEYS}
 
-KEYS_BY_NAME = {k.name: k for k in CASE_KEYS}
+
+def law_keys() -> tuple[Key, ...]:
+    """The case keys the registered bit-rock laws declare (each law's ``CASE_KEYS``), in the
+    registry's order: asked of the registry at each call, so a law registered later
+    (:func:`drill_twin.physics.laws.register_law`) has its keys checked, loaded, written and
+    declared as ROS parameters like every other key. Every law's keys are keys of every
+    case (a case that selects another law keeps their defaults). ValueError if a law
+    declares a key of the schema's own."""
+    from drill_twin.physics.laws import declared_case_keys
+
+    keys = declared_case_keys()
+    clash = [k.name for k in keys if k.name in _CORE_BY_NAME]
+    if clash:
+        raise ValueError(f"bit-rock law key(s) {', '.join(clash)} are keys of the case schema "
+                         "already (drill_twin/case/schema.py): a law declares only its own")
+    return keys
+
+
+def case_keys() -> tuple[Key, ...]:
+    """Every case key: the schema's own (:data:`CORE_KEYS`), then the laws' (:func:`law_keys`)."""
+    return CORE_KEYS + law_keys()
+
+
+def keys_by_name() -> dict[str, Key]:
+    """{name: Key} of every case key (:func:`case_keys`)."""
+    return {**_CORE_BY_NAME, **{k.name: k for k in law_keys()}}
 
 # The case keys a running simulation may change (scenario events, live parameters): the
 # bit-rock interaction, the damping and the wall friction (with the mud's buoyancy). Geometry, material and the drive are fixed for a run;

@@ -13,7 +13,7 @@ import math
 import re
 from pathlib import Path
 
-from drill_twin.case.schema import CASE_KEYS
+from drill_twin.case.schema import case_keys
 from drill_twin.files.atomic import write_text
 
 
@@ -50,7 +50,7 @@ _ITEM = {str: _Item(str), float: _Item(float)}
 
 def _from_schema(values: dict, notes: dict) -> list[str]:
     lines = ["/**:", "  ros__parameters:"]
-    for key in CASE_KEYS:
+    for key in case_keys():
         if key.array and not values[key.name]:
             continue     # an empty array is the key's default, and ROS 2 cannot type it
         note = f"; {notes[key.name]}" if key.name in notes else ""
@@ -89,7 +89,7 @@ def case_yaml(case, source_text: str | None = None, header: list[str] = (),
 
         old = ros_parameters(safe_yaml.load(source_text), "source")
         changed = {}
-        for key in CASE_KEYS:
+        for key in case_keys():
             before = old.get(key.name, key.default if key.optional else None)
             if isinstance(before, list):
                 before = tuple(before)

@@ -29,7 +29,7 @@ import re
 from pathlib import Path
 from typing import Any, Mapping
 
-from drill_twin.case import CASE_KEYS, Case, CaseError
+from drill_twin.case import Case, CaseError, case_keys
 from drill_twin.case.loader import (entry_parameters, read_document, shown, unknown_keys_error,
                                     validate_parameters)
 from drill_twin.run import schema
@@ -39,7 +39,6 @@ NODE_NAMES = {schema.SIMULATOR: "drill_simulator", schema.CONTROLLER: "drill_con
 # ROS arguments that take a value (rcl's own list); the others are flags
 _VALUE_OPTIONS = {"-p", "--param", "-r", "--remap", "--params-file", "-e", "--enclave",
                   "--log-level", "--log-config-file", "--log-file-name"}
-_CASE_KEY_NAMES = frozenset(k.name for k in CASE_KEYS)
 _STANDARD = {"use_sim_time": bool}          # rclpy declares it on every node
 
 
@@ -174,14 +173,14 @@ def check_params_file(path: str, node_key: str, full_name: str) -> Case | None:
             continue
         allowed.update(_allowed(node_key, "*" in entry))
         merged.update(params)
-    unknown = sorted((k for k in merged if k not in _CASE_KEY_NAMES and k not in allowed),
-                     key=str)
+    case_names = {k.name for k in case_keys()}    # asked now: a law's keys included
+    unknown = sorted((k for k in merged if k not in case_names and k not in allowed), key=str)
     if unknown:
-        raise unknown_keys_error(unknown, sorted(_CASE_KEY_NAMES | set(allowed)), source)
+        raise unknown_keys_error(unknown, sorted(case_names | set(allowed)), source)
     for name, value in merged.items():
         if name in allowed:
             _check_run_value(name, allowed[name], value, source)
-    case_params = {k: v for k, v in merged.items() if k in _CASE_KEY_NAMES}
+    case_params = {k: v for k, v in merged.items() if k in case_names}
     if not case_params:
         return None
     return Case(**validate_parameters(case_params, source))

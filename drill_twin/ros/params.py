@@ -11,7 +11,8 @@ before the node's callback and refuses in its own words ("out of range Min: ..."
 CLI could not repeat. A read-only row is ``read_only`` (rclpy refuses a live change).
 
 Case keys: a node declares ``case`` (a shipped name or a YAML path) and then every key of
-:data:`drill_twin.case.CASE_KEYS`, with the chosen case's values as defaults. A
+:func:`drill_twin.case.case_keys` (the schema's and the registered bit-rock laws'), with
+the chosen case's values as defaults. A
 ``--params-file config/case2_2000m.yaml`` (the same file :func:`~drill_twin.case.load_case`
 reads) sets them all; its ``/**`` entry reaches every node. Descriptors carry the unit and the
 schema's range; cross-key rules (inner < outer diameter, mu_cb <= mu_sb, ...) are checked by
@@ -26,11 +27,10 @@ import sys
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
 from rclpy.exceptions import ParameterException
 
-from drill_twin.case import CASE_KEYS, Case, CaseError, load_case
+from drill_twin.case import Case, CaseError, case_keys, load_case
 from drill_twin.case.loader import validate_parameters
 from drill_twin.run.schema import BY_NAME, Param, ParamError, node_params
 
-CASE_KEY_NAMES = frozenset(k.name for k in CASE_KEYS)
 _BIG = sys.float_info.max
 _ROS_TYPES = {float: ParameterType.PARAMETER_DOUBLE, int: ParameterType.PARAMETER_INTEGER,
               str: ParameterType.PARAMETER_STRING, bool: ParameterType.PARAMETER_BOOL}
@@ -99,7 +99,7 @@ def declare_case_parameters(node, base_case: Case | None = None) -> Case:
     name = declare_run_parameter(node, "case")
     base = (load_case(name) if base_case is None else base_case).to_dict()
     values = {}
-    for key in CASE_KEYS:
+    for key in case_keys():
         if key.array:
             values[key.name] = _declare_array(node, key, base[key.name])
             continue
@@ -133,8 +133,14 @@ def _declare_array(node, key, default: tuple):
     return () if value is None else value
 
 
+def case_key_names() -> frozenset[str]:
+    """The names of every case key, asked of the schema now (a law's keys included)."""
+    return frozenset(k.name for k in case_keys())
+
+
 def changed_case(case: Case, parameters) -> Case | None:
     """``case`` with the case keys among a list of rclpy Parameters applied, or None if there
     are none. Raises :class:`CaseError` (the rejection reason) if they make no valid case."""
-    changes = {p.name: p.value for p in parameters if p.name in CASE_KEY_NAMES}
+    names = case_key_names()
+    changes = {p.name: p.value for p in parameters if p.name in names}
     return case.with_changes(**changes) if changes else None

@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 
 from drill_twin.case import CaseError, case_path, load_case
-from drill_twin.case.schema import KEYS_BY_NAME, LIVE_KEYS
+from drill_twin.case.schema import LIVE_KEYS, keys_by_name
 from drill_twin.scenario.document import Document, ScenarioError, parse_document, read_document
 from drill_twin.scenario.model import ControllerHints, Event, Scenario
 from drill_twin.scenario.schema import (CONTROLLER_FIELDS, DOWNHOLE_FIELDS, EVENT_FIELDS,
@@ -109,9 +109,10 @@ def _load_case(doc, ref, base_dir, overrides):
         case = load_case(case_path(text))
     except CaseError as exc:
         raise doc.error(("case",), str(exc)) from None
+    known = keys_by_name()
     for key, value in overrides.items():
-        if key not in KEYS_BY_NAME:
-            raise unknown_key(doc, ("case_overrides",), key, KEYS_BY_NAME)
+        if key not in known:
+            raise unknown_key(doc, ("case_overrides",), key, known)
     try:
         return case.with_changes(**overrides)
     except CaseError as exc:
@@ -313,7 +314,7 @@ def _values(doc, path, raw, action) -> tuple[tuple[str, float], ...]:
             if key == LENGTH:
                 raise doc.error(path + (key,), f"'{key}' changes only by drilling ahead: "
                                                f"set {ROP}")
-            if key in KEYS_BY_NAME:
+            if key in keys_by_name():
                 raise doc.error(path + (key,), f"'{key}' cannot change live; the live case "
                                                f"keys are {', '.join(LIVE_KEYS)}")
             raise unknown_key(doc, path, key, QUANTITIES)

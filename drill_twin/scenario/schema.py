@@ -18,7 +18,7 @@ from difflib import get_close_matches
 from typing import Any
 
 from drill_twin.case.loader import shown
-from drill_twin.case.schema import KEYS_BY_NAME, LIVE_KEYS
+from drill_twin.case.schema import LIVE_KEYS, keys_by_name
 from drill_twin.control.laws import LAWS
 from drill_twin.units import RAD_S_PER_RPM
 from drill_twin.physics.plant import MODELS
@@ -187,7 +187,7 @@ class Quantity:
 
 
 def _case_quantity(name: str) -> Quantity:
-    key = KEYS_BY_NAME[name]
+    key = keys_by_name()[name]
     return Quantity(name, key.unit, 1.0, key.minimum, key.maximum, key.exclusive_min)
 
 

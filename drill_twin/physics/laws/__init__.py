@@ -4,10 +4,20 @@ A case chooses its law with the key ``bit_rock_law`` (default ``stribeck``, the 
 every model's kernel calls the chosen law's compiled functions through the one compiled
 dispatch below (an integer law id in the model's parameter vector), never a copy of them.
 
-To implement a new law, write one module that provides (:mod:`~.stribeck` is the example):
+To implement a new law, write one module that provides (:mod:`~.stribeck` is the example of
+the functions, :mod:`~.rgd` of a law with case keys of its own):
 
-* ``NAME``: the value of ``bit_rock_law`` that selects it; ``CASE_KEYS``: the case keys it
-  reads (``LIVE_KEYS``: those a running simulation may change);
+* ``NAME``: the value of ``bit_rock_law`` that selects it;
+* ``CASE_KEYS``: the law's own case keys, a tuple of :class:`drill_twin.case.key.Key` rows
+  (name with its unit, unit, description, range and why, and a default:
+  ``drill_twin.case.key.option(...)``), empty if it reads only keys of the schema
+  (:mod:`drill_twin.case.schema`). They become keys of every case file, checked, loaded,
+  written and declared as ROS parameters like the schema's own (the schema asks the registry:
+  :func:`drill_twin.case.schema.case_keys`), and ``case.<key>`` reads them. Each needs a
+  default, so that every other case file loads unchanged; a name of the schema's own or one
+  that another law declares otherwise is refused;
+* optionally ``LIVE_KEYS``: the names of the keys it reads (its own or the schema's) that a
+  running simulation may change;
 * ``N_PARAMS`` and ``parameters(case, layout) -> ndarray``: its parameters, packed into the model's
   parameter vector after the law block's two common slots (``p[o] = law id``,
   ``p[o + 1] =`` where the law's own state starts in the model's state vector);
@@ -30,9 +40,11 @@ weight on bit sets them step by step: :mod:`drill_twin.calibration.predict`);
 optionally ``sliding_fit(speed, torque, normal_nm, mu_static, grid)``, its equation-error fit
 for a calibration's start (:mod:`drill_twin.calibration.initial`), and add it to
 :data:`LAWS` (one line), or call :func:`register_law` before the first run of a
-process. A law that needs more of the bit than its speed (its axial state, say) reads it from
-``x`` through the model's :class:`~drill_twin.physics.models.contract.StateLayout`, which the
-model hands to :func:`law_block`.
+process (and before loading a case that sets its keys). Nothing else changes: no row in
+the case schema, no field of :class:`~drill_twin.case.Case`. A law that needs more of the
+bit than its speed (its axial state, say) reads it from ``x`` through the model's
+:class:`~drill_twin.physics.models.contract.StateLayout`, which the model hands to
+:func:`law_block`.
 """
 
 from __future__ import annotations
@@ -41,6 +53,7 @@ from types import ModuleType
 
 import numpy as np
 
+from drill_twin.case.key import Key
 from drill_twin.compiled import any_compiled, stop_disk_cache
 from drill_twin.physics.laws import rgd, stribeck
 from drill_twin.physics.registry_dispatch import compiled_dispatch
@@ -52,6 +65,32 @@ LAW_SLOTS = 2               # every law block starts with (law id, state offset 
 PROVIDES = ("NAME", "CASE_KEYS", "N_PARAMS", "N_STATE", "parameters",
             "steepest_slope_nm_s_rad", "steady_torque_nm", "torque", "slip_direction",
             "sticks", "advance")
+
+
+def declared_case_keys() -> tuple[Key, ...]:
+    """The case keys the registered laws declare (their ``CASE_KEYS``), in registry order,
+    each once: the rows :func:`drill_twin.case.schema.case_keys` adds to the schema's own."""
+    keys: dict[str, Key] = {}
+    for law in LAWS.values():
+        for key in law.CASE_KEYS:
+            keys.setdefault(key.name, key)
+    return tuple(keys.values())
+
+
+def _check_case_keys(module: ModuleType) -> None:
+    """A law's ``CASE_KEYS`` are Key rows, each with a default, none declared otherwise by
+    another registered law (ValueError naming the law and the key)."""
+    others = {k.name: k for law in LAWS.values() if law is not module for k in law.CASE_KEYS}
+    for key in module.CASE_KEYS:
+        if not isinstance(key, Key):
+            raise ValueError(f"law {module.NAME}: CASE_KEYS holds {key!r}, not a "
+                             "drill_twin.case.key.Key row")
+        if not key.optional:
+            raise ValueError(f"law {module.NAME}: case key {key.name!r} needs a default, so "
+                             "that every case file without it still loads")
+        if key.name in others and others[key.name] != key:
+            raise ValueError(f"law {module.NAME}: case key {key.name!r} is another law's, "
+                             "declared otherwise there")
 
 
 def law_names() -> tuple[str, ...]:
@@ -117,12 +156,15 @@ def register_law(module: ModuleType) -> None:
     """Add a law module (providing :data:`PROVIDES`) to the registry.
 
     Call it before the first run of the process: the compiled kernels bind the dispatch when
-    they first compile. The on-disk kernel cache cannot see a law from outside the package,
-    so it is turned off for this process (every kernel compiles afresh, once).
+    they first compile. From then on the law's ``CASE_KEYS`` are case keys (a case loaded
+    before reads them as their defaults). The on-disk kernel cache cannot see a law from
+    outside the package, so it is turned off for this process (every kernel compiles afresh,
+    once).
     """
     missing = [name for name in PROVIDES if not hasattr(module, name)]
     if missing:
         raise ValueError(f"law module {module.__name__} does not provide {', '.join(missing)}")
+    _check_case_keys(module)
     if any_compiled() or getattr(torque, "signatures", None):
         raise RuntimeError("register bit-rock laws before the first run of the process: the "
                            "compiled kernels already bound the law dispatch")
@@ -132,6 +174,8 @@ def register_law(module: ModuleType) -> None:
 
 
 torque = slip_direction = sticks = advance = None
+for _law in LAWS.values():
+    _check_case_keys(_law)
 _build()
 __all__ = ["DEFAULT_LAW", "LAWS", "law_block", "law_names", "law_of", "register_law",
            "steady_torque_nm", "steepest_slope_nm_s_rad"]

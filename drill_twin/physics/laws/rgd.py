@@ -27,14 +27,35 @@ from __future__ import annotations
 
 import numpy as np
 
+from drill_twin.case.key import option
 from drill_twin.compiled import njit
 
 NAME = "rgd"
-CASE_KEYS = ("bit_radius_m", "rgd_intrinsic_specific_energy_pa", "rgd_force_ratio",
-             "rgd_contact_strength_pa", "rgd_wear_flat_length_m",
-             "rgd_contact_friction_coefficient", "rgd_bit_constant", "bit_blade_count",
-             "weight_on_bit_n")
-LIVE_KEYS = ("weight_on_bit_n",)
+# The law's own case keys, all optional (so every other case file loads unchanged). The
+# ranges: the rock and bit values of Richard, Germay & Detournay (J. Sound Vib. 2007),
+# Detournay & Defourny (Int. J. Rock Mech. 1992: eps 10-300 MPa for sandstones to granites,
+# zeta 0.5-0.8) and Aarsnes & van de Wouw (J. Sound Vib. 2019). It also reads the schema's
+# bit_radius_m and weight_on_bit_n.
+CASE_KEYS = (
+    option("rgd_intrinsic_specific_energy_pa", "Pa", "eps, the rock's intrinsic specific "
+           "energy (default 60 MPa)", 1.0e6, 1.0e9,
+           "10-300 MPa for sandstones to granites (Detournay & Defourny 1992)", 6.0e7),
+    option("rgd_force_ratio", "-", "zeta, ratio of the cutting forces' axial to tangential "
+           "part (default 0.6)", 0.1, 2.0, "0.5-0.8 measured (Detournay & Defourny 1992)", 0.6),
+    option("rgd_contact_strength_pa", "Pa", "sigma, the contact stress under the wear flats "
+           "(default 60 MPa)", 0.0, 1.0e9, "of the order of eps (Richard et al. 2007)", 6.0e7),
+    option("rgd_wear_flat_length_m", "m", "l, total length of the cutters' wear flats "
+           "(default 11 mm)", 0.0, 0.1, "a sharp bit 0, a worn PDC bit ~1-20 mm", 0.011),
+    option("rgd_contact_friction_coefficient", "-", "mu, friction coefficient of the wear-flat "
+           "contact (default 0.6)", 0.0, 2.0, "rock-steel friction is ~0.4-0.9", 0.6),
+    option("rgd_bit_constant", "-", "gamma, the bit's geometry constant in the contact torque "
+           "a^2 mu gamma sigma l / 2 (default 2: gamma = 1 in codes writing gamma mu a W_f)",
+           0.0, 10.0, "of order 1-2 for drag bits (Richard et al. 2007)", 2.0),
+    option("bit_blade_count", "-", "N, blades (cutter rows) of the bit: the depth of cut comes "
+           "from one blade passage, 2 pi / N (default 4.0; a whole number)", 1.0, 20.0,
+           "drag bits have 1 to ~12 blades", 4.0),
+)
+LIVE_KEYS = ("weight_on_bit_n",)    # those a running simulation may change
 N_STATE = 2                         # the depth of cut per revolution [m], the contact force [N]
 D, WF = 0, 1                        # offsets of those within the law's state
 A, EPS, ZETA, SIGMA_L, MU_GAMMA, AXIAL, D_FIXED, WF_FIXED = range(2, 10)

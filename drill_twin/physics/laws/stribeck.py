@@ -21,9 +21,12 @@ from drill_twin.compiled import njit
 from drill_twin.physics.laws import karnopp
 
 NAME = "stribeck"
-CASE_KEYS = ("weight_on_bit_n", "bit_radius_m", "static_friction_coefficient",
-             "coulomb_friction_coefficient", "friction_decay_s_rad")
-LIVE_KEYS = CASE_KEYS[:1] + CASE_KEYS[2:]     # those a running simulation may change
+# The law's parameters are the paper's, keys of every case file and so of the schema itself
+# (drill_twin/case/schema.py: weight_on_bit_n, bit_radius_m, static_friction_coefficient,
+# coulomb_friction_coefficient, friction_decay_s_rad); it declares no keys of its own.
+CASE_KEYS = ()
+LIVE_KEYS = ("weight_on_bit_n", "static_friction_coefficient",     # those a running
+             "coulomb_friction_coefficient", "friction_decay_s_rad")  # simulation may change
 N_STATE = 0                # the law keeps no state of its own
 # the law's parameters, after the law block's two common slots (id, state offset)
 T_SB, T_CB, GAMMA = 2, 3, 4

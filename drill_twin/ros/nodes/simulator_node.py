@@ -53,7 +53,7 @@ from drill_twin.physics import Plant, check_dt
 from drill_twin.ros import messages as m
 from drill_twin.ros import qos
 from drill_twin.ros.param_guard import LiveParameters
-from drill_twin.ros.params import (CASE_KEY_NAMES, changed_case, declare_case_parameters,
+from drill_twin.ros.params import (case_key_names, changed_case, declare_case_parameters,
                                    declare_run_parameters)
 from drill_twin.run import schema
 from drill_twin.units import RAD_S_PER_RPM
@@ -158,7 +158,8 @@ class SimulatorNode(Node):
         """The new case of a change, checked as the plant will apply it (time step, memory
         budget); None if no case key changes. Raises to reject."""
         if self.scenario is not None:
-            scenario_keys = [p.name for p in params if p.name in CASE_KEY_NAMES
+            names = case_key_names()
+            scenario_keys = [p.name for p in params if p.name in names
                              or p.name == "speed_setpoint_rpm"]
             if scenario_keys:
                 raise ValueError(f"{scenario_keys[0]}: the scenario {self.scenario.name} sets "
