@@ -26,7 +26,7 @@ import math
 import numbers
 import os
 from collections.abc import Mapping
-from dataclasses import MISSING, asdict, dataclass, fields, replace
+from dataclasses import MISSING, dataclass, fields, replace
 from functools import cached_property
 
 from drill_twin.case.loader import (case_path, range_error, read_document, ros_parameters,
@@ -201,11 +201,10 @@ class Case:
 
     def to_dict(self) -> dict:
         """The case keys as given (an override key not given is 0), the laws' keys too."""
-        out = asdict(self)
+        out = {f.name: getattr(self, f.name) for f in _FIELDS}   # values are immutable
         for name in OVERRIDES:
             out[name] = type(self).__dict__[name].given(self)
-        law = out.pop("law_values")
-        out.update({k.name: law.get(k.name, k.default) for k in law_keys()})
+        out.update({k.name: self.law_values.get(k.name, k.default) for k in law_keys()})
         return out
 
     @property

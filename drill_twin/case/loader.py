@@ -208,7 +208,7 @@ def validate_parameters(params: Mapping[str, Any], source: str = "case") -> dict
     if not isinstance(params, Mapping):
         raise CaseError(f"{source}: expected a mapping of key: value, got {type(params).__name__}")
     keys = case_keys()                 # asked now: a law registered since has its keys here
-    names = [k.name for k in keys]
+    names = keys_by_name()
     unknown = sorted((k for k in params if k not in names), key=str)
     if unknown:
         raise unknown_keys_error(unknown, names, source)

@@ -13,6 +13,9 @@ never an overflow or an allocation that cannot succeed. (What a run may allocate
 time step is the memory budget's business: :mod:`drill_twin.physics.budget`.)
 """
 
+from collections.abc import Mapping
+from types import MappingProxyType
+
 from drill_twin.case.key import Key
 from drill_twin.case.key import option as _opt
 
@@ -219,22 +222,32 @@ def law_keys() -> tuple[Key, ...]:
     declares a key of the schema's own."""
     from drill_twin.physics.laws import declared_case_keys
 
-    keys = declared_case_keys()
-    clash = [k.name for k in keys if k.name in _CORE_BY_NAME]
-    if clash:
-        raise ValueError(f"bit-rock law key(s) {', '.join(clash)} are keys of the case schema "
-                         "already (drill_twin/case/schema.py): a law declares only its own")
+    keys = declared_case_keys()             # the same tuple while the registry is unchanged
+    if keys is not _joined[0]:
+        clash = [k.name for k in keys if k.name in _CORE_BY_NAME]
+        if clash:
+            raise ValueError(f"bit-rock law key(s) {', '.join(clash)} are keys of the case "
+                             "schema already (drill_twin/case/schema.py): a law declares "
+                             "only its own")
+        _joined[:] = [keys, CORE_KEYS + keys,
+                      MappingProxyType({**_CORE_BY_NAME, **{k.name: k for k in keys}})]
     return keys
+
+
+_joined: list = [None, CORE_KEYS, MappingProxyType(_CORE_BY_NAME)]   # of the last law_keys()
 
 
 def case_keys() -> tuple[Key, ...]:
     """Every case key: the schema's own (:data:`CORE_KEYS`), then the laws' (:func:`law_keys`)."""
-    return CORE_KEYS + law_keys()
+    law_keys()
+    return _joined[1]
 
 
-def keys_by_name() -> dict[str, Key]:
-    """{name: Key} of every case key (:func:`case_keys`)."""
-    return {**_CORE_BY_NAME, **{k.name: k for k in law_keys()}}
+def keys_by_name() -> Mapping[str, Key]:
+    """{name: Key} of every case key (:func:`case_keys`), read-only."""
+    law_keys()
+    return _joined[2]
+
 
 # The case keys a running simulation may change (scenario events, live parameters): the
 # bit-rock interaction, the damping and the wall friction (with the mud's buoyancy). Geometry, material and the drive are fixed for a run;

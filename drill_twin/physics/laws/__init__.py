@@ -69,12 +69,20 @@ PROVIDES = ("NAME", "CASE_KEYS", "N_PARAMS", "N_STATE", "parameters",
 
 def declared_case_keys() -> tuple[Key, ...]:
     """The case keys the registered laws declare (their ``CASE_KEYS``), in registry order,
-    each once: the rows :func:`drill_twin.case.schema.case_keys` adds to the schema's own."""
-    keys: dict[str, Key] = {}
-    for law in LAWS.values():
-        for key in law.CASE_KEYS:
-            keys.setdefault(key.name, key)
-    return tuple(keys.values())
+    each once: the rows :func:`drill_twin.case.schema.case_keys` adds to the schema's own.
+    The same tuple while the registry holds the same laws (the loader asks at every check)."""
+    global _declared
+    laws = tuple(LAWS.values())
+    if _declared[0] != laws:
+        keys: dict[str, Key] = {}
+        for law in laws:
+            for key in law.CASE_KEYS:
+                keys.setdefault(key.name, key)
+        _declared = (laws, tuple(keys.values()))
+    return _declared[1]
+
+
+_declared: tuple = ((), ())            # (the laws, their keys) of the last call
 
 
 def _check_case_keys(module: ModuleType) -> None:
