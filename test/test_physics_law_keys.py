@@ -5,8 +5,8 @@ with a test-only law that brings a case key of its own (unit, range, default): r
 by the documented route alone (its module and ``register_law``), the key is loaded from a
 case YAML file, refused out of range or misspelt with the loader's one-line messages,
 written and read back by the case writer, accepted in a node's ``--params-file``, declared
-as a ROS parameter with its unit and range, and acts in ``simulate()`` as the analytic
-steady state says. Before the registration the same file is refused: nothing else in the
+as a ROS parameter with its unit and range, acts in ``simulate()`` as the analytic steady
+state says, and (the law names it live) a scenario's event changes it during a run. Before the registration the same file is refused: nothing else in the
 package knows the key. The law contract's checks of the key rows are tested in-process.
 """
 
@@ -39,6 +39,7 @@ NAME = "viscous_test"
 CASE_KEYS = (option("viscous_test_damping_nm_s_rad", "N m s/rad", "c, the viscous drag of "
                     "the bit in the rock (default 0)", 0.0, 1.0e5,
                     "a test law's bound: 1e5 N m s/rad", 0.0),)
+LIVE_KEYS = ("viscous_test_damping_nm_s_rad",)      # a running simulation may change it
 N_STATE = 0
 T_S, T_C, C = 2, 3, 4
 N_PARAMS = 3
@@ -147,6 +148,23 @@ for name, run in (("drag", case), ("none", case.with_changes(viscous_test_dampin
     res = simulate(run, model="lumped", table_torque_nm=12000.0, duration_s=60.0,
                    output_dt_s=0.05)
     out[name] = [res.time_s.tolist(), res.bit_speed_rad_s.tolist()]
+
+from drill_twin.scenario import parse_scenario       # a live key: a scenario's event sets it
+scenario = parse_scenario(f"""
+name: drag_step
+case: {case_path}
+model: lumped
+duration_s: 120.0
+speed_setpoint_rpm: 0.0
+controller:
+  law: open_loop
+  gains: {{table_torque_nm: 12000.0}}
+events:
+  - at_s: 60.0
+    set: {{viscous_test_damping_nm_s_rad: 950.0}}
+""")
+res = simulate(scenario=scenario, output_dt_s=0.05)
+out["scenario"] = [res.time_s.tolist(), res.bit_speed_rad_s.tolist()]
 print(json.dumps(out))
 '''
 
@@ -201,6 +219,14 @@ def test_a_law_registered_by_the_recipe_brings_its_own_case_key(tmp_path):
         tail = [v for ti, v in zip(t, w) if ti >= 30.0]
         expected = (12000.0 - base.coulomb_friction_torque_nm) / (dampers + drag)
         assert sum(tail) / len(tail) == pytest.approx(expected, rel=5e-3), name
+    # the law names its key live: a scenario's event at 60 s doubles the drag, and the string
+    # settles at the new balance (the torsional swings are damped out long before each end)
+    t, w = out["scenario"]
+    for start, end, drag in ((40.0, 60.0, 475.0), (100.0, 120.1, 950.0)):
+        window = [v for ti, v in zip(t, w) if start <= ti < end]
+        expected = (12000.0 - base.coulomb_friction_torque_nm) / (dampers + drag)
+        assert min(window) == pytest.approx(expected, rel=1e-6)
+        assert max(window) == pytest.approx(expected, rel=1e-6)
 
 
 def _law(name: str, keys) -> types.ModuleType:

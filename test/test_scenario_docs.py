@@ -9,9 +9,9 @@ from drill_twin.evaluate.tables import CSV_COLUMNS
 from drill_twin.metrics import METRICS
 from drill_twin.metrics.ranking import PRIMARY_WEIGHTS, SECONDARY_WEIGHTS, VERDICTS
 from drill_twin.scenario.schema import (CHANNELS, CONTROLLER_FIELDS, DOWNHOLE_FIELDS,
-                                        EVENT_FIELDS, OBJECTIVE_FIELDS, QUANTITIES,
-                                        SCENARIO_FIELDS, TELEMETRY_FIELDS, channel_fields,
-                                        downhole_channel_fields)
+                                        EVENT_FIELDS, OBJECTIVE_FIELDS, SCENARIO_FIELDS,
+                                        TELEMETRY_FIELDS, channel_fields,
+                                        downhole_channel_fields, quantities)
 from drill_twin.sensors.channels import at
 from drill_twin.sensors.telemetry import PRESETS
 
@@ -30,7 +30,7 @@ def test_every_key_is_documented():
     names += [f.name for c in at("surface") for f in channel_fields(c.name)] + list(CHANNELS)
     names += [f.name for f in DOWNHOLE_FIELDS + TELEMETRY_FIELDS]
     names += [f.name for c in at("downhole") for f in downhole_channel_fields(c.name)]
-    names += list(QUANTITIES) + list(PRESETS)
+    names += list(quantities()) + list(PRESETS)
     assert not _missing(names, DOC)
 
 

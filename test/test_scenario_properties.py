@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 from drill_twin.cli.main import main
 from drill_twin.scenario import ScenarioError, parse_scenario
 from drill_twin.scenario.schema import CONTROLLER_FIELDS, EVENT_FIELDS, SCENARIO_FIELDS, \
-    QUANTITIES, channel_fields
+    channel_fields, quantities
 
 BASE = {
     "name": "p", "case": "case2", "model": "lumped", "duration_s": 2.0,
@@ -46,7 +46,7 @@ PATHS = [("duration_s",), ("speed_setpoint_rpm",), ("score_from_s",), ("model",)
 PATHS += [("sensors", ch, f.name) for ch in ("table_speed", "surface_torque")
           for f in channel_fields(ch)]
 NAMES = sorted({f.name for f in SCENARIO_FIELDS + CONTROLLER_FIELDS + EVENT_FIELDS}
-               | set(QUANTITIES) | {"table_speed", "surface_torque", "kp", "ki"})
+               | set(quantities()) | {"table_speed", "surface_torque", "kp", "ki"})
 
 text = st.text(st.characters(blacklist_categories=("Cs",)), max_size=12)
 scalars = st.one_of(

@@ -266,6 +266,17 @@ LIVE_KEYS: tuple[str, ...] = (
     "mud_density_kg_m3",
 )
 
+
+
+def live_keys() -> tuple[str, ...]:
+    """The case keys a running simulation may change: :data:`LIVE_KEYS` and the laws' own
+    keys that their ``LIVE_KEYS`` name (asked of the law registry now)."""
+    from drill_twin.physics.laws import declared_live_keys
+
+    law_keys()                              # the laws' keys, checked against the schema's
+    return LIVE_KEYS + tuple(n for n in declared_live_keys() if n not in LIVE_KEYS)
+
+
 # (inner, outer) pairs: the inner diameter must be below the outer one by two walls.
 DIAMETER_PAIRS = (
     ("pipe_inner_diameter_m", "pipe_outer_diameter_m"),

@@ -17,13 +17,13 @@ import sys
 from pathlib import Path
 
 from drill_twin.case import CaseError, case_path, load_case
-from drill_twin.case.schema import LIVE_KEYS, keys_by_name
+from drill_twin.case.schema import keys_by_name, live_keys
 from drill_twin.scenario.document import Document, ScenarioError, parse_document, read_document
 from drill_twin.scenario.model import ControllerHints, Event, Scenario
 from drill_twin.scenario.schema import (CONTROLLER_FIELDS, DOWNHOLE_FIELDS, EVENT_FIELDS,
-                                        LENGTH, OBJECTIVE_FIELDS, QUANTITIES, ROP,
-                                        SCENARIO_FIELDS, TELEMETRY_FIELDS, channel_fields,
-                                        check_fields, check_number, downhole_channel_fields,
+                                        LENGTH, OBJECTIVE_FIELDS, ROP, SCENARIO_FIELDS,
+                                        TELEMETRY_FIELDS, channel_fields, check_fields,
+                                        check_number, downhole_channel_fields, quantities,
                                         unknown_key)
 from drill_twin.sensors.channels import CHANNELS, at
 from drill_twin.units import RAD_S_PER_RPM
@@ -307,17 +307,17 @@ def _events(doc, raw, duration_s) -> tuple[Event, ...]:
 def _values(doc, path, raw, action) -> tuple[tuple[str, float], ...]:
     if not raw:
         raise doc.error(path, f"a {action} needs at least one quantity")
-    out = []
+    out, known = [], quantities()
     for key, value in raw.items():
-        q = QUANTITIES.get(key)
+        q = known.get(key)
         if q is None:
             if key == LENGTH:
                 raise doc.error(path + (key,), f"'{key}' changes only by drilling ahead: "
                                                f"set {ROP}")
             if key in keys_by_name():
                 raise doc.error(path + (key,), f"'{key}' cannot change live; the live case "
-                                               f"keys are {', '.join(LIVE_KEYS)}")
-            raise unknown_key(doc, path, key, QUANTITIES)
+                                               f"keys are {', '.join(live_keys())}")
+            raise unknown_key(doc, path, key, known)
         if action == "ramp" and not q.rampable:
             raise doc.error(path + (key,), f"'{key}' can be set, not ramped")
         v = check_number(doc, path + (key,), value, q.unit, q.minimum, q.maximum,

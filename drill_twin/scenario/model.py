@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from drill_twin.scenario.document import Document, ScenarioError
-from drill_twin.scenario.schema import QUANTITIES
+from drill_twin.scenario.schema import quantities
 
 
 @dataclass(frozen=True)
@@ -25,7 +25,8 @@ class Event:
         """The event in the file's units, for people."""
         if self.kind in ("off_bottom", "on_bottom"):
             return f"bit {self.kind.replace('_', ' ')}"
-        parts = ", ".join(f"{n} = {v / QUANTITIES[n].to_si:g}" for n, v in self.values)
+        known = quantities()
+        parts = ", ".join(f"{n} = {v / known[n].to_si:g}" for n, v in self.values)
         return f"{self.kind} {parts}" + (f" over {self.over_s:g} s" if self.kind == "ramp" else "")
 
 

@@ -4,10 +4,10 @@ A scenario file (YAML, our own format) has the top-level keys of :data:`SCENARIO
 ``controller`` holds :data:`CONTROLLER_FIELDS`, ``sensors`` one mapping per surface channel
 of :func:`channel_fields`, ``downhole`` the keys of :data:`DOWNHOLE_FIELDS` (its telemetry
 :data:`TELEMETRY_FIELDS`, its channels :func:`downhole_channel_fields`), and each entry of ``events`` the keys of :data:`EVENT_FIELDS`. What an
-event may set or ramp is :data:`QUANTITIES`: the live case keys
-(:data:`drill_twin.case.schema.LIVE_KEYS`, with the case schema's own ranges), the speed
-set-point and the rate of penetration. Values in the file are in the unit their name carries
-(rpm, m/h); :class:`Quantity` converts them to SI.
+event may set or ramp is :func:`quantities`: the live case keys
+(:func:`drill_twin.case.schema.live_keys`, with the case schema's own ranges: a bit-rock
+law's live keys too), the speed set-point and the rate of penetration. Values in the file
+are in the unit their name carries (rpm, m/h); :class:`Quantity` converts them to SI.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from difflib import get_close_matches
 from typing import Any
 
 from drill_twin.case.loader import shown
-from drill_twin.case.schema import LIVE_KEYS, keys_by_name
+from drill_twin.case.schema import keys_by_name, live_keys
 from drill_twin.control.laws import LAWS
 from drill_twin.units import RAD_S_PER_RPM
 from drill_twin.physics.plant import MODELS
@@ -191,12 +191,18 @@ def _case_quantity(name: str) -> Quantity:
     return Quantity(name, key.unit, 1.0, key.minimum, key.maximum, key.exclusive_min)
 
 
-QUANTITIES: dict[str, Quantity] = {
-    **{name: _case_quantity(name) for name in LIVE_KEYS},
+_DRIVE_QUANTITIES = {
     SETPOINT: Quantity(SETPOINT, "rpm", RAD_S_PER_RPM, -SETPOINT_LIMIT_RPM, SETPOINT_LIMIT_RPM,
                        case_key=False),
     ROP: Quantity(ROP, "m/h", 1.0 / 3600.0, 0.0, 1000.0, case_key=False, rampable=False),
 }
+
+
+def quantities() -> dict[str, Quantity]:
+    """What an event may set or ramp, by name: the live case keys (asked of the case schema
+    now, so a bit-rock law registered since has its live keys here), the speed set-point and
+    the rate of penetration."""
+    return {**{name: _case_quantity(name) for name in live_keys()}, **_DRIVE_QUANTITIES}
 
 
 # --- checking values against a table ---

@@ -43,13 +43,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from drill_twin.case import CaseError
-from drill_twin.case.schema import LIVE_KEYS
+from drill_twin.case.schema import live_keys
 from drill_twin.scenario.document import ScenarioError
 from drill_twin.scenario.schema import LENGTH, ROP, SETPOINT
 from drill_twin.scenario.tracks import Track, period_at, ramp_end_period
 
-CASE_TRACKS = LIVE_KEYS + (LENGTH,)
-TRACKS = CASE_TRACKS + (SETPOINT, ROP)
 
 
 @dataclass(frozen=True)
@@ -103,7 +101,9 @@ class Timeline:
         self._check_latencies()
         self.initial_setpoint_rad_s = scenario.setpoint_rad_s
         c = self.initial_case
-        self.tracks = {name: Track(getattr(c, name), T) for name in CASE_TRACKS}
+        # the live case keys (a bit-rock law's too: asked now) and the string's length
+        self.case_tracks = live_keys() + (LENGTH,)
+        self.tracks = {name: Track(getattr(c, name), T) for name in self.case_tracks}
         self.tracks[SETPOINT] = Track(self.initial_setpoint_rad_s, T)
         self.tracks[ROP] = Track(0.0, T)
         self.initial_bit_depth_m = c.pipe_length_m + c.hwdp_length_m + c.collar_length_m
@@ -114,7 +114,7 @@ class Timeline:
         self._track_dirty = {n: r for n, r in self._track_dirty.items() if r}
         self._dirty = _merge([r for t in self.tracks.values() for r in t.varying()],
                              self.n_periods)
-        self._initial = {**{n: getattr(c, n) for n in CASE_TRACKS},
+        self._initial = {**{n: getattr(c, n) for n in self.case_tracks},
                          SETPOINT: self.initial_setpoint_rad_s, ROP: 0.0}
         self._check_cases(model, dt_s)
 
@@ -224,7 +224,7 @@ class Timeline:
         for k in sorted(owners):
             if k >= self.n_periods:
                 continue
-            values = {name: self.tracks[name].at(k) for name in CASE_TRACKS}
+            values = {name: self.tracks[name].at(k) for name in self.case_tracks}
             try:
                 case = self.initial_case.with_changes(**values)
                 if model is not None and dt_s is not None:
@@ -244,7 +244,7 @@ class Timeline:
     def case(self, k: int):
         """The case in force during period ``k``."""
         return _with_values(self.initial_case,
-                            {name: self.tracks[name].at(k) for name in CASE_TRACKS})
+                            {name: self.tracks[name].at(k) for name in self.case_tracks})
 
     def setpoint_rad_s(self, k: int) -> float:
         return self.tracks[SETPOINT].at(k)
@@ -283,7 +283,7 @@ class Timeline:
                 changed[name] = now
         if not changed and not starting:
             return None
-        case = self.case(k) if any(n in changed for n in CASE_TRACKS) else None
+        case = self.case(k) if any(n in changed for n in self.case_tracks) else None
         return PeriodChange(k, k * self.control_period_s, changed, case,
                             changed.get(SETPOINT), starting)
 

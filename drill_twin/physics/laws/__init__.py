@@ -85,6 +85,14 @@ def declared_case_keys() -> tuple[Key, ...]:
 _declared: tuple = ((), ())            # (the laws, their keys) of the last call
 
 
+def declared_live_keys() -> tuple[str, ...]:
+    """The laws' own case keys that their ``LIVE_KEYS`` name (a running simulation, a
+    scenario's event, may change them), in registry order."""
+    own = {key.name for key in declared_case_keys()}
+    names = (n for law in LAWS.values() for n in getattr(law, "LIVE_KEYS", ()) if n in own)
+    return tuple(dict.fromkeys(names))
+
+
 def _check_case_keys(module: ModuleType) -> None:
     """A law's ``CASE_KEYS`` are Key rows, each with a default, none declared otherwise by
     another registered law (ValueError naming the law and the key)."""
