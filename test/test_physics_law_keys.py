@@ -6,8 +6,9 @@ by the documented route alone (its module and ``register_law``), the key is load
 case YAML file, refused out of range or misspelt with the loader's one-line messages,
 written and read back by the case writer, accepted in a node's ``--params-file``, declared
 as a ROS parameter with its unit and range, acts in ``simulate()`` as the analytic steady
-state says, and (the law names it live) a scenario's event changes it during a run. Before the registration the same file is refused: nothing else in the
-package knows the key. The law contract's checks of the key rows are tested in-process.
+state says, and (the law names it live) a scenario's event changes it during a run. Before
+the registration the same file is refused: nothing else in the package knows the key. The
+law contract's checks of the key rows are tested in-process.
 """
 
 import json
@@ -20,7 +21,7 @@ import pytest
 
 from drill_twin.case import CaseError, load_case
 from drill_twin.case.key import Key, option
-from drill_twin.case.schema import case_keys, law_keys
+from drill_twin.case.schema import LIVE_KEYS, case_keys, law_keys, live_keys
 import drill_twin.physics.laws as laws
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -269,6 +270,7 @@ def test_the_built_in_laws_keys_are_case_keys_and_read_as_attributes():
 
     rgd = laws.LAWS["rgd"]
     assert law_keys() == rgd.CASE_KEYS and case_keys()[-len(rgd.CASE_KEYS):] == rgd.CASE_KEYS
+    assert live_keys() == LIVE_KEYS      # rgd's live key, the weight on bit, is the schema's
     assert not {k.name for k in rgd.CASE_KEYS} & {f.name for f in dataclasses.fields(Case)}
     case = load_case("case5_axial_torsional_2000m")
     assert case.rgd_force_ratio == 0.6 and case.bit_blade_count == 4.0

@@ -17,7 +17,8 @@ the functions, :mod:`~.rgd` of a law with case keys of its own):
   default, so that every other case file loads unchanged; a name of the schema's own or one
   that another law declares otherwise is refused;
 * optionally ``LIVE_KEYS``: the names of the keys it reads (its own or the schema's) that a
-  running simulation may change;
+  running simulation may change (its own among them become scenario quantities:
+  :func:`drill_twin.case.schema.live_keys`);
 * ``N_PARAMS`` and ``parameters(case, layout) -> ndarray``: its parameters, packed into the model's
   parameter vector after the law block's two common slots (``p[o] = law id``,
   ``p[o + 1] =`` where the law's own state starts in the model's state vector);
