@@ -212,7 +212,12 @@ def test_reversed_torque_gives_the_mirror_run(case2, model):
     assert ahead.summary().regime == "stick_slip"
 
 
-@pytest.mark.parametrize("model", MODELS)
+# the models with explicit (Heun) ends; the wave models integrate their ends against the
+# line impedance, which no damper makes unstable (test_physics_wave_ends.py)
+EXPLICIT_ENDS = [m for m in MODELS if m not in ("distributed", "multi_section")]
+
+
+@pytest.mark.parametrize("model", EXPLICIT_ENDS)
 def test_dt_limit_guards_a_real_instability(model, monkeypatch):
     """With a stiff drive damper, Heun diverges beyond 2/rate; the guard (0.5/rate) refuses it."""
     import drill_twin.physics.plant as plant_module

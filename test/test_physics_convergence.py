@@ -142,13 +142,19 @@ def test_the_step_is_second_order_on_a_smooth_run(model):
     assert errors[1] < bound * np.abs(ref.table_speed_rad_s).max(), errors
 
 
-def _long_sticks(t, w_b, min_s=0.1):
+def _long_sticks(t, w_b, min_s=0.1, stutter_s=0.05):
     """Start times of the stick phases longer than ``min_s`` in the second half. (The bit
     also grazes zero for 10-40 ms now and then; those touch-downs come and go with dt and
-    spacing, so the metric's cycle count would too: they are left out here.)"""
+    spacing, so the metric's cycle count would too: they are left out here. Likewise a
+    stick phase can stutter, a slip of a few ms splitting it in two near its end, at one dt
+    and not at the next, with the end-step integrator as with the earlier Heun step: a slip
+    shorter than ``stutter_s`` does not end a stick phase.)"""
     stuck = np.concatenate([[False], w_b == 0.0, [False]])
     edges = np.flatnonzero(np.diff(stuck.astype(int)))
     starts, ends = edges[::2], edges[1::2]
+    t_end = t[np.minimum(ends, len(t) - 1)]
+    join = np.flatnonzero(t[starts[1:]] - t_end[:-1] < stutter_s)
+    starts, ends = np.delete(starts, join + 1), np.delete(ends, join)
     keep = (t[np.minimum(ends, len(t) - 1)] - t[starts] > min_s) & (t[starts] >= t[-1] / 2)
     return t[starts[keep]]
 

@@ -37,9 +37,8 @@ BAD_CHANGES = [   # (parameter, value, words the reason must contain)
     ("pipe_length_m", 1e12, f"pipe_length_m {RANGE}"),
     ("pipe_inner_diameter_m", CASE.pipe_outer_diameter_m,
      "'pipe_inner_diameter_m' (0.127 m) must be smaller than 'pipe_outer_diameter_m'"),
-    # a stiff drive damper the fixed dt_s = 1 ms can no longer integrate
-    ("drive_damping_nm_s_rad", 1000.0 * CASE.drive_inertia_kg_m2,
-     "dt_s=0.001 s is too large for case2_2000m with the distributed model"),
+    # a pipe shorter than the fixed dt_s = 1 ms of wave travel
+    ("pipe_length_m", 2.0, "dt_s=0.001 s is too large for case2_2000m with the distributed model"),
     ("model", "quantum", "read-only parameter: model"),
     ("model", "lumped", "read-only parameter: model"),
     ("dt_s", 0.5, "read-only parameter: dt_s"),
@@ -110,7 +109,7 @@ def test_live_timeout_parameters_are_applied(env):
     ({"model": "quantum"}, ValueError, "model must be one of distributed, lumped"),
     ({"clock_mode": "sometimes"}, ValueError, "clock_mode must be one of lockstep"),
     ({"command_timeout_policy": "explode"}, ValueError, "command_timeout_policy must be one"),
-    ({"dt_s": 0.1, "publish_rate_hz": 10.0}, DtError, "dt_s=0.1 s is too large for case2"),
+    ({"dt_s": 0.5, "publish_rate_hz": 2.0}, DtError, "dt_s=0.5 s is too large for case2"),
     ({"dt_s": 3e-3}, ValueError, "must be a whole number of dt_s = 0.003 s steps"),
     ({"weight_on_bit_n": -1.0}, CaseError, "weight_on_bit_n"),
     ({"motor_inertia_kg_m2": 0.0}, CaseError, "motor_inertia_kg_m2 out of range Min: 1e-07"),

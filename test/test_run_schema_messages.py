@@ -28,7 +28,7 @@ SIMULATOR_CASES = [
      "model must be one of distributed, lumped, multi_section, lumped_axial, got 'quantum'"),
     ("dt_s", 1e-7, "dt_s must be >= 1e-06 s, got 1e-07"),
     ("dt_s", 3e-3, "1/publish_rate_hz = 0.01 s must be a whole number of dt_s = 0.003 s steps"),
-    ("dt_s", 0.05, "dt_s=0.05 s is too large for case2_2000m with the distributed model"),
+    ("dt_s", 0.7, "dt_s=0.7 s is too large for case2_2000m with the distributed model"),
     ("publish_rate_hz", 0.0, "publish_rate_hz must be in [0.1, 10000] Hz, got 0.0"),
     ("publish_rate_hz", math.nan, "publish_rate_hz must be in [0.1, 10000] Hz, got nan"),
     ("publish_rate_hz", 300.0,

@@ -269,13 +269,15 @@ def test_file_errors_name_the_file(tmp_path):
 
 
 def test_a_dt_too_large_for_a_case_the_scenario_reaches():
-    """The time-step limit falls with the BHA damping; a run whose dt the raised damping
-    forbids is refused before it starts, at the event."""
+    """The time-step limit falls as the bit-rock friction falls more steeply with speed; a
+    run whose dt the raised weight on bit and Stribeck decay forbid is refused before it
+    starts, at the event."""
     from drill_twin.physics import max_dt_s
 
-    sc = parse_scenario(BASE.replace("{weight_on_bit_n: 100000.0}",
-                                     "{bha_damping_nm_s_rad: 300000.0}"), source="d.yaml")
-    limit = max_dt_s(sc.case.with_changes(bha_damping_nm_s_rad=300000.0), "distributed")
+    steep = "{weight_on_bit_n: 200000.0, friction_decay_s_rad: 100.0}"
+    sc = parse_scenario(BASE.replace("{weight_on_bit_n: 100000.0}", steep), source="d.yaml")
+    limit = max_dt_s(sc.case.with_changes(weight_on_bit_n=200000.0, friction_decay_s_rad=100.0),
+                     "distributed")
     assert limit < 1e-3 < max_dt_s(sc.case, "distributed")
     with pytest.raises(ScenarioError, match=r"^d.yaml:10: events\[0\]: at t = 10 s: dt_s=0.001"):
         sc.timeline(model="distributed", dt_s=1e-3)

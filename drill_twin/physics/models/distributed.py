@@ -13,8 +13,11 @@ each end sees a damper ``xi`` plus a known input, so the model is two ODEs plus 
     J_eb dw_b/dt  = b(t) - (xi + C_eb) w_b - T_fb,     T_ab = b(t) - (xi + C_eb) w_b
 
 The delay lines are ring buffers of the emitted waves, sampled every step and read at age tau
-with linear interpolation. Cost O(1) per step at any depth; memory O(tau/dt). The step is
-Heun's method; both stages read known history because ``dt <= tau``.
+with linear interpolation. Cost O(1) per step at any depth; memory O(tau/dt). Each end is
+integrated against the damper ``xi`` with its linear part exact and the bit's friction
+implicit (:mod:`.wave_ends`): any inertia, a massless bit included, at any ``dt <= tau``
+(the waves it reads at the step's end are known history), unless the law's friction falls
+faster with speed than the bit's damper and inertia can hold (``max_dt_s``).
 """
 
 import math
@@ -27,6 +30,7 @@ from drill_twin.physics.drive import TABLE_TORQUE
 from drill_twin.physics.models.ring import wrap as _wrap
 from drill_twin.physics.models.contract import Model, StateLayout
 from drill_twin.physics.models.distributed_remap import remap_waves
+from drill_twin.physics.models import wave_ends as ends
 
 # state vector layout (then the bit-rock law's own state, if it keeps any)
 W_RT, W_B, TH_RT, TH_B, STUCK, HEAD = range(6)
@@ -98,15 +102,21 @@ def _from_waves(case, dt_s: float, table_speed_rad_s: float, bit_speed_rad_s: fl
 
 
 def max_dt_s(case) -> float:
-    """Half the inverse of each end's damping rate (the bit's with the law's steepest
-    negative slope), and at most the wave travel time (both Heun stages read known
-    history)."""
-    slope = laws.steepest_slope_nm_s_rad(case)
-    j_ms, xi, j_b = case.drive_inertia_kg_m2, case.pipe_impedance_nm_s_rad, \
-        case.bha_inertia_kg_m2
-    rates = [(case.drive_damping_nm_s_rad + xi) / j_ms,
-             (xi + case.bha_damping_nm_s_rad + slope) / j_b]
-    return min(0.5 / max(rates), case.wave_travel_time_s)
+    """The wave travel time (both ends read known history), and the step below which the
+    bit's implicit equation has one root (:func:`.wave_ends.bit_max_dt_s`: any step unless
+    the law's steepest negative slope exceeds ``xi + C_eb``). The drive end is linear and
+    exact: it sets no limit; neither does a small inertia."""
+    return min(case.wave_travel_time_s, ends.bit_max_dt_s(
+        case.bha_inertia_kg_m2, case.pipe_impedance_nm_s_rad + case.bha_damping_nm_s_rad,
+        laws.steepest_slope_nm_s_rad(case)))
+
+
+def _dt_advice(case, dt_s: float) -> str | None:
+    """Which of the two limits ``dt_s`` breaks, in the user's terms."""
+    return ends.dt_advice(case, "distributed", dt_s, case.wave_travel_time_s, "the pipe",
+                          case.bha_inertia_kg_m2,
+                          case.pipe_impedance_nm_s_rad + case.bha_damping_nm_s_rad,
+                          "bha_inertia_kg_m2")
 
 
 def _remap(old_case, new_case, dt_s, x, hist, old_p, new_p):
@@ -138,24 +148,16 @@ def arriving_waves(x, hist, p):
 
 
 @njit
-def _rates(p, x, table_torque_nm, direction, w_rt, w_b, a, b):
-    dw_rt = (table_torque_nm - (p[C_MS] + p[XI]) * w_rt - a) / p[J_MS]
-    if direction == 0.0:
-        return dw_rt, 0.0
-    friction = direction * laws.torque(int(p[LAW]), p, LAW, x, w_b)
-    return dw_rt, (b - (p[XI] + p[C_EB]) * w_b - friction) / p[J_EB]
-
-
-@njit
 def distributed_step(x, hist, p, u, dt_s):
     """Advance the D-L state ``x`` and wave history ``hist`` in place by one step.
 
     ``u[0]``: the table torque T_rt [N m], or with a prescribed table speed (the drive mode,
     ``p[-1]``) the table speed at the end of the step [rad/s].
 
-    Heun's method: stage 1 at ``t`` reads the arriving waves of age ``tau`` (a0, b0), stage 2
-    at ``t + dt`` those of age ``tau - dt`` (a1, b1), both already in the history since
-    ``dt <= tau``. Friction mode is frozen over the step, with stick detection at its end.
+    The ends are integrated against the pipe's impedance with their linear part exact and
+    the bit's friction implicit at the step's end (:mod:`.wave_ends`), from the arriving
+    waves at the step's start (age ``tau``: a0, b0) and end (age ``tau - dt``: a1, b1), both
+    already in the history since ``dt <= tau``.
     """
     head = int(x[HEAD])
     m = hist.shape[1]
@@ -170,22 +172,16 @@ def distributed_step(x, hist, p, u, dt_s):
     a1 = (1.0 - f) * hist[UP, j_new] + f * hist[UP, j_mid]
     b1 = (1.0 - f) * hist[DOWN, j_new] + f * hist[DOWN, j_mid]
     drive_input = u[0]
-    law = int(p[LAW])
     w_rt, w_b = x[W_RT], x[W_B]
-    d = laws.slip_direction(law, p, LAW, x, x[STUCK] != 0.0, w_b,
-                            b0 - (p[XI] + p[C_EB]) * w_b, 0.0)
-    if d == 0.0:
-        w_b = 0.0
-    a_rt1, a_b1 = _rates(p, x, drive_input, d, w_rt, w_b, a0, b0)
-    a_rt2, a_b2 = _rates(p, x, drive_input, d, w_rt + dt_s * a_rt1, w_b + dt_s * a_b1, a1, b1)
-    w_rt_n = w_rt + 0.5 * dt_s * (a_rt1 + a_rt2)
-    if p[p.size - 1] != TABLE_TORQUE:  # the table's speed is given; the bit's ODE is unchanged
+    if p[p.size - 1] != TABLE_TORQUE:  # the table's speed is given; the bit's end is unchanged
         w_rt_n = drive_input
-    w_b_n = w_b + 0.5 * dt_s * (a_b1 + a_b2)
-    stuck = d == 0.0
-    if laws.sticks(law, p, LAW, x, d, w_b_n, b1, 0.0):
-        w_b_n = 0.0
-        stuck = True
+    else:
+        w_rt_n = ends.drive_end(drive_input, w_rt, a0, a1, p[J_MS], p[C_MS] + p[XI], dt_s)
+    stuck_before = x[STUCK] != 0.0
+    if stuck_before:
+        w_b = 0.0
+    w_b_n, stuck = ends.bit_end(p, LAW, x, stuck_before, w_b, b0, b1, p[J_EB],
+                                p[XI] + p[C_EB], 0.0, 0.0, dt_s)
     x[TH_RT] += 0.5 * dt_s * (w_rt + w_rt_n)
     x[TH_B] += 0.5 * dt_s * (w_b + w_b_n)
     x[W_RT] = w_rt_n
@@ -195,7 +191,7 @@ def distributed_step(x, hist, p, u, dt_s):
     hist[DOWN, head] = a1 + 2.0 * p[XI] * w_rt_n   # T_1 + xi w_rt, emitted at the top
     hist[UP, head] = b1 - 2.0 * p[XI] * w_b_n      # T_2 - xi w_b, emitted at the bit
     x[HEAD] = head
-    laws.advance(law, p, LAW, x, w_b_n, dt_s)
+    laws.advance(int(p[LAW]), p, LAW, x, w_b_n, dt_s)
 
 
 @njit
@@ -208,8 +204,8 @@ def distributed_outputs(x, hist, p):
 MODEL = Model(name="distributed", layout=LAYOUT, step=distributed_step,
               outputs=distributed_outputs,
               parameters=distributed_parameters, initial=_initial, steady=_steady,
-              history_bytes=history_bytes, max_dt_s=max_dt_s, remap=_remap,
-              from_waves=_from_waves, law_offset=lambda p: LAW, inversion="pipe",
+              history_bytes=history_bytes, max_dt_s=max_dt_s, dt_advice=_dt_advice,
+              remap=_remap, from_waves=_from_waves, law_offset=lambda p: LAW, inversion="pipe",
               overrides_used=("bha_inertia_kg_m2",),
               key_notes={"pipe_damping_nm_s_rad": "C_dp belongs to the lumped model; the "
                                                   "distributed pipe is lossless"},

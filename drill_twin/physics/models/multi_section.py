@@ -12,7 +12,9 @@ import numpy as np
 
 from drill_twin.physics.models import multi_section_kernel as ms
 from drill_twin.physics.models.contract import Model
-from drill_twin.physics.models.multi_section_lines import (history_bytes, initial_state,
+from drill_twin.physics.models import wave_ends as ends
+from drill_twin.physics.models.multi_section_lines import (bit_damping_nm_s_rad,
+                                                           history_bytes, initial_state,
                                                            max_dt_s, pack_parameters,
                                                            sub_lines)
 from drill_twin.physics.models.multi_section_remap import remap_string
@@ -57,14 +59,13 @@ def _steady(case, dt_s, p, speed, torque):
 
 
 def _dt_advice(case, dt_s: float) -> str | None:
-    """The shortest section's own message when ``dt_s`` exceeds its travel time."""
+    """The shortest section's own message when ``dt_s`` exceeds its travel time, or the
+    bit's when its implicit equation would have more than one root."""
     short = min(case.sections, key=lambda s: s.wave_travel_time_s)
-    if dt_s <= short.wave_travel_time_s:
-        return None
-    return (f"dt_s={dt_s:g} s is too large for {case.case_name} with the multi_section model: "
-            f"section '{short.name}' ({short.length_m:g} m) is the shortest sub-line, its "
-            f"wave travel time is {short.wave_travel_time_s:.4g} s; dt_s must be at most "
-            f"{max_dt_s(case):.4g} s")
+    return ends.dt_advice(case, "multi_section", dt_s, short.wave_travel_time_s,
+                          f"section '{short.name}' ({short.length_m:g} m)",
+                          case.bit_inertia_kg_m2, bit_damping_nm_s_rad(case),
+                          "bit_inertia_kg_m2")
 
 
 def _from_waves(case, dt_s, table_speed_rad_s, bit_speed_rad_s, down, up, modes=None):

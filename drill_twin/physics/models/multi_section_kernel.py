@@ -19,8 +19,10 @@ slides with ``T_coulomb sign(w)``; a sliding node sticks when the Coulomb soluti
 reverse. It emits ``d - 2 Z1 w`` up and ``u + 2 Z2 w`` down. The top end is the drive inertia
 of the D-L model, the bottom end a lumped bit inertia with the bit-rock friction (plus the
 wall friction of the last half sub-line) under the case's bit-rock law
-(:mod:`drill_twin.physics.laws`); both are Heun steps whose two stages read known history,
-with the D-L model's explicit stick detection at the bit.
+(:mod:`drill_twin.physics.laws`); both are integrated against their sub-line's impedance
+with the linear part exact and the bit's friction implicit, set-valued at rest
+(:mod:`.wave_ends`, as the D-L model's ends), so any inertia, a massless bit included, takes
+any step the shortest sub-line allows.
 
 Layouts (all float64):
 
@@ -43,6 +45,7 @@ from drill_twin.compiled import njit
 import drill_twin.physics.laws as laws
 from drill_twin.physics.drive import TABLE_TORQUE
 from drill_twin.physics.models.ring import wrap as _wrap
+from drill_twin.physics.models import wave_ends as ends
 from drill_twin.physics.models.contract import StateLayout
 
 # state vector layout (the first six as in the D-L model)
@@ -90,29 +93,25 @@ def _node_speed(s, inv, t_static, t_coulomb, mode):
 
 
 @njit
-def _bit_rate(p, x, o, direction, w_b, applied):
-    """dw_b/dt of a bit sliding in ``direction`` (0: stuck) under the torque ``applied``:
-    the law's friction (law block at ``o``) plus the wall's Coulomb share at the bit."""
-    if direction == 0.0:
-        return 0.0
-    cutting = laws.torque(int(p[o]), p, o, x, w_b)
-    return (applied - direction * (cutting + p[T_WC_BIT])) / p[J_B]
-
-
-@njit
 def _drive_speed(p, drive_input, w_rt, a0, a1, z_top, dt_s):
-    """The table speed at the end of the step. With the table torque as input, a Heun step
-    of the drive inertia, J dw/dt = T_rt - (C + Z) w - a (a: the arriving up-wave); with a
-    prescribed table speed (``p[-1]``), the input itself. The down-wave the top emits,
-    ``a1 + 2 Z w``, follows from whatever speed the top has.
+    """The table speed at the end of the step. With the table torque as input, the drive
+    inertia's J dw/dt = T_rt - (C + Z) w - a (a: the arriving up-wave), exact over the step
+    (:func:`.wave_ends.drive_end`); with a prescribed table speed (``p[-1]``), the input
+    itself. The down-wave the top emits, ``a1 + 2 Z w``, follows from whatever speed the top
+    has.
     """
     if p[p.size - 1] != TABLE_TORQUE:
         return drive_input
-    table_torque_nm = drive_input
-    damp = p[C_TOP] + z_top
-    r1 = (table_torque_nm - damp * w_rt - a0) / p[J_MS]
-    r2 = (table_torque_nm - damp * (w_rt + dt_s * r1) - a1) / p[J_MS]
-    return w_rt + 0.5 * dt_s * (r1 + r2)
+    return ends.drive_end(drive_input, w_rt, a0, a1, p[J_MS], p[C_TOP] + z_top, dt_s)
+
+
+@njit
+def _bit_speed(p, x, b0, b1, z_bit, dt_s):
+    """(bit speed at the end of the step, stuck): the bit's J dw/dt = b - (Z + C) w - F with
+    the law's friction plus the wall's share at the bit, implicit at the step's end
+    (:func:`.wave_ends.bit_end`; the law block at ``p[LAW_AT]``)."""
+    return ends.bit_end(p, int(p[LAW_AT]), x, x[STUCK] != 0.0, x[W_B], b0, b1, p[J_B],
+                        z_bit + p[C_BIT], p[T_WS_BIT], p[T_WC_BIT], dt_s)
 
 
 @njit
@@ -147,23 +146,9 @@ def multi_section_step(x, hist, p, u, dt_s):
     z_top, z_bit = p[bz], p[bz + last]
     w_rt = x[W_RT]
     w_rt_n = _drive_speed(p, drive_input, w_rt, a0, a1, z_top, dt_s)
-    # bit (bottom): Heun with the friction mode frozen, stick detection at the end
-    w_b = x[W_B]
-    damp = z_bit + p[C_BIT]
-    o = int(p[LAW_AT])
-    law = int(p[o])
-    d_b = laws.slip_direction(law, p, o, x, x[STUCK] != 0.0, w_b, b0 - damp * w_b,
-                              p[T_WS_BIT])
-    if d_b == 0.0:
-        w_b = 0.0
-    r1 = _bit_rate(p, x, o, d_b, w_b, b0 - damp * w_b)
-    w_p = w_b + dt_s * r1
-    r2 = _bit_rate(p, x, o, d_b, w_p, b1 - damp * w_p)
-    w_b_n = w_b + 0.5 * dt_s * (r1 + r2)
-    stuck = d_b == 0.0
-    if laws.sticks(law, p, o, x, d_b, w_b_n, b1, p[T_WS_BIT]):
-        w_b_n = 0.0
-        stuck = True
+    # bit (bottom)
+    w_b = 0.0 if x[STUCK] != 0.0 else x[W_B]
+    w_b_n, stuck = _bit_speed(p, x, b0, b1, z_bit, dt_s)
     x[TH_RT] += 0.5 * dt_s * (w_rt + w_rt_n)
     x[TH_B] += 0.5 * dt_s * (w_b + w_b_n)
     x[W_RT] = w_rt_n
@@ -172,7 +157,8 @@ def multi_section_step(x, hist, p, u, dt_s):
     hist[new, 0] = a1 + 2.0 * z_top * w_rt_n
     hist[new, n + last] = b1 - 2.0 * z_bit * w_b_n
     x[HEAD] = new
-    laws.advance(law, p, o, x, w_b_n, dt_s)
+    o = int(p[LAW_AT])
+    laws.advance(int(p[o]), p, o, x, w_b_n, dt_s)
 
 
 @njit

@@ -26,6 +26,7 @@ import numpy as np
 
 import drill_twin.physics.laws as laws
 from drill_twin.physics.models import multi_section_kernel as ms
+from drill_twin.physics.models import wave_ends as ends
 from drill_twin.physics.drive import TABLE_TORQUE
 
 QUADRATURE_POINTS = 16
@@ -95,19 +96,22 @@ def history_bytes(case, dt_s: float) -> float:
                   + laws.block_size(case) + 1)
 
 
+def bit_damping_nm_s_rad(case) -> float:
+    """The bit's impedance plus damping as the step limit counts it: the bottom section's
+    impedance and ``C_eb`` (its share of the string damping, which depends on the step, left
+    out: the limit is the stricter for it)."""
+    return case.sections[-1].impedance_nm_s_rad + case.bha_damping_nm_s_rad
+
+
 def max_dt_s(case) -> float:
     """Largest step: every sub-line at least one step long (the shortest section's travel
-    time bounds it), and half the inverse of the ends' fastest rates (the drive's and the
-    bit's impedance and damping, the bit's with the bit-rock law's steepest negative slope;
-    an end's share of the string damping is at most half its section's)."""
-    friction_slope = laws.steepest_slope_nm_s_rad(case)
-    top, bottom = case.sections[0], case.sections[-1]
-    c = case.string_damping_nm_s_rad_m
-    rates = [(case.drive_damping_nm_s_rad + top.impedance_nm_s_rad + 0.5 * c * top.length_m)
-             / case.drive_inertia_kg_m2,
-             (bottom.impedance_nm_s_rad + case.bha_damping_nm_s_rad + 0.5 * c * bottom.length_m
-              + friction_slope) / case.bit_inertia_kg_m2]
-    return min(0.5 / max(rates), min(s.wave_travel_time_s for s in case.sections))
+    time bounds it), and the bit's implicit equation with one root
+    (:func:`~.wave_ends.bit_max_dt_s`: no bound unless the bit-rock law's steepest negative
+    slope exceeds the bit's impedance plus damping). The ends are integrated against the
+    line impedance (:mod:`.wave_ends`): a small inertia sets no limit."""
+    return min(min(s.wave_travel_time_s for s in case.sections),
+               ends.bit_max_dt_s(case.bit_inertia_kg_m2, bit_damping_nm_s_rad(case),
+                                 laws.steepest_slope_nm_s_rad(case)))
 
 
 def _wall_integral(case, top_m: np.ndarray, length_m: np.ndarray) -> np.ndarray:
