@@ -134,11 +134,11 @@ def test_the_other_nodes_reject_any_exception_too(env, monkeypatch, node_class, 
 def test_a_time_step_limit_just_below_dt_is_shown_below_it():
     """Found by the live property test: a WOB that put case 2's limit at 0.99998 ms, and
     the rejection said "dt_s=0.001 s is too large ...: it must be at most 0.001 s". (The
-    limit is now the bit's implicit root condition: WOB 141888 N with the steepest Stribeck
+    limit is now the bit's implicit root condition: WOB 141888.16 N with the steepest Stribeck
     decay puts it there.)"""
     from drill_twin.physics import DtError, check_dt, max_dt_s
 
-    case = CASE.with_changes(friction_decay_s_rad=100.0, weight_on_bit_n=141888.0)
+    case = CASE.with_changes(friction_decay_s_rad=100.0, weight_on_bit_n=141888.16)
     limit = max_dt_s(case, "distributed")
     assert 0.999e-3 < limit < 1e-3
     with pytest.raises(DtError) as info:
