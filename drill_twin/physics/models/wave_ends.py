@@ -26,8 +26,8 @@ law's static limits (``A = b1`` for a massless bit or one at rest at the step's 
 otherwise it slides, and its speed solves the scalar equation, which is monotone, so has one
 root, while ``1 / P1 = D / psi(x)`` (``psi = 1 - (1 - E)/x``, from ``D`` at ``J = 0`` to
 about ``2 J / dt`` for a heavy bit) exceeds the law's steepest negative slope:
-:func:`bit_max_dt_s` is that step. A safeguarded secant on the bracket ``[0, |R|]`` solves
-it to round-off. A sliding bit keeps sliding while its sliding solution keeps its direction
+:func:`bit_max_dt_s` is that step. A secant kept inside the bracket ``[0, |R|]`` solves it
+to round-off. A sliding bit keeps sliding while its sliding solution keeps its direction
 (the wall's static limit above its Coulomb one gives a band where both would do).
 """
 
@@ -44,13 +44,10 @@ TINY_SPEED = 1e-300     # "just off zero" in a direction: the law's sliding torq
 @njit
 def psi(x):
     """1 - (1 - exp(-x)) / x, the implicit weight times D (0 at x = 0, 1 as x -> inf)."""
-    if x < SERIES_BELOW:
-        term, total, k = x, 0.0, 1
-        while k < 14:                       # x^k / (k+1)! alternating; 14 terms: round-off
-            total += term / (k + 1)
-            k += 1
-            term *= -x / k
-        return total
+    if x < SERIES_BELOW:                    # sum of (-1)^(k+1) x^k / (k+1)!, k = 1..9
+        return x * (1.0 / 2.0 - x * (1.0 / 6.0 - x * (1.0 / 24.0 - x * (
+            1.0 / 120.0 - x * (1.0 / 720.0 - x * (1.0 / 5040.0 - x * (
+                1.0 / 40320.0 - x * (1.0 / 362880.0 - x / 3628800.0))))))))
     return 1.0 - (-math.expm1(-x)) / x
 
 
@@ -82,46 +79,50 @@ def _sliding_torque(law, p, o, x, direction, speed, coulomb_nm):
 
 
 @njit
-def _slide(law, p, o, x, direction, r, p1, coulomb_nm, guess):
-    """The speed v > 0 of ``v + P1 (T(d v) + T_wc) = d R``, or -1.0 if there is none (the
-    bit cannot slide in ``direction``). ``guess``: a start (the speed at the step's start)."""
+def _slide(law, p, o, x, direction, r, p1, coulomb_nm, v0, t0):
+    """The speed v > 0 of ``f(v) = v + P1 T(v) - d R = 0`` (``T``: the law's friction plus
+    the wall's Coulomb share, sliding at ``v`` in ``direction``), or -1.0 if there is none
+    (the bit cannot slide that way). ``v0``: a start (the speed at the step's start, or 0),
+    ``t0``: ``T`` there. f rises (the root condition), so a secant from ``v0`` and its
+    fixed-point image, kept inside the bracket the signs of f give, converges to round-off,
+    most steps of a heavy bit in two evaluations of the law."""
     target = direction * r
-    f_lo = TINY_SPEED + p1 * _sliding_torque(law, p, o, x, direction, TINY_SPEED,
-                                              coulomb_nm) - target
-    if f_lo >= 0.0:
+    lo, hi = 0.0, max(target, 0.0)          # f(hi) >= 0: the torque is >= 0
+    exists = False                          # a point with f < 0 seen: a root in (lo, hi]
+    if v0 <= 0.0:                           # from rest: f(0+) decides at once
+        v0 = 0.0
+        t0 = _sliding_torque(law, p, o, x, direction, TINY_SPEED, coulomb_nm)
+    f0 = v0 + p1 * t0 - target
+    if f0 < 0.0:
+        lo, exists = v0, True
+    elif v0 == 0.0:
         return -1.0
-    lo, hi = 0.0, target                     # f(lo) < 0 <= f(hi): the torque is >= 0
-    f_hi = p1 * _sliding_torque(law, p, o, x, direction, hi, coulomb_nm)
-    if f_hi == 0.0:
-        return hi
-    # start: one fixed-point step from the guess (the friction frozen), then secant
-    v = target - p1 * _sliding_torque(law, p, o, x, direction, max(guess, TINY_SPEED),
-                                      coulomb_nm)
+    elif f0 == 0.0:
+        return v0
+    else:
+        hi = min(hi, v0)
+    v = target - p1 * t0                    # the fixed-point image of v0
     if not (lo < v < hi):
         v = 0.5 * (lo + hi)
-    f = v + p1 * _sliding_torque(law, p, o, x, direction, v, coulomb_nm) - target
-    v_prev, f_prev = hi, f_hi
     for _ in range(MAX_ITER):
+        f = v + p1 * _sliding_torque(law, p, o, x, direction, v, coulomb_nm) - target
         if f == 0.0:
             return v
         if f < 0.0:
-            lo = v
+            lo, exists = v, True
         else:
             hi = v
-        if f != f_prev:
-            step = f * (v - v_prev) / (f - f_prev)
-            v_new = v - step
-        else:
-            v_new = 0.5 * (lo + hi)
+            if not exists:                  # is there a root at all? f(0+) says
+                t_rest = _sliding_torque(law, p, o, x, direction, TINY_SPEED, coulomb_nm)
+                if p1 * t_rest - target >= 0.0:
+                    return -1.0
+                exists = True
+        v_new = v - f * (v - v0) / (f - f0) if f != f0 else 0.5 * (lo + hi)
         if not (lo < v_new < hi):
             v_new = 0.5 * (lo + hi)
-        if v_new == v or hi - lo <= 4.0e-16 * hi:
+        if abs(v_new - v) <= 4.0e-16 * v or hi - lo <= 4.0e-16 * hi:
             return v_new
-        v_prev, f_prev = v, f
-        v = v_new
-        f = v + p1 * _sliding_torque(law, p, o, x, direction, v, coulomb_nm) - target
-        if abs(v - v_prev) <= 2.0e-16 * v:
-            return v
+        v0, f0, v = v, f, v_new
     return v
 
 
@@ -132,32 +133,26 @@ def bit_end(p, o, x, was_stuck, w0, b0, b1, inertia, damp, static_nm, coulomb_nm
     ``coulomb_nm``) implicit at the step's end (module doc). ``b0``, ``b1``: the arriving
     wave at the step's start and end."""
     law = int(p[o])
-    e, p0, p1 = end_weights(inertia, damp, dt_s)
-    direction = 0.0
-    if not was_stuck and w0 != 0.0:
-        direction = 1.0 if w0 > 0.0 else -1.0
-    if direction == 0.0:
-        w0 = 0.0
-        g0 = 0.0                             # at rest: the rock holds b0 exactly
-    else:
-        g0 = b0 - direction * _sliding_torque(law, p, o, x, direction, abs(w0), coulomb_nm)
-    r = e * w0 + p0 * g0 + p1 * b1
-    at_rest_nm = r / p1                      # what holding the bit at rest requires
-    if direction != 0.0:
-        v = _slide(law, p, o, x, direction, r, p1, coulomb_nm, abs(w0))
-        if v > 0.0:
-            return direction * v, False
-        if laws.sticks(law, p, o, x, direction, 0.0, at_rest_nm, static_nm):
-            return 0.0, True
-        direction = -direction
-    else:
-        direction = laws.slip_direction(law, p, o, x, True, 0.0, at_rest_nm, static_nm)
+    if was_stuck or w0 == 0.0:
+        # at rest: the rock holds b0 exactly (g0 = 0), so holding it at the end takes b1
+        direction = laws.slip_direction(law, p, o, x, True, 0.0, b1, static_nm)
         if direction == 0.0:
             return 0.0, True
-    v = _slide(law, p, o, x, direction, r, p1, coulomb_nm, 0.0)
+        _, _, p1 = end_weights(inertia, damp, dt_s)
+        v = _slide(law, p, o, x, direction, p1 * b1, p1, coulomb_nm, 0.0, 0.0)
+        return (direction * v, False) if v > 0.0 else (0.0, True)
+    direction = 1.0 if w0 > 0.0 else -1.0
+    e, p0, p1 = end_weights(inertia, damp, dt_s)
+    t0 = _sliding_torque(law, p, o, x, direction, abs(w0), coulomb_nm)
+    r = e * w0 + p0 * (b0 - direction * t0) + p1 * b1
+    v = _slide(law, p, o, x, direction, r, p1, coulomb_nm, abs(w0), t0)
     if v > 0.0:
         return direction * v, False
-    return 0.0, True
+    # it reached zero: held if the rock can stop it, A = R / P1, else it reverses
+    if laws.sticks(law, p, o, x, direction, 0.0, r / p1, static_nm):
+        return 0.0, True
+    v = _slide(law, p, o, x, -direction, r, p1, coulomb_nm, 0.0, 0.0)
+    return (-direction * v, False) if v > 0.0 else (0.0, True)
 
 
 def bit_max_dt_s(inertia: float, damp: float, slope: float) -> float:
