@@ -6,10 +6,10 @@ An end of inertia ``J`` on a line of impedance ``Z`` with its own damping ``C`` 
     J dw/dt = g(t) - D w,      D = Z + C,      g = b(t) - F
 
 with ``b`` the arriving wave (linear over a step, as the delay lines interpolate it) and ``F``
-the end's other torques (the bit-rock friction and the wall; at the drive the table torque
-less nothing: ``g = T_rt - a``). With ``g`` linear over the step between its values at the
-two ends (``g0``, ``g1``) the solution is exact (exponential time differencing, second order
-in the friction's change over a step):
+the bit-rock friction and the wall's share; at the drive ``g = T_rt - a``, the table torque
+(held over the step) less the arriving up-wave. With ``g`` linear over the step between its
+values at the two ends (``g0``, ``g1``) the solution is exact (exponential time
+differencing; second order when ``g`` holds the friction, which is not linear in time):
 
     w1 = E w0 + P0 g0 + P1 g1,   E = exp(-x),  x = dt D / J,
     P0 + P1 = (1 - E) / D,       P1 = (1 - (1 - E) / x) / D
