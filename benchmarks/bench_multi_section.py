@@ -5,7 +5,7 @@ run (a check that the benchmark works, not a figure).
 
 * One hour of case 4 (4700 m deviated, damping and wall friction on, default node spacing)
   at dt = 1 ms: median of 3 (target: at most 5 s on one core), beside the D-L model's hour of
-  case 3 as the same-run baseline.
+  case 3 as the same-run baseline; and one hour of a 1 kg m^2 bit on collars at 1 ms.
 * Matched accuracy against the peers' method, first-order upwind on the Riemann invariants
   (``benchmarks/_upwind.py``), on the same string: 60 s of case 4 from rest at 26 kN m, a
   stick-slip run. Accuracy is what a drilling engineer reads off such a run: the stick
@@ -74,6 +74,24 @@ def one_hour() -> float:
     print(f"  baseline, same run: case 3, distributed (D-L), {dl * scale:.2f} s per hour "
           f"(multi_section costs {ms / dl:.1f}x the D-L step)")
     return ms * scale
+
+
+def light_bit_hour() -> float:
+    """Seconds for one simulated hour of a 1 kg m^2 bit under 2000 m of 5 in pipe and 200 m
+    of 8 in collars (case 2's rig and law) at dt = 1 ms, printed: the ends are integrated
+    against the line impedance, so the light bit takes the default step (the earlier Heun
+    ends needed dt <= 66 us here, 15x the steps)."""
+    base = load_case("case2")
+    case = base.with_changes(
+        section_lengths_m=[2000.0, 200.0], bit_inertia_kg_m2=1.0,
+        section_outer_diameters_m=[base.pipe_outer_diameter_m, 0.2032],
+        section_inner_diameters_m=[base.pipe_inner_diameter_m, 0.0714375])
+    simulate(case, model="multi_section", table_torque_nm=14000.0, duration_s=1.0)
+    cost = _median_time(lambda: simulate(case, model="multi_section", table_torque_nm=14000.0,
+                                         duration_s=HOUR_S, dt_s=1e-3, output_dt_s=0.1))
+    print(f"  a 1 kg m^2 bit on 200 m of collars under 2000 m of pipe, dt = 1 ms: "
+          f"{cost * 3600.0 / HOUR_S:.2f} s per simulated hour")
+    return cost * 3600.0 / HOUR_S
 
 
 def _reference(case, level=CHAIN_LEVEL):
@@ -171,6 +189,7 @@ def main() -> None:
           f"load average {os.getloadavg()[0]:.1f}")
     print("one hour at dt = 1 ms:")
     hour = one_hour()
+    light_bit_hour()
     print(f"matched accuracy, {ACCURACY_S:g} s of case 4 from rest at 26 kN m (stick-slip):")
     matched_accuracy(hour)
 
