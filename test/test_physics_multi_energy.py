@@ -81,10 +81,16 @@ def _bit_friction_nm(case, lay, w_b):
     return cutting, lay.bit_coulomb_nm
 
 
-@pytest.fixture(scope="module", params=[1e-3, 2.5e-4], ids=["dt1ms", "dt0.25ms"])
+# (dt [s], bit inertia [kg m^2] or None for case 4's): the light bit at 1 ms is what the ends
+# integrated against the line impedance allow (the earlier Heun ends needed dt <= 66 us)
+@pytest.fixture(scope="module", params=[(1e-3, None), (2.5e-4, None), (1e-3, 1.0)],
+                ids=["dt1ms", "dt0.25ms", "dt1ms-light-bit"])
 def run(request):
+    dt_s, bit_inertia = request.param
     case = load_case("case4").with_changes(string_damping_nm_s_rad_m=0.1)
-    plant = Plant(case, "multi_section", request.param)
+    if bit_inertia is not None:
+        case = case.with_changes(bit_inertia_kg_m2=bit_inertia)
+    plant = Plant(case, "multi_section", dt_s)
     dt = plant.dt_s
     every = int(round(CHECK_S / dt))
     rows, torques = [_sample(plant, True)], []
