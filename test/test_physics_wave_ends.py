@@ -253,10 +253,11 @@ def chain_step_s(case, counts, out_dt_s=1e-3):
     return out_dt_s / int(np.ceil(out_dt_s / limit))
 
 
-def test_the_light_bit_at_1_ms_converges_to_the_chain():
+@pytest.mark.parametrize("bit_inertia", [1.0, 1e-6])      # 1e-6: the keys' smallest bit
+def test_the_light_bit_at_1_ms_converges_to_the_chain(bit_inertia):
     """The chain's segments halve from level to level; its gap to the 1 ms model must shrink
     as it tends to the continuous string (the model's own dt error is far below, above)."""
-    case = issue_string()
+    case = issue_string(bit_inertia)
     torque = 14000.0
     model = simulate(case, model="multi_section", table_torque_nm=torque, duration_s=20.0,
                      dt_s=1e-3, output_dt_s=1e-3)
