@@ -146,7 +146,9 @@ def multi_section_step(x, hist, p, u, dt_s):
     z_top, z_bit = p[bz], p[bz + last]
     w_rt = x[W_RT]
     w_rt_n = _drive_speed(p, drive_input, w_rt, a0, a1, z_top, dt_s)
-    # bit (bottom)
+    # bit (bottom): against its line's impedance, the law's friction implicit
+    o = int(p[LAW_AT])
+    law = int(p[o])
     w_b = 0.0 if x[STUCK] != 0.0 else x[W_B]
     w_b_n, stuck = _bit_speed(p, x, b0, b1, z_bit, dt_s)
     x[TH_RT] += 0.5 * dt_s * (w_rt + w_rt_n)
@@ -157,8 +159,7 @@ def multi_section_step(x, hist, p, u, dt_s):
     hist[new, 0] = a1 + 2.0 * z_top * w_rt_n
     hist[new, n + last] = b1 - 2.0 * z_bit * w_b_n
     x[HEAD] = new
-    o = int(p[LAW_AT])
-    laws.advance(int(p[o]), p, o, x, w_b_n, dt_s)
+    laws.advance(law, p, o, x, w_b_n, dt_s)
 
 
 @njit
