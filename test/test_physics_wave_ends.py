@@ -314,3 +314,27 @@ def test_a_massless_bit_too_weak_for_its_law_has_no_step():
                              0.0, damp, "bha_inertia_kg_m2")
     assert "not unique" in message and "bha_inertia_kg_m2" in message, message
     assert ends.bit_max_dt_s(0.0, damp, 0.5 * damp) == math.inf
+
+
+def test_the_massless_bit_of_the_d_l_model_is_the_one_pipe_multi_section_ones():
+    """Both models share the ends: one pipe section (no damping, no wall) with a massless bit
+    runs as the D-L pipe with a massless bit, to round-off (a law gentle enough for J = 0:
+    slope 187 N m s/rad below xi + C_eb = 347)."""
+    from drill_twin.physics.models import distributed as dl
+
+    base = load_case("case2").with_changes(friction_decay_s_rad=0.05)
+    pipe = base.with_changes(section_lengths_m=[base.pipe_length_m],
+                             section_outer_diameters_m=[base.pipe_outer_diameter_m],
+                             section_inner_diameters_m=[base.pipe_inner_diameter_m])
+    assert laws_slope(base) < base.pipe_impedance_nm_s_rad + base.bha_damping_nm_s_rad
+    runs = []
+    for case, model, slot in ((base, "distributed", dl.J_EB), (pipe, "multi_section", ms.J_B)):
+        plant = Plant(case, model, 1e-3)
+        plant.params[slot] = 0.0
+        rows = []
+        for k in range(20000):
+            plant.step(10000.0 + 6000.0 * math.sin(2.0 * math.pi * k * 1e-3 / 8.0))
+            rows.append((plant.table_speed_rad_s, plant.bit_speed_rad_s))
+        runs.append(np.array(rows))
+    assert np.any(runs[0][:, 1] == 0.0) and runs[0][:, 1].max() > 1.0    # it sticks, slips
+    assert np.abs(runs[0] - runs[1]).max() <= 1e-11 * np.abs(runs[0]).max()
