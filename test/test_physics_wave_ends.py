@@ -14,7 +14,8 @@ small inertia no longer forces a small step:
   1e-6 kg m^2) and a heavy one (300 kg m^2) at dt = 1 ms against dt = 0.1 ms, sliding and
   in stick-slip (period, stick fraction, bit-speed range), and second order in dt;
 * the new step limit: the bit's implicit equation has one root while ``D / psi(dt D / J)``
-  exceeds the law's steepest negative slope; above it the error says so.
+  exceeds the law's steepest negative slope; above it the error says so;
+* both models share the ends: a massless D-L bit is the one-pipe-section multi_section's.
 """
 
 import math
