@@ -16,6 +16,7 @@ from drill_twin.case import Case, CaseError, case_keys, case_path, load_case
 from drill_twin.case.loader import range_text
 from drill_twin.case.schema import DIAMETER_PAIRS, MIN_WALL_M
 from drill_twin.physics import max_dt_s
+from drill_twin.physics.models import model_named
 
 BASE = case_path("case2").read_text()
 NUMBER_KEYS = [k for k in case_keys() if k.kind is float and not k.array]
@@ -137,6 +138,12 @@ def test_every_corner_of_the_box_has_finite_positive_derived_constants():
             assert getattr(case, name) > 0.0, (name, values)
         for model in ("lumped", "distributed", "multi_section"):
             limit = max_dt_s(case, model)
+            if model == "multi_section" and case.bit_inertia_kg_m2 == 0.0 and limit == 0.0:
+                # a massless bit under a law that falls faster than the line's impedance:
+                # no step exists (its speed is not unique), and the error says so
+                advice = model_named(model).dt_advice(case, 1e-3)
+                assert "not unique" in advice and "bit_inertia_kg_m2" in advice, advice
+                continue
             assert math.isfinite(limit) and limit > 0.0, (model, values)
 
 

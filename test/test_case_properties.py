@@ -20,6 +20,7 @@ from drill_twin.case import Case, CaseError, case_keys, case_path, load_case
 from drill_twin.case.derived import OVERRIDES, Derived
 from drill_twin.case.loader import validate_parameters
 from drill_twin.physics import max_dt_s
+from drill_twin.physics.models import model_named
 
 BASE_CASE = load_case("case2")
 BASE_PARAMS = BASE_CASE.to_dict()
@@ -77,7 +78,19 @@ def _check_valid(case: Case) -> None:
         assert math.isfinite(value) and value >= 0.0, (name, value)
     for model in ("lumped", "distributed", "multi_section"):
         limit = max_dt_s(case, model)
+        if no_step_for_a_massless_bit(case, model, limit):
+            continue
         assert math.isfinite(limit) and limit > 0.0, (model, limit)
+
+
+def no_step_for_a_massless_bit(case: Case, model: str, limit: float) -> bool:
+    """A massless multi_section bit under a law that falls faster than the line's impedance
+    has no step (its speed is not unique); True when that is the case and dt_advice says so."""
+    if not (model == "multi_section" and case.bit_inertia_kg_m2 == 0.0 and limit == 0.0):
+        return False
+    advice = model_named(model).dt_advice(case, 1e-3)
+    assert "not unique" in advice and "bit_inertia_kg_m2" in advice, advice
+    return True
 
 
 @given(st.dictionaries(st.sampled_from(NAMES), values, max_size=6),
@@ -234,6 +247,8 @@ def test_every_case_inside_the_bounds_is_valid_and_runs(values, model):
     if case is None:
         return
     _check_valid(case)
+    if no_step_for_a_massless_bit(case, model, max_dt_s(case, model)):
+        return
     try:
         plant = Plant(case, model, min(1e-3, max_dt_s(case, model)))
     except MemoryBudgetError:

@@ -339,3 +339,16 @@ def test_the_massless_bit_of_the_d_l_model_is_the_one_pipe_multi_section_ones():
         runs.append(np.array(rows))
     assert np.any(runs[0][:, 1] == 0.0) and runs[0][:, 1].max() > 1.0    # it sticks, slips
     assert np.abs(runs[0] - runs[1]).max() <= 1e-11 * np.abs(runs[0]).max()
+
+
+def test_a_massless_bit_comes_from_the_case_key_too():
+    """``bit_inertia_kg_m2: 0`` in a case is the massless bit the parameter vector gives, bit
+    for bit, and it slides at 1 ms as at 0.1 ms."""
+    case = issue_string()
+    massless = case.with_changes(bit_inertia_kg_m2=0.0)
+    assert check_dt(massless, "multi_section", 1e-3) == 1e-3
+    plant = Plant(massless, "multi_section", 1e-3)
+    assert plant.params[ms.J_B] == 0.0
+    plant.step(14000.0, 2000)
+    t, table, bit = _plant_run(case, 0.0, lambda t: 14000.0, 1e-3, 2.0)
+    assert (plant.table_speed_rad_s, plant.bit_speed_rad_s) == (table[-1], bit[-1])

@@ -121,8 +121,9 @@ STRING_KEYS: tuple[Key, ...] = (
     # a lab rig's bit disc has ~1e-4 kg m^2; a 6 in bit alone ~0.3; 1e4 is ten collars' worth
     _opt("bit_inertia_kg_m2", "kg m^2", "lumped inertia at the bottom of the multi_section "
          f"string: bit and near-bit subs (default {DEFAULT_BIT_INERTIA_KG_M2:g}, an estimate, "
-         "not a paper value)", 1.0e-6, 1.0e4, "from a lab rig's disc (~1e-4) to a whole BHA "
-         "(1e4)",
+         "not a paper value; 0 a massless bit, its speed from the torque balance against the "
+         "line)", 0.0, 1.0e4, "from a massless bit (0) or a lab rig's disc (~1e-4) to a whole "
+         "BHA (1e4)",
          DEFAULT_BIT_INERTIA_KG_M2),
     # over 20 km of string, 500 per metre is the 1e7 N m s/rad bound of the lumped dampers
     _opt("string_damping_nm_s_rad_m", "N m s/rad per m", "viscous damping along the string: "
