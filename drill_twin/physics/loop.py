@@ -49,12 +49,14 @@ def write_extra(extra, i, model, x, hist, p):
 
 
 @njit
-def run_chunk(model, x, hist, p, u, idx, dt_s, k0, n_steps, drive, ctrl_kind, cstate, gains,
-              setpoint_rad_s, ctrl_every, held, out_every, out, row, extra):
+def run_chunk(model, x, hist, p, u, idx, dt_s, k0, n_steps, drive, hoist, ctrl_kind, cstate,
+              gains, setpoint_rad_s, ctrl_every, held, out_every, out, row, extra):
     """Advance ``n_steps`` steps from global step ``k0``; return the next output row.
 
     ``u``: the plant's drive inputs (:attr:`~drill_twin.physics.plant.Plant.inputs`; the loop
-    sets ``u[0]``, the others stay as they are); ``idx``: the plant's state layout
+    sets ``u[0]``, and ``u[1]`` from ``hoist``: empty, the hoist speed stays as it is; one
+    element, held from the first step; else step j uses ``hoist[j]``, the block speed [m/s]
+    over that step); ``idx``: the plant's state layout
     (:meth:`~drill_twin.physics.models.contract.StateLayout.as_array`); ``extra``: the rows of
     the model's extra outputs, written beside ``out``.
     Open loop (``ctrl_kind < 0``): step j uses ``drive[j]`` (or ``drive[0]`` if it has one
@@ -68,6 +70,9 @@ def run_chunk(model, x, hist, p, u, idx, dt_s, k0, n_steps, drive, ctrl_kind, cs
     to_out = (-k0) % out_every
     constant = drive.shape[0] == 1
     v = drive[0]
+    n_hoist = hoist.shape[0]
+    if n_hoist == 1:
+        u[1] = hoist[0]
     for j in range(n_steps):
         if ctrl_kind >= 0:
             if to_ctrl == 0:
@@ -87,6 +92,8 @@ def run_chunk(model, x, hist, p, u, idx, dt_s, k0, n_steps, drive, ctrl_kind, cs
             to_out = out_every
         to_out -= 1
         u[0] = v
+        if n_hoist > 1:
+            u[1] = hoist[j]
         dispatch.plant_step(model, x, hist, p, u, dt_s)
     return row
 
@@ -112,21 +119,40 @@ def whole_steps(value_s: float, dt_s: float, what: str) -> int:
 def torque_samples(torque, t: np.ndarray) -> np.ndarray:
     """A table torque (a number, or a function of time in s) sampled at the times ``t``
     (one value for a number); ValueError for a function that does not give finite N m."""
-    if callable(torque):
+    return input_samples(torque, t, "table_torque_nm", "N m")
+
+
+def hoist_samples(hoist, t: np.ndarray) -> np.ndarray:
+    """A hoist speed (None: held as it is; a number; a function of time in s) sampled at
+    the times ``t``, as :func:`run_chunk` reads ``hoist`` (empty for None)."""
+    if hoist is None:
+        return np.zeros(0)
+    return input_samples(hoist, t, "hoist_speed_m_s", "m/s")
+
+
+def input_samples(value, t: np.ndarray, name: str, unit: str) -> np.ndarray:
+    """A drive input ``name`` (a number, or a function of time in s) sampled at the times
+    ``t`` (one value for a number); ValueError for a function that does not give finite
+    ``unit``."""
+    if callable(value):
         try:
-            vals = np.asarray(torque(t), dtype=float)
+            vals = np.asarray(value(t), dtype=float)
             if vals.shape != t.shape:
                 raise ValueError
         except (TypeError, ValueError):
             try:
-                vals = np.array([float(torque(float(ti))) for ti in t])
+                vals = np.array([float(value(float(ti))) for ti in t])
             except (TypeError, ValueError) as exc:
-                raise ValueError(f"table_torque_nm(t) must return a number of N m for a time "
+                raise ValueError(f"{name}(t) must return a number of {unit} for a time "
                                  f"in s: {exc}") from None
     else:
-        vals = np.array([float(torque)])
+        try:
+            vals = np.array([float(value)])
+        except (TypeError, ValueError):
+            raise ValueError(f"{name} must be a number of {unit} or a function of time in s, "
+                             f"got {value!r}") from None
     if not np.all(np.isfinite(vals)):
-        raise ValueError("table_torque_nm produced a non-finite value")
+        raise ValueError(f"{name} produced a non-finite value")
     return vals
 
 
@@ -149,13 +175,18 @@ class OutputBuffer:
         self.row = 0
 
     def run(self, plant, k0: int, n: int, drive: np.ndarray, kind: int = -1, cstate=None,
-            gains=None, setpoint_rad_s: float = 0.0, ctrl_every: int = 1) -> None:
-        """Steps ``k0 .. k0 + n`` of ``plant`` (open loop on ``drive``, or closed loop)."""
+            gains=None, setpoint_rad_s: float = 0.0, ctrl_every: int = 1,
+            hoist: np.ndarray | None = None) -> None:
+        """Steps ``k0 .. k0 + n`` of ``plant`` (open loop on ``drive``, or closed loop;
+        ``hoist``: the block speeds, as :func:`run_chunk` reads them, None: held)."""
         cstate = np.zeros(N_CSTATE) if cstate is None else cstate
         gains = np.zeros(N_GAINS) if gains is None else gains
+        hoist = np.zeros(0) if hoist is None else np.asarray(hoist, dtype=np.float64)
+        if hoist.size and not plant.axial:
+            plant.require_axial("a hoist speed")
         self.row = run_chunk(*plant.kernel_args(), plant.inputs, self.idx, plant.dt_s, k0, n,
-                             drive, kind, cstate, gains, setpoint_rad_s, ctrl_every, self.held,
-                             self.out_every, self.out, self.row, self.extra)
+                             drive, hoist, kind, cstate, gains, setpoint_rad_s, ctrl_every,
+                             self.held, self.out_every, self.out, self.row, self.extra)
         plant.count_steps(n)
 
     def finish(self, plant, last_drive: float) -> np.ndarray:

@@ -21,7 +21,7 @@ from drill_twin.physics.budget import MemoryNeed, check_memory, check_run_memory
 from drill_twin.physics.drive import TABLE_TORQUE, drive_code
 from drill_twin.physics.laws import law_of
 from drill_twin.physics.models import model_id, model_named, model_names
-from drill_twin.physics.models.contract import StateLayout
+from drill_twin.physics.models.contract import AXIAL_OUTPUTS, IU_HOIST, IU_TOP, StateLayout
 
 DEFAULT_DT_S = 1e-3                # the default physics step [s] of every run
 MODELS = model_names()             # the model names (CLI choices, node parameter, scenarios)
@@ -102,6 +102,15 @@ class Plant:
     instead (a field replay): ``plant.step_table_speed(w_rt)`` then advances one step to
     that table speed. ``plant.inputs`` holds the drive inputs the step reads (``[0]``: the
     table's; a model with a second drive reads ``[1]``).
+
+    With axial dynamics (:attr:`axial`: a model with the bit's axial motion, lumped_axial,
+    and ``axial_dynamics: true``) the hoist is the second drive: ``hoist_speed_m_s=`` of
+    :meth:`step` / :meth:`step_table_speed` sets the block speed [m/s, down positive] and
+    holds it (None: keep the last; it starts at the case's ``block_speed_m_s``), and the
+    axial outputs are properties (:attr:`bit_axial_velocity_m_s`, :attr:`weight_on_bit_n`,
+    :attr:`hook_load_n`, :attr:`depth_of_cut_m`). Without axial dynamics there is no hoist
+    and no such output: reading one, or giving a hoist speed, raises a ValueError that says
+    so (never a silent NaN; check :attr:`axial` first).
     """
 
     def __init__(self, case, model: str = "distributed", dt_s: float = DEFAULT_DT_S,
@@ -118,14 +127,19 @@ class Plant:
         self.params = parameters(case, model, self.dt_s, drive)
         self.state, self.history = self.spec.initial(case, self.dt_s, self.params)
         self.inputs = np.zeros(self.spec.n_inputs)
+        self._hoist_to_case()
         self._steps = 0
+        self.axial = self._axial_outputs_on()
 
     # --- stepping ---
-    def step(self, table_torque_nm: float, n_steps: int = 1) -> None:
-        """Advance ``n_steps`` steps with the rotary-table torque held [N m]."""
+    def step(self, table_torque_nm: float, n_steps: int = 1,
+             hoist_speed_m_s: float | None = None) -> None:
+        """Advance ``n_steps`` steps with the rotary-table torque held [N m] (and the hoist's
+        block speed [m/s, down positive], held from now on; None: the last one)."""
         if self.params[-1] != TABLE_TORQUE:      # the drive mode: last slot (drive.py)
             raise ValueError("this plant's table speed is prescribed: use step_table_speed()")
-        self.inputs[0] = float(table_torque_nm)
+        self._set_hoist(hoist_speed_m_s)
+        self.inputs[IU_TOP] = float(table_torque_nm)
         dispatch.plant_steps(self.model_id, self.state, self.history, self.params, self.inputs,
                              self.dt_s, int(n_steps))
         self._steps += n_steps
@@ -146,12 +160,14 @@ class Plant:
             raise ValueError(f"n_steps must be a whole number >= 0, got {n_steps!r}")
         self._steps += n
 
-    def step_table_speed(self, table_speed_rad_s: float, n_steps: int = 1) -> None:
+    def step_table_speed(self, table_speed_rad_s: float, n_steps: int = 1,
+                         hoist_speed_m_s: float | None = None) -> None:
         """Advance ``n_steps`` steps, each ending at the table speed ``table_speed_rad_s``
-        [rad/s] (a plant made with ``drive="table_speed"``)."""
+        [rad/s] (a plant made with ``drive="table_speed"``), the hoist as in :meth:`step`."""
         if self.params[-1] == TABLE_TORQUE:
             raise ValueError("this plant is driven by the table torque: use step()")
-        self.inputs[0] = float(table_speed_rad_s)
+        self._set_hoist(hoist_speed_m_s)
+        self.inputs[IU_TOP] = float(table_speed_rad_s)
         dispatch.plant_steps(self.model_id, self.state, self.history, self.params, self.inputs,
                              self.dt_s, int(n_steps))
         self._steps += n_steps
@@ -165,10 +181,75 @@ class Plant:
 
     def start_steady(self, speed_rad_s: float, surface_torque_nm: float) -> None:
         """Put the plant in the model's steady state: table and bit turning at
-        ``speed_rad_s``, the pipe carrying ``surface_torque_nm`` at the surface."""
+        ``speed_rad_s``, the pipe carrying ``surface_torque_nm`` at the surface (with axial
+        dynamics, drilling steadily at the case's block speed, which the hoist then holds)."""
         self.state, self.history = self.spec.steady(self.case, self.dt_s, self.params,
                                                     float(speed_rad_s),
                                                     float(surface_torque_nm))
+        self._hoist_to_case()
+
+    # --- the hoist (the second drive input) ---
+    def _hoist_to_case(self) -> None:
+        if self.inputs.size > IU_HOIST:
+            self.inputs[IU_HOIST] = self.case.block_speed_m_s
+
+    def _set_hoist(self, hoist_speed_m_s) -> None:
+        if hoist_speed_m_s is None:
+            return
+        self.require_axial("a hoist speed")
+        try:
+            v = float(hoist_speed_m_s)
+        except (TypeError, ValueError):
+            v = math.nan
+        if not math.isfinite(v):
+            raise ValueError(f"hoist_speed_m_s must be a finite number of m/s, got "
+                             f"{hoist_speed_m_s!r}")
+        self.inputs[IU_HOIST] = v
+
+    def require_axial(self, what: str) -> None:
+        """ValueError saying why ``what`` is not there unless this run has axial dynamics."""
+        if not self.axial:
+            why = ("axial_dynamics is off in this case" if set(AXIAL_OUTPUTS)
+                   <= set(self.spec.extra_outputs) else "it has no axial dynamics")
+            raise ValueError(f"{what} needs axial dynamics: the {self.model} model of "
+                             f"{self.case.case_name} has none ({why}; use --model "
+                             f"lumped_axial with axial_dynamics: true)")
+
+    def _axial_outputs_on(self) -> bool:
+        """The model names the axial outputs, reads the hoist and computes them (not NaN)."""
+        if self.inputs.size <= IU_HOIST or not set(AXIAL_OUTPUTS) <= set(self.spec.extra_outputs):
+            return False
+        return not math.isnan(self.extra_outputs()[AXIAL_OUTPUTS[0]])
+
+    @property
+    def hoist_speed_m_s(self) -> float:
+        """The hoist's block speed held now [m/s, down positive]."""
+        self.require_axial("hoist_speed_m_s")
+        return float(self.inputs[IU_HOIST])
+
+    def _axial(self, name: str) -> float:
+        self.require_axial(name)
+        return self.extra_outputs()[name]
+
+    @property
+    def bit_axial_velocity_m_s(self) -> float:
+        """The bit's axial velocity [m/s, down positive]."""
+        return self._axial("bit_axial_velocity_m_s")
+
+    @property
+    def weight_on_bit_n(self) -> float:
+        """The rock's axial force on the bit [N] (0 off bottom)."""
+        return self._axial("weight_on_bit_n")
+
+    @property
+    def hook_load_n(self) -> float:
+        """The hook load [N]."""
+        return self._axial("hook_load_n")
+
+    @property
+    def depth_of_cut_m(self) -> float:
+        """The depth of cut per revolution [m] (negative: the bit is off bottom)."""
+        return self._axial("depth_of_cut_m")
 
     @property
     def law_offset(self) -> int:
@@ -269,4 +350,7 @@ class Plant:
         self.state, self.history = self.spec.remap(self.case, case, self.dt_s, self.state,
                                                    self.history, self.params, new)
         self.params = new
-        self.case = case
+        old, self.case = self.case, case
+        if case.block_speed_m_s != old.block_speed_m_s:
+            self._hoist_to_case()       # a new block_speed_m_s is a new hoist speed, held
+        self.axial = self._axial_outputs_on()

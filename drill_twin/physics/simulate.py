@@ -13,8 +13,8 @@ import numpy as np
 
 from drill_twin.case import load_case
 from drill_twin.physics.budget import check_run_memory, format_number
-from drill_twin.physics.loop import (CHUNK_STEPS, MEMORY_ADVICE, OutputBuffer, is_number,
-                                     torque_samples, whole_steps)
+from drill_twin.physics.loop import (CHUNK_STEPS, MEMORY_ADVICE, OutputBuffer, hoist_samples,
+                                     is_number, torque_samples, whole_steps)
 from drill_twin.physics.plant import DEFAULT_DT_S, Plant, check_dt
 from drill_twin.physics.result import COLUMNS, SimResult
 
@@ -53,7 +53,8 @@ def simulate(case=None, model: str = _ScenarioOr("distributed"),
              duration_s: float = _ScenarioOr(60.0), dt_s: float = DEFAULT_DT_S,
              output_dt_s: float | None = None, controller=None,
              control_period_s: float = _ScenarioOr(0.01),
-             progress: Callable[[float], None] | None = None, scenario=None) -> SimResult:
+             progress: Callable[[float], None] | None = None, scenario=None,
+             hoist_speed_m_s: float | Callable | None = None) -> SimResult:
     """Run one case from rest and return a :class:`SimResult` (SI arrays).
 
     ``case``: a :class:`~drill_twin.case.Case` or a shipped name / YAML path.
@@ -64,6 +65,11 @@ def simulate(case=None, model: str = _ScenarioOr("distributed"),
     value, on the row of the step's start). Give it, or a ``controller`` (a law from
     :mod:`drill_twin.control`) updated every ``control_period_s`` from the table speed and the
     surface pipe torque.
+    ``hoist_speed_m_s``: with axial dynamics, the hoist's block speed [m/s, down positive],
+    a number or a function of time sampled and held like the table torque (a series:
+    ``lambda t: np.interp(t, times_s, speeds_m_s)``); None holds the case's
+    ``block_speed_m_s``, and so does giving that very number, bit for bit. A ValueError for a
+    run without axial dynamics.
     ``output_dt_s``: keep one sample per this interval (a multiple of ``dt_s``; default every
     step). ``progress`` is called with the fraction done after each chunk.
     ``scenario``: a :class:`~drill_twin.scenario.Scenario`, a scenario file or a shipped name;
@@ -72,6 +78,9 @@ def simulate(case=None, model: str = _ScenarioOr("distributed"),
     (``drill_twin.scenario.offline.run_scenario``, which registers itself here).
     """
     if scenario is not None:
+        if hoist_speed_m_s is not None:
+            raise ValueError("simulate(scenario=...) takes the hoist from the scenario's events "
+                             "(hoist_speed_m_s is for a run without a scenario)")
         if not SCENARIO_RUNNER:
             raise ValueError("simulate(scenario=...) needs drill_twin.scenario: load the "
                              "scenario with drill_twin.scenario.load_scenario()")
@@ -99,6 +108,9 @@ def simulate(case=None, model: str = _ScenarioOr("distributed"),
                           f"with an output step of {format_number(out_every * dt)} s",
                      advice=MEMORY_ADVICE)
     plant = Plant(case, model, dt)
+    if hoist_speed_m_s is not None:
+        plant.require_axial("hoist_speed_m_s")
+        hoist_samples(hoist_speed_m_s, np.array([0.5 * dt]))   # a bad one fails before the run
     buf = OutputBuffer(plant, n_steps, out_every)
     kind, gains, cstate, setpoint = -1, None, None, 0.0
     if controller is not None:
@@ -109,7 +121,9 @@ def simulate(case=None, model: str = _ScenarioOr("distributed"),
         n = min(CHUNK_STEPS, n_steps - k)
         torque = np.zeros(1) if controller is not None else \
             torque_samples(table_torque_nm, (k + np.arange(n) + 0.5) * dt)
-        buf.run(plant, k, n, torque, kind, cstate, gains, setpoint, ctrl_every)
+        hoist = hoist_samples(hoist_speed_m_s, (k + np.arange(n) + 0.5) * dt) \
+            if callable(hoist_speed_m_s) or k == 0 else None
+        buf.run(plant, k, n, torque, kind, cstate, gains, setpoint, ctrl_every, hoist)
         k += n
         if progress is not None:
             progress(k / n_steps)

@@ -13,7 +13,9 @@ provides:
   in place by one fixed step. ``u`` holds the drive inputs: ``u[0]`` the top boundary's
   input (the table torque [N m], or the table speed at the end of the step [rad/s] when it is
   prescribed: the drive mode is ``p[-1]``, :mod:`~drill_twin.physics.drive`); a model with a
-  second drive (a hoist speed, say) reads ``u[1]`` and says so in ``n_inputs``;
+  second drive, the hoist, reads ``u[1]`` (:data:`IU_HOIST`: the block speed [m/s], down
+  positive, starting at the case's ``block_speed_m_s``) when ``u.size > 1`` and says so in
+  ``n_inputs`` (2); given ``u[0]`` only, it uses the case's block speed;
 * ``outputs(x, hist, p)`` (compiled): (surface pipe torque, torque on bit) [N m];
 * ``parameters(case, dt_s, drive)``: the parameter vector (float64, drive code last); the
   bit-rock law's block (:func:`drill_twin.physics.laws.law_block`) goes in it, and the
@@ -36,7 +38,9 @@ provides:
 * optional ``n_inputs`` (default 1) and ``extra_outputs``: the names of outputs beyond the
   two torques (say WOB and hook load), which ``extra_outputs_fn(x, hist, p, out)``
   (compiled) writes into ``out``; :meth:`~drill_twin.physics.plant.Plant.extra_outputs`
-  reads them (the offline result's columns hold the two torques);
+  reads them (the offline result's columns hold the two torques); a model with the bit's
+  axial motion names :data:`AXIAL_OUTPUTS` among them, in that order, all NaN in a run whose
+  axial side is off (``Plant.axial`` is then False);
 * optional ``structure(case, dt_s)``: its discretisation of the string, for the observer and
   for tests (multi_section: its sub-lines), None if it has none;
 * optional ``from_waves(case, dt_s, table_speed, bit_speed, down, up, modes)`` (a wave model):
@@ -59,6 +63,8 @@ import numpy as np
 
 # positions in StateLayout (and in its as_array())
 IX_W_RT, IX_W_B, IX_TH_RT, IX_TH_B, IX_STUCK = range(5)
+IU_TOP, IU_HOIST = range(2)     # the drive inputs u: the top's (torque or speed), the hoist's
+AXIAL_OUTPUTS = ("bit_axial_velocity_m_s", "weight_on_bit_n", "hook_load_n", "depth_of_cut_m")
 INVERSIONS = (None, "pipe", "sub_lines")      # the observer's wave inversions
 
 

@@ -7,7 +7,9 @@ lumped model).
     M    dV/dt    = W_s - K_a e - C_a V - W         de/dt = V - V_0
 
 ``e`` is the elongation of the string and hook springs in series (hook load ``K_a e``),
-``W_s`` the buoyed weight of the string, ``V_0`` the block speed, ``W`` and ``T`` the rock's
+``W_s`` the buoyed weight of the string, ``V_0`` the block (hoist) speed, the second drive
+input ``u[1]`` [m/s, down positive] (the case's ``block_speed_m_s`` is its initial value,
+and the value a step given only ``u[0]`` uses), ``W`` and ``T`` the rock's
 force and torque on the bit. The depth of cut per revolution ``d = N (U - S(theta - 2 pi/N))``
 reads the bottom-hole surface ``S`` that the previous blade left, kept over the bit angle
 (one blade passage of nodes, so a long stick adds nothing to it). With ``axial_dynamics``
@@ -22,7 +24,7 @@ from drill_twin.compiled import njit
 import drill_twin.physics.laws as laws
 from drill_twin.physics.drive import TABLE_TORQUE
 from drill_twin.physics.laws import rgd
-from drill_twin.physics.models.contract import Model, StateLayout
+from drill_twin.physics.models.contract import AXIAL_OUTPUTS, Model, StateLayout
 from drill_twin.physics.models.lumped import pipe_torque, torsional_rates
 
 W_RT, W_B, TWIST, TH_RT, TH_B, STUCK, V, U, EL, ASTUCK, TH_MAX, S_MAX, N_MAX = range(13)
@@ -33,7 +35,7 @@ LAYOUT = StateLayout(table_speed_rad_s=W_RT, bit_speed_rad_s=W_B, table_angle_ra
 TORSIONAL_LAYOUT = LAYOUT._replace(bit_axial_speed_m_s=-1, bit_depth_m=-1)
 J_MS, J_DS, K_DP, C_MS, C_DP, C_EB, M_A, K_A, C_A, W_S, AX, NB, NODES, V0, LAW = range(15)
 NODES_PER_PASSAGE = 2048        # nodes of the bottom-hole surface over one blade passage
-EXTRA = ("bit_axial_velocity_m_s", "weight_on_bit_n", "hook_load_n", "depth_of_cut_m")
+EXTRA = AXIAL_OUTPUTS
 
 
 def axial_on(case) -> bool:
@@ -276,6 +278,7 @@ def lumped_axial_step(x, hist, p, u, dt_s):
     """One Heun step of the axial-torsional lump (the lumped model's step when the axial
     side is off); modes frozen over the step, stick tests at its end."""
     drive_input = u[0]
+    v0 = u[1] if u.size > 1 else p[V0]       # the hoist speed [m/s], down positive
     law = int(p[LAW])
     axial = p[AX] != 0.0
     w_rt, w_b, twist = x[W_RT], x[W_B], x[TWIST]
@@ -303,7 +306,7 @@ def lumped_axial_step(x, hist, p, u, dt_s):
     if axial:
         v_p = v + dt_s * a_v1
         z_p = z + dt_s * v
-        el_p = el + dt_s * (v - p[V0])
+        el_p = el + dt_s * (v - v0)
         th_p = th_b + dt_s * w_b
         if amode != 0.0:
             a_v2, _ = _axial_rate(p, x, hist, amode, th_p, z_p, v_p, el_p)
@@ -319,7 +322,7 @@ def lumped_axial_step(x, hist, p, u, dt_s):
     if axial:
         v_n = v + 0.5 * dt_s * (a_v1 + a_v2)
         z_n = z + 0.5 * dt_s * (v + v_p)
-        el_n = el + 0.5 * dt_s * (v + v_p) - dt_s * p[V0]
+        el_n = el + 0.5 * dt_s * (v + v_p) - dt_s * v0
         th_n = th_b + 0.5 * dt_s * (w_b + w_b_n)
         _write_surface(p, x, hist, th_b, th_n, z, z_n)
         x[TH_B] = th_n
@@ -383,6 +386,6 @@ MODEL = Model(name="lumped_axial", layout=LAYOUT, step=lumped_axial_step,
               outputs=lumped_axial_outputs,
               parameters=lambda case, dt_s, drive: parameters(case, drive),
               initial=_initial, steady=_steady, history_bytes=history_bytes,
-              max_dt_s=max_dt_s, remap=_remap, extra_outputs=EXTRA,
+              max_dt_s=max_dt_s, remap=_remap, n_inputs=2, extra_outputs=EXTRA,
               extra_outputs_fn=lumped_axial_extra,
               description="two inertias and an axial BHA mass, drilling through rgd")
