@@ -58,7 +58,8 @@ def test_a_namespace_moves_every_topic_but_clock_which_is_remapped():
     assert [topics.local(t) for t, _ in topics.RIG_TOPICS] == [
         "drill/joint_states", "drill/motor_torque_cmd", "/clock", "diagnostics",
         "drill/bit_estimate", "drill/speed_setpoint", "drill/surface_measurements",
-        "drill/downhole_measurements", "drill/motor_torque_cmd_stamped"]
+        "drill/downhole_measurements", "drill/motor_torque_cmd_stamped", "drill/axial_states",
+        "drill/hoist_speed_cmd"]
     assert isolation.ros_arguments("") == []
     assert isolation.ros_arguments("rig1") == ["-r", "__ns:=/rig1", "-r", "/clock:=/rig1/clock"]
 

@@ -9,7 +9,10 @@ The simulator node feeds :class:`Pacing` what happened, with the time of
 * :meth:`Pacing.command` for each command (``accepted``: not rejected by the gate). Lockstep:
   the command answers the newest state, the node advances (a rejected one answers too: the
   last valid torque is held). Realtime: a rejected command is not heard from, so a
-  controller sending only NaN gets the timeout policy;
+  controller sending only NaN gets the timeout policy. With ``hoist_answers`` (lockstep), a
+  state needs a ``"hoist"`` answer as well as its ``"torque"`` one, in either order: the
+  node advances on the second; :meth:`Pacing.answered` says whether a channel already
+  answered the waiting state (a second answer is the node's to count, never applied);
 * :meth:`Pacing.timer_tick` on each realtime timer tick: the timeout policy, then a step;
 * :meth:`Pacing.watchdog` now and then: a lockstep controller that did not answer within
   ``command_timeout_s`` is a stall (reported once; its answer resumes the run);
@@ -41,8 +44,10 @@ class Pacing:
     caused the latest timeout or stall, ``stalled_tick`` the step of the latest stall."""
 
     def __init__(self, lockstep: bool, command_timeout_s: float, timeout_policy: str,
-                 max_ticks: int = -1):
+                 max_ticks: int = -1, hoist_answers: bool = False):
         self.lockstep = lockstep
+        self.channels = ("torque", "hoist") if lockstep and hoist_answers else ("torque",)
+        self._in: set = set()             # the channels that answered the waiting state
         self.command_timeout_s, self.timeout_policy = command_timeout_s, timeout_policy
         self.max_ticks = max_ticks
         self.tick = 0
@@ -68,9 +73,23 @@ class Pacing:
         if self.lockstep and self.awaiting:
             self.last_event_ns = now_ns
 
-    def command(self, accepted: bool, now_ns: int) -> list[Event]:
+    def answered(self, channel: str) -> bool:
+        """Lockstep: ``channel`` already answered the state waiting for its answers."""
+        return channel in self._in
+
+    def missing(self) -> tuple:
+        """The channels the waiting state still needs an answer on."""
+        return tuple(c for c in self.channels if c not in self._in)
+
+    def command(self, accepted: bool, now_ns: int, channel: str = "torque") -> list[Event]:
         if not (accepted or self.lockstep):
             return []
+        if self.lockstep and self.awaiting and len(self.channels) > 1:
+            self.last_event_ns = now_ns
+            self._in.add(channel)
+            if self.missing():
+                return []
+            self._in.clear()
         self.last_event_ns = now_ns
         events = []
         if self.timed_out:

@@ -3,6 +3,19 @@
 * ``/drill/joint_states`` (sensor_msgs/JointState), published by the simulator:
   ``name = ["rotary_table", "bit"]``, ``position`` [rad], ``velocity`` [rad/s],
   ``effort = [surface pipe torque, torque on bit T_ab]`` [N m], ``header.stamp`` = sim time.
+* ``/drill/axial_states`` (sensor_msgs/JointState), published by the simulator when the run
+  has axial dynamics (lumped_axial with ``axial_dynamics: true``), each just before the
+  ``/drill/joint_states`` of the same stamp: ``name = ["hook", "bit"]``, ``position`` [m,
+  along the hole, down positive: the block's travel and the bit's since t = 0],
+  ``velocity`` [m/s: the hoist's block speed, the bit's axial velocity], ``effort = [hook
+  load, weight on bit]`` [N], ``header.stamp`` = sim time.
+* ``/drill/hoist_speed_cmd`` (std_msgs/Float64): the hoist's block speed [m/s, down
+  positive], held like the torque command until the next one (a run with axial dynamics;
+  NaN, infinite or beyond +-``MAX_HOIST_SPEED_M_S`` is refused and counted, the last valid
+  one kept). In lockstep with the simulator's ``hoist_answers`` (a controller that commands
+  the hoist), a state waits for one answer on this topic as well as its torque answer, and
+  both apply to the next control period; one beyond that is counted (``hoist_extra``).
+  Without it, a hoist command applies from the next control period on.
 * ``/drill/motor_torque_cmd`` (std_msgs/Float64): motor-side torque [N m]; the table gets n T_m.
   In lockstep it answers the newest state: one command per state (it carries nothing that
   says which state it answers; the simulator counts and warns about one beyond that).
@@ -57,10 +70,13 @@ BIT_ESTIMATE = "/drill/bit_estimate"
 SPEED_SETPOINT = "/drill/speed_setpoint"
 SURFACE_MEASUREMENTS = "/drill/surface_measurements"
 DOWNHOLE_MEASUREMENTS = "/drill/downhole_measurements"
+AXIAL_STATES = "/drill/axial_states"
+HOIST_SPEED_CMD = "/drill/hoist_speed_cmd"
 #: sensor location (drill_twin.sensors.channels) -> the topic its channels are published on
 MEASUREMENT_TOPICS = {"surface": SURFACE_MEASUREMENTS, "downhole": DOWNHOLE_MEASUREMENTS}
 
 JOINT_NAMES = ("rotary_table", "bit")
+AXIAL_JOINTS = ("hook", "bit")
 ESTIMATE_JOINTS = ("bit",)
 MEASUREMENT_JOINTS = ("rotary_table",)
 
@@ -75,6 +91,8 @@ RIG_TOPICS = (
     (SURFACE_MEASUREMENTS, "sensor_msgs/msg/JointState"),
     (DOWNHOLE_MEASUREMENTS, "sensor_msgs/msg/JointState"),
     (MOTOR_TORQUE_CMD_STAMPED, "geometry_msgs/msg/WrenchStamped"),
+    (AXIAL_STATES, "sensor_msgs/msg/JointState"),
+    (HOIST_SPEED_CMD, "std_msgs/msg/Float64"),
 )
 
 

@@ -187,7 +187,7 @@ class OutputBuffer:
         self.row = run_chunk(*plant.kernel_args(), plant.inputs, self.idx, plant.dt_s, k0, n,
                              drive, hoist, kind, cstate, gains, setpoint_rad_s, ctrl_every,
                              self.held, self.out_every, self.out, self.row, self.extra)
-        plant.count_steps(n)
+        plant.count_steps(n, plant.dt_s * float(hoist.sum()) if hoist.size > 1 else None)
 
     def finish(self, plant, last_drive: float) -> np.ndarray:
         """The rows, with the final one (the state after the last step, ``last_drive`` in its

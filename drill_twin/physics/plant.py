@@ -108,7 +108,9 @@ class Plant:
     :meth:`step` / :meth:`step_table_speed` sets the block speed [m/s, down positive] and
     holds it (None: keep the last; it starts at the case's ``block_speed_m_s``), and the
     axial outputs are properties (:attr:`bit_axial_velocity_m_s`, :attr:`weight_on_bit_n`,
-    :attr:`hook_load_n`, :attr:`depth_of_cut_m`). Without axial dynamics there is no hoist
+    :attr:`hook_load_n`, :attr:`depth_of_cut_m`; and the block's and the bit's travel since
+    t = 0, :attr:`hook_travel_m` and :attr:`bit_travel_m`, what ``/drill/axial_states``
+    publishes as positions). Without axial dynamics there is no hoist
     and no such output: reading one, or giving a hoist speed, raises a ValueError that says
     so (never a silent NaN; check :attr:`axial` first).
     """
@@ -129,6 +131,7 @@ class Plant:
         self.inputs = np.zeros(self.spec.n_inputs)
         self._hoist_to_case()
         self._steps = 0
+        self._hook_m = 0.0
         self.axial = self._axial_outputs_on()
 
     # --- stepping ---
@@ -143,6 +146,7 @@ class Plant:
         dispatch.plant_steps(self.model_id, self.state, self.history, self.params, self.inputs,
                              self.dt_s, int(n_steps))
         self._steps += n_steps
+        self._hook_travel(n_steps)
 
     def kernel_args(self) -> KernelArgs:
         """(model id, state, history, params) for the compiled plant functions.
@@ -153,12 +157,19 @@ class Plant:
         """
         return KernelArgs(self.model_id, self.state, self.history, self.params)
 
-    def count_steps(self, n_steps: int) -> None:
-        """Account for ``n_steps`` steps a compiled loop ran on :meth:`kernel_args`."""
+    def count_steps(self, n_steps: int, hook_travel_m: float | None = None) -> None:
+        """Account for ``n_steps`` steps a compiled loop ran on :meth:`kernel_args` (and
+        the block's travel [m] over them: None, the hoist speed held now times their time)."""
         n = int(n_steps)
         if n < 0 or n != n_steps:
             raise ValueError(f"n_steps must be a whole number >= 0, got {n_steps!r}")
         self._steps += n
+        self._hook_travel(n, hook_travel_m)
+
+    def _hook_travel(self, n_steps: int, travel_m: float | None = None) -> None:
+        if self.axial:
+            self._hook_m += n_steps * self.dt_s * self.inputs[IU_HOIST] if travel_m is None \
+                else travel_m
 
     def step_table_speed(self, table_speed_rad_s: float, n_steps: int = 1,
                          hoist_speed_m_s: float | None = None) -> None:
@@ -171,6 +182,7 @@ class Plant:
         dispatch.plant_steps(self.model_id, self.state, self.history, self.params, self.inputs,
                              self.dt_s, int(n_steps))
         self._steps += n_steps
+        self._hook_travel(n_steps)
 
     def load_kernels(self) -> None:
         """Load (or compile) the compiled step and outputs now, on scratch copies of the
@@ -220,6 +232,19 @@ class Plant:
         if self.inputs.size <= IU_HOIST or not set(AXIAL_OUTPUTS) <= set(self.spec.extra_outputs):
             return False
         return not math.isnan(self.extra_outputs()[AXIAL_OUTPUTS[0]])
+
+    @property
+    def hook_travel_m(self) -> float:
+        """How far the block has moved since t = 0 [m, down positive]."""
+        self.require_axial("hook_travel_m")
+        return float(self._hook_m)
+
+    @property
+    def bit_travel_m(self) -> float:
+        """How far the bit has moved along the hole since t = 0 [m, down positive] (it
+        starts just touching the bottom)."""
+        self.require_axial("bit_travel_m")
+        return float(self.state[self.layout.bit_depth_m])
 
     @property
     def hoist_speed_m_s(self) -> float:

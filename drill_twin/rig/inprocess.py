@@ -203,6 +203,8 @@ def _checks(sim, ctl, readers: Counter, lockstep: bool) -> list:
     if downhole or rec(topics.DOWNHOLE_MEASUREMENTS):
         checks.append((topics.DOWNHOLE_MEASUREMENTS, sim.downhole_pub,
                        downhole + rec(topics.DOWNHOLE_MEASUREMENTS)))
+    if sim.axial_pub is not None and rec(topics.AXIAL_STATES):
+        checks.append((topics.AXIAL_STATES, sim.axial_pub, rec(topics.AXIAL_STATES)))
     if lockstep:
         checks.append(("/clock", sim.clock_pub, 1 + rec(topics.CLOCK)))
     if rec(topics.DIAGNOSTICS):

@@ -164,6 +164,7 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
         sim_params["wait_for_setpoint_subscribers"] = 1 + rec
         sim_params["wait_for_measurement_subscribers"] = sensed + reads_sensors + rec
         sim_params["wait_for_downhole_subscribers"] = downhole + rec
+        sim_params["wait_for_axial_subscribers"] = rec     # without axial dynamics: unused
         sim_params["case"] = str(case_file)
         ctl_params = cfg.controller_parameters(min_command_subscribers=2 + rec)
         ctl_params["case"] = str(case_file)

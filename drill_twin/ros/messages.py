@@ -58,14 +58,15 @@ class JointStateBytes:
     objects: little-endian CDR, empty ``frame_id``, the contract's joint names, two values per
     array. ``read(data)`` gives ``(sec, nanosec, 6 values)``, or None for any other payload
     (the caller then deserialises it the general way). Padding bytes are not compared:
-    they carry no meaning (see :mod:`drill_twin.recording.cdr`)."""
+    they carry no meaning (see :mod:`drill_twin.recording.cdr`). ``names``: another pair of
+    joints in the same layout (:data:`~drill_twin.live.topics.AXIAL_JOINTS`: hook, bit)."""
 
-    def __init__(self):
+    def __init__(self, names=JOINT_NAMES):
         import struct
 
         from drill_twin.recording.cdr import ARRAYS, joint_state_layout
 
-        lay = joint_state_layout(b"", [n.encode() for n in JOINT_NAMES], dict.fromkeys(ARRAYS, 2))
+        lay = joint_state_layout(b"", [n.encode() for n in names], dict.fromkeys(ARRAYS, 2))
         self.size = lay.size
         runs, start = [], None
         for i, at in enumerate(lay.structure.tolist()):    # contiguous meaningful bytes

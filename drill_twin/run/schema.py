@@ -219,6 +219,13 @@ PARAMS: tuple[Param, ...] = (
     Param("wait_for_downhole_subscribers", int, 0, "-", "autostart also waits for this "
           "many /drill/downhole_measurements subscribers", minimum=0, maximum=100,
           nodes=(SIMULATOR,)),
+    Param("wait_for_axial_subscribers", int, 0, "-", "autostart also waits for this "
+          "many /drill/axial_states subscribers (a run with axial dynamics)", minimum=0,
+          maximum=100, nodes=(SIMULATOR,)),
+    Param("hoist_answers", bool, False, "-", "lockstep: each state also waits for its "
+          "answer on /drill/hoist_speed_cmd (a controller that commands the hoist; needs "
+          "axial dynamics), and autostart for a hoist command publisher",
+          nodes=(SIMULATOR,)),
     Param("scenario", str, "", "-", "scenario YAML file or shipped name "
           "(standard/steady_60rpm): the simulator runs its timeline (events, drilling ahead, "
           "set-points) and its surface sensors; its case, model, duration and control period "

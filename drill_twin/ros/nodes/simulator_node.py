@@ -2,9 +2,12 @@
 
 Publishes ``/drill/joint_states`` (and ``/clock`` in lockstep, ``/diagnostics`` each second of
 sim time), ``/drill/speed_setpoint``, ``/drill/surface_measurements`` and
-``/drill/downhole_measurements``, subscribes
+``/drill/downhole_measurements``, with axial dynamics ``/drill/axial_states`` (just before each
+joint state), subscribes
 ``/drill/motor_torque_cmd`` (Float64) and ``/drill/motor_torque_cmd_stamped`` (WrenchStamped:
-``torque.z`` with the stamp of the state it answers); the table gets ``n * T_m``. The physics is
+``torque.z`` with the stamp of the state it answers); the table gets ``n * T_m``; and
+``/drill/hoist_speed_cmd`` (Float64, the block speed [m/s, down positive], held; in lockstep
+with ``hoist_answers`` every state waits for it as well as for its torque). The physics is
 :class:`drill_twin.physics.Plant`, the command checks :class:`~drill_twin.live.command_gate.
 CommandGate`, when to advance :class:`~drill_twin.live.pacing.Pacing`, the scenario, set-point
 and sensors of each tick :class:`~drill_twin.live.scenario_ticks.ScenarioTicks`, the parameters
@@ -46,7 +49,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 
 from drill_twin.live import topics
-from drill_twin.live.command_gate import CommandGate
+from drill_twin.live.command_gate import MAX_HOIST_SPEED_M_S, CommandGate
 from drill_twin.live.pacing import Event, Pacing
 from drill_twin.live.scenario_ticks import ScenarioTicks, node_scenario
 from drill_twin.physics import Plant, check_dt
@@ -74,6 +77,8 @@ class SimulatorNode(Node):
         self.wait_for_setpoint_subscribers = p["wait_for_setpoint_subscribers"]
         self.wait_for_measurement_subscribers = p["wait_for_measurement_subscribers"]
         self.wait_for_downhole_subscribers = p["wait_for_downhole_subscribers"]
+        self.hoist_answers = p["hoist_answers"]
+        self.wait_for_axial_subscribers = p["wait_for_axial_subscribers"]
         check_dt(self.case, self.model, self.dt_s)
         self.scenario = timeline = None
         if p["scenario"]:
@@ -83,9 +88,11 @@ class SimulatorNode(Node):
         self.steps_per_tick, self.dt_ns, ticks = schema.timing(self.dt_s, self.rate_hz,
                                                                self.duration_s)
         self.lockstep = self.clock_mode == "lockstep"
-        self.pacing = Pacing(self.lockstep, p["command_timeout_s"], p["command_timeout_policy"],
-                             ticks if self.duration_s > 0 else -1)
         self.plant = Plant(self.case, self.model, self.dt_s)
+        if self.hoist_answers:
+            self.plant.require_axial("hoist_answers")
+        self.pacing = Pacing(self.lockstep, p["command_timeout_s"], p["command_timeout_policy"],
+                             ticks if self.duration_s > 0 else -1, self.hoist_answers)
         self.plant.load_kernels()         # here, not in the first step (~0.3 s)
         self.ticks = ScenarioTicks(
             self.plant, 1.0 / self.rate_hz, self.steps_per_tick * self.dt_ns, timeline,
@@ -117,6 +124,10 @@ class SimulatorNode(Node):
         self.downhole_pub = self.create_publisher(
             JointState, topics.local(topics.DOWNHOLE_MEASUREMENTS), qos.measurement_qos())
         self._downhole_bytes = m.MeasurementBytes("downhole")
+        self.axial_pub = self.create_publisher(
+            JointState, topics.local(topics.AXIAL_STATES), qos.state_qos()) \
+            if self.plant.axial else None
+        self._axial_bytes = m.JointStateBytes(topics.AXIAL_JOINTS)
         self._setpoint_msg = Float64(data=self.ticks.announce())
         self.setpoint_pub.publish(self._setpoint_msg)     # latched: readers have it at start
         self.setpoints_published = 1
@@ -128,6 +139,10 @@ class SimulatorNode(Node):
             WrenchStamped, topics.local(topics.MOTOR_TORQUE_CMD_STAMPED),
             self._on_stamped_command, qos.command_qos(),
             event_callbacks=SubscriptionEventCallbacks(matched=self._on_matched))
+        self.hoist_sub = self.create_subscription(
+            Float64, topics.local(topics.HOIST_SPEED_CMD), self._on_hoist, qos.command_qos(),
+            raw=True, event_callbacks=SubscriptionEventCallbacks(matched=self._on_matched))
+        self._last_hoist_answered = False     # lockstep: the last state's hoist answer
         self.state_stamp_ns = -1          # the stamp of the newest state published
         self._last_answered = False       # lockstep: the last state got its (one) answer
         self.on_drop = None               # on_drop(kind) after each dropped/extra (evaluate)
@@ -199,8 +214,13 @@ class SimulatorNode(Node):
             return False
         if self.downhole_pub.get_subscription_count() < self.wait_for_downhole_subscribers:
             return False
+        if self.axial_pub is not None and \
+                self.axial_pub.get_subscription_count() < self.wait_for_axial_subscribers:
+            return False
         if self.lockstep:
             if self.clock_pub.get_subscription_count() < self.wait_for_clock_subscribers:
+                return False
+            if self.hoist_answers and self.hoist_sub.get_publisher_count() < 1:
                 return False
             return self.command_sub.get_publisher_count() + \
                 self.stamped_command_sub.get_publisher_count() >= 1
@@ -249,7 +269,46 @@ class SimulatorNode(Node):
                                       f"state waiting for an answer "
                                       f"(t = {self.state_stamp_ns * 1e-9:.6f} s)")
                 return
-        self._take(value)
+        self._take(value, "dropped")
+
+    def _on_hoist(self, data: bytes) -> None:
+        """A hoist command: through the gate, held. In lockstep with ``hoist_answers`` it is
+        the hoist's answer to the waiting state (a second one is counted, never applied)."""
+        value = m.read_float64(data)
+        if self.lockstep and self.hoist_answers:
+            if not self.pacing.awaiting or self.pacing.answered("hoist"):
+                if self.finished and not self._last_hoist_answered:
+                    self._last_hoist_answered = True    # the last state's: counted, moves
+                    self._gate_hoist(value)             # nothing
+                    return
+                n = self.gate.drop_hoist()
+                self.get_logger().warning(
+                    f"hoist speed command {value!r} m/s answers no state (a second answer, "
+                    f"or none is waiting): not applied ({n} hoist_extra so far)",
+                    throttle_duration_sec=1.0, throttle_time_source_type=self._steady)
+                if self.on_drop is not None:
+                    self.on_drop("extra")
+                return
+            self._gate_hoist(value)
+            self._act(self.pacing.command(True, time.monotonic_ns(), "hoist"))
+            return
+        self._gate_hoist(value)
+
+    def _gate_hoist(self, value) -> None:
+        if not self.plant.axial:
+            self.gate.hoist_received += 1
+            self.gate.hoist_rejected += 1
+            self.get_logger().warning(
+                f"hoist speed command {value!r} m/s ignored: the {self.model} model of "
+                f"{self.case.case_name} has no axial dynamics ({self.gate.hoist_rejected} so "
+                f"far)", throttle_duration_sec=5.0, throttle_time_source_type=self._steady)
+            return
+        if self.gate.accept_hoist(value) != "ok":
+            self.get_logger().warning(
+                f"hoist speed command {value!r} m/s rejected (not a finite speed within "
+                f"+-{MAX_HOIST_SPEED_M_S:g} m/s; {self.gate.hoist_rejected} rejected so "
+                f"far); kept the last valid one", throttle_duration_sec=1.0,
+                throttle_time_source_type=self._steady)
 
     def halt(self) -> None:
         """Publish no more states (the caller's verdict on the run is in): a controller that
@@ -263,8 +322,14 @@ class SimulatorNode(Node):
         if self.on_drop is not None:
             self.on_drop(kind)
 
-    def _take(self, value) -> None:
-        """One command that answers the newest state (lockstep) or applies now (realtime)."""
+    def _take(self, value, second: str = "extra") -> None:
+        """One command that answers the newest state (lockstep) or applies now (realtime);
+        a second torque answer to a state still waiting for its hoist answer is counted as
+        ``second`` and not applied."""
+        if self.lockstep and self.pacing.awaiting and self.pacing.answered("torque"):
+            self._drop(second, f"motor torque command {value!r} N m is a second answer to "
+                               f"the state waiting for its hoist answer: not applied")
+            return
         verdict = self.gate.accept(value)
         if verdict != "ok":
             self.get_logger().warning(
@@ -290,7 +355,8 @@ class SimulatorNode(Node):
                 torque = self.case.gear_ratio * self.gate.motor_torque_nm
                 if self.applied_table_torque_nm is not None:
                     self.applied_table_torque_nm.append(torque)
-                self.plant.step(torque, self.steps_per_tick)
+                self.plant.step(torque, self.steps_per_tick,
+                                hoist_speed_m_s=self.gate.take_hoist())
                 self._publish_state()
                 self.pacing.published(time.monotonic_ns())
             elif event is Event.FINISHED:
@@ -318,8 +384,10 @@ class SimulatorNode(Node):
                                   f"(command_timeout_s = {self.command_timeout_s:g}): {action}")
 
     def _on_stall(self) -> None:
+        what = " and ".join({"torque": "motor torque", "hoist": "hoist speed"}[c]
+                            for c in self.pacing.missing())
         self.failure = (
-            f"lockstep stalled: no motor torque command answered step {self.tick} "
+            f"lockstep stalled: no {what} command answered step {self.tick} "
             f"(t = {self.plant.time_s:.3f} s) within command_timeout_s = "
             f"{self.command_timeout_s:g} s; is the controller running and subscribed to "
             f"{topics.JOINT_STATES}?")
@@ -368,6 +436,16 @@ class SimulatorNode(Node):
                                     f"answer to an earlier state, not applied (a plain "
                                     f"Float64 cannot say which state it answers; use "
                                     f"{topics.MOTOR_TORQUE_CMD_STAMPED})")
+        if not self.hoist_answers:
+            return
+        with self.hoist_sub.handle:
+            while (taken := self.hoist_sub.handle.take_message(Float64, False)) is not None:
+                n = self.gate.drop_hoist()
+                self.get_logger().warning(
+                    f"hoist speed command {taken[0].data!r} m/s arrived before the state it "
+                    f"would answer went out: a second answer to an earlier state, not applied "
+                    f"({n} hoist_extra so far)", throttle_duration_sec=1.0,
+                    throttle_time_source_type=self._steady)
 
     def _publish_state(self) -> None:
         if self.lockstep:
@@ -379,6 +457,10 @@ class SimulatorNode(Node):
             self.clock_pub.publish(m.clock_bytes(t_ns))
         surface, bit = self.plant.torques_nm()
         p = self.plant
+        if self.axial_pub is not None:
+            self.axial_pub.publish(self._axial_bytes.pack(
+                t_ns, p.hook_travel_m, p.bit_travel_m, p.hoist_speed_m_s,
+                p.bit_axial_velocity_m_s, p.hook_load_n, p.weight_on_bit_n))
         self.state_pub.publish(self._state_bytes.pack(
             t_ns, p.table_angle_rad, p.bit_angle_rad, p.table_speed_rad_s, p.bit_speed_rad_s,
             surface, bit))
@@ -388,6 +470,7 @@ class SimulatorNode(Node):
     def _publish_diagnostics(self, t_ns: int) -> None:
         c = self.gate.counts()
         warn = bool(c["rejected"] or c["clamped"] or c["dropped"] or c["extra"]
+                    or c.get("hoist_rejected") or c.get("hoist_extra")
                     or self.timeouts or self.stalled)
         self.diagnostics_pub.publish(m.diagnostics_msg(
             t_ns, f"{self.get_name()}: commands", warn,
