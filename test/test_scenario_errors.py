@@ -166,9 +166,9 @@ def test_bad_model_with_suggestion():
 
 def test_an_event_with_two_actions_or_none():
     text = BASE.replace("    bit: off_bottom", "    bit: off_bottom\n    set: {weight_on_bit_n: 1.0}")
-    assert "events[2]: an event needs exactly one of set, ramp or bit, got set, bit" in error(text)
+    assert "events[2]: an event needs exactly one of set, ramp, bit or hoist, got set, bit" in error(text)
     text = BASE.replace("    bit: off_bottom\n", "    label: nothing\n")
-    assert "events[2]: an event needs exactly one of set, ramp or bit, got none" in error(text)
+    assert "events[2]: an event needs exactly one of set, ramp, bit or hoist, got none" in error(text)
 
 
 def test_ramp_needs_over_s_and_set_refuses_it():

@@ -205,6 +205,10 @@ class Plant:
         if self.inputs.size > IU_HOIST:
             self.inputs[IU_HOIST] = self.case.block_speed_m_s
 
+    def set_hoist_speed(self, hoist_speed_m_s: float) -> None:
+        """Set the hoist's block speed [m/s, down positive] held from the next step on."""
+        self._set_hoist(float(hoist_speed_m_s))
+
     def _set_hoist(self, hoist_speed_m_s) -> None:
         if hoist_speed_m_s is None:
             return

@@ -21,8 +21,8 @@ from drill_twin.case.schema import KEYS_BY_NAME, LIVE_KEYS
 from drill_twin.scenario.document import Document, ScenarioError, parse_document, read_document
 from drill_twin.scenario.model import ControllerHints, Event, Scenario
 from drill_twin.scenario.schema import (CONTROLLER_FIELDS, DOWNHOLE_FIELDS, EVENT_FIELDS,
-                                        LENGTH, OBJECTIVE_FIELDS, QUANTITIES, ROP,
-                                        SCENARIO_FIELDS, TELEMETRY_FIELDS, channel_fields,
+                                        LENGTH, OBJECTIVE_FIELDS, PICK_UP_SPEED_M_S,
+                                        QUANTITIES, ROP, SCENARIO_FIELDS, TAG_SPEED_M_S, TELEMETRY_FIELDS, channel_fields,
                                         check_fields, check_number, downhole_channel_fields,
                                         unknown_key)
 from drill_twin.sensors.channels import CHANNELS, at
@@ -279,11 +279,12 @@ def _events(doc, raw, duration_s) -> tuple[Event, ...]:
     for i, body in enumerate(raw):
         path = ("events", i)
         e = check_fields(doc, path, body, EVENT_FIELDS)
-        actions = [a for a in ("set", "ramp", "bit") if e[a] is not None]
+        actions = [a for a in ("set", "ramp", "bit", "hoist") if e[a] is not None]
         if len(actions) != 1:
-            raise doc.error(path, "an event needs exactly one of set, ramp or bit, got "
+            raise doc.error(path, "an event needs exactly one of set, ramp, bit or hoist, got "
                                   f"{', '.join(actions) if actions else 'none'}")
         action = actions[0]
+        speed, distance = _hoist_keys(doc, path, e, action)
         if e["over_s"] is not None and action != "ramp":
             raise doc.error(path + ("over_s",), "over_s applies to ramp events only")
         if action == "ramp" and e["over_s"] is None:
@@ -295,12 +296,33 @@ def _events(doc, raw, duration_s) -> tuple[Event, ...]:
             raise doc.error(path + ("at_s",), f"events must be in time order: {e['at_s']:g} s "
                                               f"comes after {last[0]:g} s (line {last[1]})")
         last = (e["at_s"], doc.line(path))
-        values = () if action == "bit" else _values(doc, path + (action,), e[action], action)
-        kind = e["bit"] if action == "bit" else action
-        ev = Event(i, doc.line(path), e["at_s"], kind, values, e["over_s"], e["label"] or "")
+        values = () if action in ("bit", "hoist") else \
+            _values(doc, path + (action,), e[action], action)
+        kind = e[action] if action in ("bit", "hoist") else action
+        ev = Event(i, doc.line(path), e["at_s"], kind, values, e["over_s"], e["label"] or "",
+                   speed, distance)
         out.append(ev if ev.label else Event(i, ev.line, ev.at_s, kind, values, ev.over_s,
-                                             ev.describe()))
+                                             ev.describe(), speed, distance))
     return tuple(out)
+
+
+def _hoist_keys(doc, path, e, action):
+    """(speed_m_s, distance_m) of a hoist event, defaults filled; errors for the keys an
+    event of another kind, or a tag, does not take."""
+    if action != "hoist":
+        for key in ("speed_m_s", "distance_m"):
+            if e[key] is not None:
+                raise doc.error(path + (key,), f"{key} applies to hoist events only")
+        return None, None
+    if e["hoist"] == "tag_bottom":
+        if e["distance_m"] is not None:
+            raise doc.error(path + ("distance_m",), "tag_bottom lowers until the bit touches: "
+                                                    "it takes no distance_m")
+        return (TAG_SPEED_M_S if e["speed_m_s"] is None else e["speed_m_s"]), None
+    if e["distance_m"] is None:
+        raise doc.error(path, "missing key 'distance_m' (how far off the bottom pick_up "
+                              "lifts the bit) [m]")
+    return (PICK_UP_SPEED_M_S if e["speed_m_s"] is None else e["speed_m_s"]), e["distance_m"]
 
 
 def _values(doc, path, raw, action) -> tuple[tuple[str, float], ...]:

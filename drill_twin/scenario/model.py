@@ -10,7 +10,8 @@ from drill_twin.scenario.schema import QUANTITIES
 
 @dataclass(frozen=True)
 class Event:
-    """One entry of ``events``: ``kind`` is set, ramp, off_bottom or on_bottom; ``values``
+    """One entry of ``events``: ``kind`` is set, ramp, off_bottom, on_bottom, pick_up or
+    tag_bottom (a hoist action: ``speed_m_s``, ``distance_m``); ``values``
     the (quantity, SI value) pairs of a set or ramp; ``index`` its position in the file."""
 
     index: int
@@ -20,9 +21,15 @@ class Event:
     values: tuple[tuple[str, float], ...] = ()
     over_s: float | None = None
     label: str = ""
+    speed_m_s: float | None = None      # pick_up, tag_bottom: the block's speed (magnitude)
+    distance_m: float | None = None     # pick_up: the bit's clearance off the bottom
 
     def describe(self) -> str:
         """The event in the file's units, for people."""
+        if self.kind == "pick_up":
+            return f"pick up {self.distance_m:g} m off bottom at {self.speed_m_s:g} m/s"
+        if self.kind == "tag_bottom":
+            return f"tag bottom at {self.speed_m_s:g} m/s"
         if self.kind in ("off_bottom", "on_bottom"):
             return f"bit {self.kind.replace('_', ' ')}"
         parts = ", ".join(f"{n} = {v / QUANTITIES[n].to_si:g}" for n, v in self.values)

@@ -92,10 +92,12 @@ def run_scenario(scenario, case=None, model=None, duration_s=None, dt_s: float =
         sensed = run.periods(sensors.bind(timeline.control_period_s),
                              SensorLog(timeline.control_period_s), location, progress)
     data = run.finish()
-    trace = ScenarioTrace(sc.name, sc.source, timeline, dt, every, feedback, sc.score_from_s)
+    trace = ScenarioTrace(sc.name, sc.source, timeline, dt, every, feedback, sc.score_from_s,
+                          tuple(run.driver.hoist_log))
     return SimResult.from_rows(data, case=timeline.initial_case, model=model, dt_s=dt,
                                controller=None if controller is None else controller.describe(),
-                               scenario=trace, sensed=sensed)
+                               scenario=trace, sensed=sensed,
+                               extras=run.buffer.extras() or None)
 
 
 class _Run:

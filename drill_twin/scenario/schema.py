@@ -28,6 +28,10 @@ from drill_twin.sensors.channels import CHANNELS, default_seed
 
 FEEDBACKS = ("truth", "sensed", "downhole")
 BIT_ACTIONS = ("off_bottom", "on_bottom")
+HOIST_ACTIONS = ("pick_up", "tag_bottom")
+BLOCK = "block_speed_m_s"         # the hoist's block speed: the drive input, not a case key
+PICK_UP_SPEED_M_S, TAG_SPEED_M_S = 0.1, 0.02      # the hoist actions' default speeds
+MAX_CLEARANCE_M = 30.0            # a pick-up of more than a stand is a trip, not this event
 SETPOINT = "speed_setpoint_rpm"
 ROP = "rate_of_penetration_m_h"
 LENGTH = "pipe_length_m"          # the case key drilling ahead grows
@@ -168,6 +172,16 @@ EVENT_FIELDS: tuple[Field, ...] = (
     Field("over_s", "number", "s", "ramp duration", minimum=0.0, exclusive_min=True),
     Field("bit", "str", "-", "off_bottom (weight on bit to 0) or on_bottom (back to the "
           "value before)", choices=BIT_ACTIONS),
+    Field("hoist", "str", "-", "with axial dynamics: pick_up (raise the block at speed_m_s "
+          "until the bit is distance_m off the bottom, then hold it) or tag_bottom (lower "
+          "it at speed_m_s until the bit touches, weight on bit > 0, then drill on at the "
+          "block_speed_m_s in force)", choices=HOIST_ACTIONS),
+    Field("speed_m_s", "number", "m/s", "hoist events: the block's speed, a magnitude "
+          f"(default: pick_up {PICK_UP_SPEED_M_S:g}, tag_bottom {TAG_SPEED_M_S:g})",
+          minimum=0.0, maximum=1.0, exclusive_min=True),
+    Field("distance_m", "number", "m", "pick_up: how far off the bottom the bit ends, "
+          "above the rock the previous blade left", minimum=0.0, maximum=MAX_CLEARANCE_M,
+          exclusive_min=True),
     Field("label", "str", "-", "name of the event in scorecards and plots"),
 )
 
@@ -196,6 +210,8 @@ QUANTITIES: dict[str, Quantity] = {
     SETPOINT: Quantity(SETPOINT, "rpm", RAD_S_PER_RPM, -SETPOINT_LIMIT_RPM, SETPOINT_LIMIT_RPM,
                        case_key=False),
     ROP: Quantity(ROP, "m/h", 1.0 / 3600.0, 0.0, 1000.0, case_key=False, rampable=False),
+    BLOCK: Quantity(BLOCK, "m/s", 1.0, KEYS_BY_NAME[BLOCK].minimum, KEYS_BY_NAME[BLOCK].maximum,
+                    case_key=False),
 }
 
 

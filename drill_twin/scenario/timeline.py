@@ -23,6 +23,15 @@ Semantics, in control periods of length T (``t_k = k T``):
   period's midpoint (:mod:`~drill_twin.scenario.tracks`);
 * ``bit: off_bottom``: weight on bit 0 from that period; ``bit: on_bottom``: back to the value it
   had when the bit left. No weight-on-bit change is allowed while off bottom;
+* with axial dynamics (the hoist is a drive input): ``set``/``ramp`` of ``block_speed_m_s``
+  moves the block from that period; ``hoist: pick_up`` raises it at ``speed_m_s`` until the
+  bit is ``distance_m`` off the bottom, then holds it (0 m/s); ``hoist: tag_bottom`` lowers it
+  at ``speed_m_s`` until the bit touches (weight on bit > 0), then the ``block_speed_m_s``
+  in force drives it again. Where the bit is is the plant's state, so those two end in
+  :class:`~drill_twin.scenario.driver.PeriodDriver`, on the state at a period's start, the
+  same offline and on the rig. A pick-up follows the bit on bottom, a tag a pick-up, and the
+  block speed does not change between the two; ``bit:`` events are for a run without
+  axial dynamics (the weight on bit is then a number), the hoist ones for one with them;
 * drilling ahead at a rate of penetration r (on bottom only): the pipe length is
   ``L(t) = L(t_a) + r (t - t_a)`` from the period ``t_a`` where that rate began, read at each
   period's midpoint and applied through ``Plant.set_case`` once per period, so the line's
@@ -45,11 +54,11 @@ import numpy as np
 from drill_twin.case import CaseError
 from drill_twin.case.schema import LIVE_KEYS
 from drill_twin.scenario.document import ScenarioError
-from drill_twin.scenario.schema import LENGTH, ROP, SETPOINT
+from drill_twin.scenario.schema import BLOCK, HOIST_ACTIONS, LENGTH, ROP, SETPOINT
 from drill_twin.scenario.tracks import Track, period_at, ramp_end_period
 
 CASE_TRACKS = LIVE_KEYS + (LENGTH,)
-TRACKS = CASE_TRACKS + (SETPOINT, ROP)
+TRACKS = CASE_TRACKS + (SETPOINT, ROP, BLOCK)
 
 
 @dataclass(frozen=True)
@@ -75,6 +84,7 @@ class PeriodChange:
     case: object | None
     setpoint_rad_s: float | None
     events: tuple[TimedEvent, ...]
+    hoist_m_s: float | None = None      # the new block speed [m/s] (None: unchanged)
 
 
 class Timeline:
@@ -106,16 +116,20 @@ class Timeline:
         self.tracks = {name: Track(getattr(c, name), T) for name in CASE_TRACKS}
         self.tracks[SETPOINT] = Track(self.initial_setpoint_rad_s, T)
         self.tracks[ROP] = Track(0.0, T)
+        self.tracks[BLOCK] = Track(c.block_speed_m_s, T)
+        self.axial = _axial(c, scenario.model if model is None else model)
         self.initial_bit_depth_m = c.pipe_length_m + c.hwdp_length_m + c.collar_length_m
         self.events: tuple[TimedEvent, ...] = ()
         self._build(scenario.events)
         self._track_dirty = {name: _merge(t.varying(), self.n_periods)
                              for name, t in self.tracks.items()}
         self._track_dirty = {n: r for n, r in self._track_dirty.items() if r}
-        self._dirty = _merge([r for t in self.tracks.values() for r in t.varying()],
-                             self.n_periods)
+        self._dirty = _merge([r for t in self.tracks.values() for r in t.varying()]
+                             + [(e.period, e.period + 1) for e in self.events],
+                             self.n_periods)      # a hoist action changes no track
         self._initial = {**{n: getattr(c, n) for n in CASE_TRACKS},
-                         SETPOINT: self.initial_setpoint_rad_s, ROP: 0.0}
+                         SETPOINT: self.initial_setpoint_rad_s, ROP: 0.0,
+                         BLOCK: c.block_speed_m_s}
         self._check_cases(model, dt_s)
 
     def _check_latencies(self) -> None:
@@ -137,12 +151,25 @@ class Timeline:
         T, timed = self.control_period_s, []
         busy: dict[str, tuple[int, object]] = {}        # quantity -> (ramp end period, event)
         on_bottom, saved_wob, rop = True, None, 0.0
+        picked_up = False                 # between a hoist pick_up and its tag_bottom
         for ev in events:
             k = period_at(ev.at_s, T)
             if k >= self.n_periods:
                 raise self._error(ev, f"at_s = {ev.at_s:g} s is at or after the end of the "
                                       f"run ({self.duration_s:g} s)")
             timed.append(TimedEvent(k, k * T, ev.label, ev.index, ev.line))
+            self._check_axial(ev)
+            if ev.kind in HOIST_ACTIONS:
+                if (ev.kind == "pick_up") == picked_up:
+                    raise self._error(ev, "the string is already picked up (tag_bottom first)"
+                                      if picked_up else "tag_bottom follows a pick_up: the "
+                                      "bit is on bottom")
+                self._check_free(BLOCK, k, ev, busy)
+                picked_up = ev.kind == "pick_up"
+                continue
+            if picked_up and any(name == BLOCK for name, _ in ev.values):
+                raise self._error(ev, f"{BLOCK} cannot change while the string is picked up; "
+                                      f"change it after hoist: tag_bottom")
             if ev.kind in ("off_bottom", "on_bottom"):
                 if (ev.kind == "off_bottom") != on_bottom:
                     raise self._error(ev, f"the bit is already "
@@ -173,6 +200,18 @@ class Timeline:
         self._events_at: dict[int, tuple[TimedEvent, ...]] = {}
         for e in timed:
             self._events_at[e.period] = self._events_at.get(e.period, ()) + (e,)
+
+    def _check_axial(self, ev) -> None:
+        """Hoist events and the block speed need axial dynamics; bit events need none."""
+        hoist = ev.kind in HOIST_ACTIONS or any(name == BLOCK for name, _ in ev.values)
+        if hoist and not self.axial:
+            what = f"hoist: {ev.kind}" if ev.kind in HOIST_ACTIONS else BLOCK
+            raise self._error(ev, f"{what} needs axial dynamics (model lumped_axial with "
+                                  f"axial_dynamics: 1.0): without them the hoist moves nothing")
+        if self.axial and ev.kind in ("off_bottom", "on_bottom"):
+            raise self._error(ev, f"bit: {ev.kind} sets the weight on bit of a run without "
+                                  f"axial dynamics; here the axial balance makes it: use "
+                                  f"hoist: {'pick_up' if ev.kind == 'off_bottom' else 'tag_bottom'}")
 
     def _ramp(self, name, k, target, ev, busy) -> None:
         T, track = self.control_period_s, self.tracks[name]
@@ -285,7 +324,24 @@ class Timeline:
             return None
         case = self.case(k) if any(n in changed for n in CASE_TRACKS) else None
         return PeriodChange(k, k * self.control_period_s, changed, case,
-                            changed.get(SETPOINT), starting)
+                            changed.get(SETPOINT), starting, changed.get(BLOCK))
+
+    def block_speed_m_s(self, k: int) -> float:
+        """The block speed the scenario sets during period ``k`` (a hoist action aside)."""
+        return self.tracks[BLOCK].at(k)
+
+
+def _axial(case, model: str) -> bool:
+    """The run has axial dynamics: the model computes the axial outputs and the case
+    switches them on."""
+    from drill_twin.physics.models import model_named
+    from drill_twin.physics.models.contract import AXIAL_OUTPUTS
+
+    try:
+        spec = model_named(model)
+    except (KeyError, ValueError):
+        return False
+    return case.axial_dynamics != 0.0 and set(AXIAL_OUTPUTS) <= set(spec.extra_outputs)
 
 
 def _with_values(case, values):

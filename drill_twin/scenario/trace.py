@@ -21,6 +21,7 @@ class ScenarioTrace:
     steps_per_period: int
     feedback: str
     score_from_s: float
+    hoist_log: tuple = ()       # (period, what): each hoist action's start and end, as run
 
     def periods(self, time_s) -> np.ndarray:
         """Control period of each sample time (a sample at t_k belongs to period k; the final
