@@ -78,8 +78,8 @@ def test_plots_show_the_speeds_the_torque_on_bit_and_the_phase_plot(layout):
     assert _field(phase["xAxisPath"]["value"]) == (js, "velocity", bit)
     assert series["Plot!torque_vs_speed"] == [(js, "effort", tob)]
     for cfg in plots.values():          # units in every label and title
-        assert all(re.search(r"\[(rad/s|N m)\]", p["label"]) for p in cfg["paths"])
-        assert re.search(r"\[(rad/s|N m)\]", cfg["foxglovePanelTitle"])
+        assert all(re.search(r"\[(rad/s|N m|N|m/s)\]", p["label"]) for p in cfg["paths"])
+        assert re.search(r"\[(rad/s|N m|N|m/s)\]", cfg["foxglovePanelTitle"])
         assert all(p["timestampMethod"] == "headerStamp" for p in cfg["paths"])
 
 
@@ -94,7 +94,8 @@ def test_the_paths_read_the_right_numbers_from_a_real_message(layout):
     truth = {"table speed": 1.5, "bit speed": 3.25, "pipe torque at the surface": 9000.0,
              "torque on bit": 7123.0, "estimated bit speed": 3.5,
              "estimated torque on bit": 7000.0, "measured table speed": 1.625,
-             "measured surface torque": 9050.0}
+             "measured surface torque": 9050.0, "weight on bit": 103680.0,
+             "hook load": 1.6e6, "block speed": 0.0083, "bit axial velocity": 0.0091}
     payload = cdr.encode_joint_states(
         np.array([5]), topics.JOINT_NAMES, np.array([[0.1, 0.2]]),
         np.array([[truth["table speed"], truth["bit speed"]]]),
@@ -107,7 +108,13 @@ def test_the_paths_read_the_right_numbers_from_a_real_message(layout):
 
     measured = MeasurementBytes().pack(5, truth["measured table speed"],
                                        truth["measured surface torque"])
-    msgs = {topics.JOINT_STATES: store.deserialize_cdr(bytes(payload), type_name),
+    from drill_twin.ros.messages import JointStateBytes
+
+    axial = JointStateBytes(topics.AXIAL_JOINTS).pack(     # the simulator's axial state
+        5, -0.1, 0.2, truth["block speed"], truth["bit axial velocity"], truth["hook load"],
+        truth["weight on bit"])
+    msgs = {topics.AXIAL_STATES: store.deserialize_cdr(axial, type_name),
+            topics.JOINT_STATES: store.deserialize_cdr(bytes(payload), type_name),
             topics.BIT_ESTIMATE: store.deserialize_cdr(bytes(estimate), type_name),
             topics.SURFACE_MEASUREMENTS: store.deserialize_cdr(measured, type_name)}
     for cfg in _plots(layout).values():
@@ -115,6 +122,16 @@ def test_the_paths_read_the_right_numbers_from_a_real_message(layout):
             topic, field, index = _field(p["value"])
             name = max((k for k in truth if p["label"].startswith(k)), key=len)
             assert getattr(msgs[topic], field)[index] == truth[name], p["label"]
+
+
+def test_the_axial_panel_shows_wob_hook_load_and_the_axial_speeds(layout):
+    plots = _plots(layout)
+    ax = topics.AXIAL_STATES
+    hook, bit = topics.AXIAL_JOINTS.index("hook"), topics.AXIAL_JOINTS.index("bit")
+    forces = [_field(p["value"]) for p in plots["Plot!axial_forces"]["paths"]]
+    speeds = [_field(p["value"]) for p in plots["Plot!axial_speeds"]["paths"]]
+    assert forces == [(ax, "effort", bit), (ax, "effort", hook)]
+    assert speeds == [(ax, "velocity", hook), (ax, "velocity", bit)]
 
 
 def test_diagnostics_panels_follow_the_simulators_status(layout):
