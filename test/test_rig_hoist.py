@@ -253,3 +253,31 @@ def test_pacing_with_hoist_answers_advances_on_the_second_answer_in_either_order
                                                        Event.FINISHED]
     assert Pacing(False, 1.0, "hold", hoist_answers=True).channels == ("torque",)
     assert Pacing(True, 1.0, "hold").channels == ("torque",)
+
+
+def test_a_rig_run_with_axial_dynamics_keeps_the_axial_states_and_writes_their_columns(
+        tmp_path):
+    """The rig's result holds /drill/axial_states at every state (the offline Plant's
+    numbers: the built-in controller answers the torque, the hoist holds the case's block
+    speed) and its CSV gains their columns; a torsional rig's CSV is unchanged."""
+    from drill_twin.rig import RigConfig, run_rig
+    from drill_twin.rig.config import AXIAL_COLUMNS
+
+    cfg = RigConfig(case=CASE5, model="lumped_axial", controller="pi", setpoint_rpm=60.0,
+                    duration_s=1.0)
+    rig = run_rig(cfg)
+    assert tuple(rig.extras) == AXIAL_COLUMNS and len(rig.time_s) == 101
+    case = load_case(CASE5)
+    plant = Plant(case, "lumped_axial", 1e-3)
+    rows = [_axial_row(plant)]
+    for motor in rig.motor_torque_cmd_nm[:-1]:
+        plant.step(case.gear_ratio * motor, STEPS)
+        rows.append(_axial_row(plant))
+    got = np.column_stack([rig.extras[n] for n in AXIAL_COLUMNS])
+    assert np.array_equal(got, np.array(rows)[:, 1:])
+    assert rig.extras["hoist_speed_m_s"][0] == case.block_speed_m_s
+    header = rig.to_csv(tmp_path / "rig.csv").read_text().splitlines()[0].split(",")
+    assert header[-6:] == list(AXIAL_COLUMNS)
+    plain = run_rig(RigConfig(case="case2", model="lumped", duration_s=0.2))
+    assert plain.extras is None
+    assert "weight_on_bit_n" not in plain.to_csv(tmp_path / "plain.csv").read_text()

@@ -52,6 +52,9 @@ def test_pick_up_and_tag_bottom_end_on_the_state_a_driller_watches(tmp_path):
     on = log["tag_bottom"] + 1 + int(np.argmax(wob[log["tag_bottom"] + 1:] > 0.0))
     assert log["on bottom"] == on and wob[on - 1] == 0.0
     assert np.all(wob[-100:] > 0.0)                         # drilling on
+    header = res.to_csv(tmp_path / "run.csv").read_text().splitlines()[0].split(",")
+    assert header[-4:] == ["bit_axial_velocity_m_s", "weight_on_bit_n", "hook_load_n",
+                           "depth_of_cut_m"]
     # the ramp to 0.012 m/s over 1 to 2 s, read at each period's midpoint (1.505 s)
     v0 = case.block_speed_m_s
     assert res.scenario.series("block_speed_m_s", [0.5, 1.5, 2.5]).tolist() == \

@@ -26,8 +26,8 @@ from drill_twin.physics.models.contract import AXIAL_OUTPUTS, IU_HOIST, IU_TOP, 
 DEFAULT_DT_S = 1e-3                # the default physics step [s] of every run
 MODELS = model_names()             # the model names (CLI choices, node parameter, scenarios)
 
-__all__ = ["DEFAULT_DT_S", "DtError", "KernelArgs", "MODELS", "Plant", "check_dt", "max_dt_s",
-           "model_names", "parameters"]
+__all__ = ["DEFAULT_DT_S", "DtError", "KernelArgs", "MODELS", "Plant", "check_dt",
+           "has_axial_dynamics", "max_dt_s", "model_names", "parameters"]
 
 
 class DtError(ValueError):
@@ -74,6 +74,13 @@ def _below(limit: float, dt: float) -> str:
         if float(text) < dt:
             return text
     return repr(limit)
+
+
+def has_axial_dynamics(case, model: str) -> bool:
+    """A run of ``case`` with ``model`` has axial dynamics (:attr:`Plant.axial`, known before
+    a plant is built): the model computes the axial outputs and the case switches them on."""
+    return case.axial_dynamics != 0.0 and \
+        set(AXIAL_OUTPUTS) <= set(model_named(model).extra_outputs)
 
 
 def parameters(case, model: str, dt_s: float, drive: str = "table_torque") -> np.ndarray:

@@ -19,7 +19,7 @@ from drill_twin.rig.scenario import (case_parameters, check_scenario, scenario_f
 from drill_twin.run import schema
 from drill_twin.run.schema import CLOCK_MODES as CLOCKS
 from drill_twin.run.schema import run_default
-from drill_twin.trajectory import Trajectory, signal_field
+from drill_twin.trajectory import CSV_COLUMNS, Trajectory, signal_field
 
 
 @dataclass
@@ -171,6 +171,23 @@ class RigConfig:
 # the monitor's state columns, after the stamp (drill_twin.ros.nodes.monitor_node)
 MONITOR_COLUMNS = ("table_angle_rad", "bit_angle_rad", "table_speed_rad_s", "bit_speed_rad_s",
                    "surface_torque_nm", "bit_torque_nm")
+# /drill/axial_states (hook, bit) as a rig result's columns, in message order: position,
+# velocity, effort. The depth of cut is not on the topic (the offline result has it).
+AXIAL_COLUMNS = ("hook_travel_m", "bit_travel_m", "hoist_speed_m_s", "bit_axial_velocity_m_s",
+                 "hook_load_n", "weight_on_bit_n")
+
+
+def _axial_columns(monitor, stamps) -> dict | None:
+    """The axial states the monitor saw, at the stamps of its joint states."""
+    if not len(monitor.axial_stamps_ns):
+        return None
+    a = np.frombuffer(monitor.axial_values, dtype=float).reshape(-1, 6)
+    at = {s: i for i, s in enumerate(np.frombuffer(monitor.axial_stamps_ns, dtype=np.int64))}
+    rows = np.full((len(stamps), 6), np.nan)
+    for i, s in enumerate(stamps):
+        if s in at:
+            rows[i] = a[at[s]]
+    return {name: rows[:, j] for j, name in enumerate(AXIAL_COLUMNS)}
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -193,15 +210,32 @@ class RigResult(Trajectory):
         "N m", "observer's torque on bit (of t - tau)", optional=True)
     wall_time_s: float
     counts: dict = field(default_factory=dict)
+    # with axial dynamics, /drill/axial_states at each state's stamp (NaN where none came),
+    # by name (AXIAL_COLUMNS); None without them
+    extras: dict | None = None
 
     @classmethod
     def from_monitor(cls, config, monitor, wall_time_s, counts=None) -> "RigResult":
         v = np.frombuffer(monitor.values, dtype=float).reshape(-1, 6).copy()
-        t = np.frombuffer(monitor.stamps_ns, dtype=np.int64) / 1e9
-        return cls(config=config, time_s=t,
+        stamps = np.frombuffer(monitor.stamps_ns, dtype=np.int64)
+        return cls(config=config, time_s=stamps / 1e9,
                    **{name: v[:, i] for i, name in enumerate(MONITOR_COLUMNS)},
                    motor_torque_cmd_nm=np.array(monitor.commands_nm, dtype=float),
-                   wall_time_s=wall_time_s, counts=counts or {})
+                   wall_time_s=wall_time_s, counts=counts or {},
+                   extras=_axial_columns(monitor, stamps))
+
+    def to_csv(self, path, columns=CSV_COLUMNS):
+        """Write the named signals, then with axial dynamics the axial columns
+        (:data:`AXIAL_COLUMNS`), with a header line; returns the path."""
+        if not self.extras:
+            return super().to_csv(path, columns)
+        from drill_twin.files.atomic import open_replacing
+
+        table = np.column_stack([self.table(columns), *self.extras.values()])
+        with open_replacing(path, "w", newline="") as f:
+            np.savetxt(f, table, delimiter=",", header=",".join((*columns, *self.extras)),
+                       comments="", fmt="%.9g")
+        return Path(path)
 
     def title(self) -> str:
         c = self.config

@@ -114,7 +114,8 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
                              parameter_overrides=parameter_list(cfg.controller_parameters()))
         nodes.append(ctl)
         monitor = MonitorNode(cfg.expected_states, wait_for_commands=lockstep,
-                              progress=progress, context=context, **ns)
+                              progress=progress, expect_axial=sim.axial_pub is not None,
+                              context=context, **ns)
         nodes.append(monitor)
         bridge = make_bridge(context, cfg)
         if bridge is not None:

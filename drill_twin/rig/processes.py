@@ -129,8 +129,11 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
     ns = cfg.namespace
     signals = StopSignals().__enter__()       # Ctrl-C / SIGTERM: stop the children, exit 130
     try:
+        from drill_twin.physics.plant import has_axial_dynamics
+
         monitor = MonitorNode(cfg.expected_states, wait_for_commands=lockstep,
-                              progress=progress, context=context, **node_kwargs(cfg))
+                              progress=progress, context=context, **node_kwargs(cfg),
+                              expect_axial=has_axial_dynamics(cfg.check(), cfg.model))
         executor = make_executor(cfg.executor or DEFAULT_EXECUTOR, context)
         executor.add_node(monitor)
         bridge = make_bridge(context, cfg)

@@ -332,16 +332,14 @@ class Timeline:
 
 
 def _axial(case, model: str) -> bool:
-    """The run has axial dynamics: the model computes the axial outputs and the case
-    switches them on."""
-    from drill_twin.physics.models import model_named
-    from drill_twin.physics.models.contract import AXIAL_OUTPUTS
+    """The run has axial dynamics (False for a model name no registry knows: the run then
+    fails on its own words)."""
+    from drill_twin.physics.plant import has_axial_dynamics
 
     try:
-        spec = model_named(model)
-    except (KeyError, ValueError):
+        return has_axial_dynamics(case, model)
+    except ValueError:
         return False
-    return case.axial_dynamics != 0.0 and set(AXIAL_OUTPUTS) <= set(spec.extra_outputs)
 
 
 def _with_values(case, values):

@@ -1,8 +1,9 @@
 """``drill_rig_monitor``: what the rig saw, for its summary (states, commands, diagnostics).
 
 Used by :mod:`drill_twin.rig` in both modes (one process, or nodes as OS processes). It keeps
-every ``/drill/joint_states`` and ``/drill/motor_torque_cmd`` sample in growable arrays and
-completes ``done`` once ``expected_states`` states (and, in lockstep, as many commands) came in.
+every ``/drill/joint_states`` and ``/drill/motor_torque_cmd`` sample in growable arrays (and
+``/drill/axial_states``) and completes ``done`` once ``expected_states`` states (and, in
+lockstep, as many commands; with ``expect_axial``, as many axial states) came in.
 """
 
 from __future__ import annotations
@@ -27,13 +28,17 @@ class MonitorNode(Node):
     """Collects the rig's topics; ``progress(fraction)`` is called every 1 % of the run."""
 
     def __init__(self, expected_states: int, wait_for_commands: bool = True, progress=None,
-                 **node_kwargs):
+                 expect_axial: bool = False, **node_kwargs):
         super().__init__("drill_rig_monitor", **node_kwargs)
         self.expected_states, self.wait_for_commands = expected_states, wait_for_commands
         self.progress = progress
         self.stamps_ns = array("q")
         self.values = array("d")          # 6 per state: positions, velocities, efforts
         self.commands_nm = array("d")
+        self.expect_axial = expect_axial
+        self.axial_stamps_ns = array("q")
+        self.axial_values = array("d")    # 6 per axial state: positions, velocities, efforts
+        self._axial_fast = m.JointStateBytes(topics.AXIAL_JOINTS)
         self.diagnostics: dict = {}
         self.bad_states = 0
         self.first_state_s = self.last_state_s = None   # time.monotonic() of receipt
@@ -49,6 +54,9 @@ class MonitorNode(Node):
             Float64, topics.local(topics.MOTOR_TORQUE_CMD), self._on_command,
             qos.command_qos(), raw=True,
             event_callbacks=self._matched(topics.MOTOR_TORQUE_CMD))
+        self.axial_sub = self.create_subscription(
+            JointState, topics.local(topics.AXIAL_STATES), self._on_axial_bytes,
+            qos.state_qos(), raw=True, event_callbacks=self._matched(topics.AXIAL_STATES))
         # a witness only (the rig's graph guard): the set-point's writers, counted
         self.create_subscription(Float64, topics.local(topics.SPEED_SETPOINT), lambda _m: None,
                                  qos.setpoint_qos(),
@@ -89,6 +97,19 @@ class MonitorNode(Node):
             self.progress(min(1.0, n / self.expected_states))
         self._check_done()
 
+    def _on_axial_bytes(self, data: bytes) -> None:
+        row = self._axial_fast.read(data)
+        if row is None:
+            msg = deserialize_message(data, JointState)
+            if len(msg.position) != 2 or len(msg.velocity) != 2 or len(msg.effort) != 2:
+                self.bad_states += 1
+                return
+            row = (*divmod(m.stamp_ns(msg.header.stamp), m.NS_PER_S), *msg.position,
+                   *msg.velocity, *msg.effort)
+        self.axial_stamps_ns.append(row[0] * m.NS_PER_S + row[1])
+        self.axial_values.extend(row[2:])
+        self._check_done()
+
     def _on_command(self, data: bytes) -> None:
         self.commands_nm.append(m.read_float64(data))
         self._check_done()
@@ -111,6 +132,8 @@ class MonitorNode(Node):
         if self.done.done() or len(self.stamps_ns) < self.expected_states:
             return
         if self.wait_for_commands and len(self.commands_nm) < self.expected_states:
+            return
+        if self.expect_axial and len(self.axial_stamps_ns) < self.expected_states:
             return
         if self.progress is not None:
             self.progress(1.0)
