@@ -93,7 +93,7 @@ def run_scenario(scenario, case=None, model=None, duration_s=None, dt_s: float =
                              SensorLog(timeline.control_period_s), location, progress)
     data = run.finish()
     trace = ScenarioTrace(sc.name, sc.source, timeline, dt, every, feedback, sc.score_from_s,
-                          tuple(run.driver.hoist_log))
+                          hoist_log=tuple(run.driver.hoist_log))
     return SimResult.from_rows(data, case=timeline.initial_case, model=model, dt_s=dt,
                                controller=None if controller is None else controller.describe(),
                                scenario=trace, sensed=sensed,
