@@ -205,7 +205,7 @@ def test_the_replay_plays_the_axial_states(lockstep_run):
         env.close()
 
 
-def test_realtime_hoist_commands_are_held_and_bad_ones_refused():
+def test_realtime_hoist_commands_are_held_and_bad_ones_refused(capfd):
     env = RosEnv()
     try:
         sim = make_simulator(env, case=CASE5, model="lumped_axial", clock_mode="realtime",
@@ -223,6 +223,8 @@ def test_realtime_hoist_commands_are_held_and_bad_ones_refused():
         assert sim.plant.hoist_speed_m_s == -0.3 and sim.plant.hook_travel_m < 0.0
     finally:
         env.close()
+    err = capfd.readouterr().err
+    assert "hoist speed command nan m/s rejected" in err and "kept the last valid one" in err
 
 
 def test_without_axial_dynamics_there_is_no_axial_topic_and_no_hoist_answer():
