@@ -457,10 +457,11 @@ class SimulatorNode(Node):
             self.clock_pub.publish(m.clock_bytes(t_ns))
         surface, bit = self.plant.torques_nm()
         p = self.plant
-        if self.axial_pub is not None:
+        if self.axial_pub is not None:          # the Plant's axial properties, in one read
+            ax = p.extra_outputs()
             self.axial_pub.publish(self._axial_bytes.pack(
                 t_ns, p.hook_travel_m, p.bit_travel_m, p.hoist_speed_m_s,
-                p.bit_axial_velocity_m_s, p.hook_load_n, p.weight_on_bit_n))
+                ax["bit_axial_velocity_m_s"], ax["hook_load_n"], ax["weight_on_bit_n"]))
         self.state_pub.publish(self._state_bytes.pack(
             t_ns, p.table_angle_rad, p.bit_angle_rad, p.table_speed_rad_s, p.bit_speed_rad_s,
             surface, bit))
