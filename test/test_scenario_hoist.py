@@ -88,7 +88,8 @@ AXIAL = dict(case="case5_axial_torsional_2000m", model="lumped_axial")
 
 
 @pytest.mark.parametrize("run,events,message", [
-    (AXIAL, "  - {at_s: 1.0, hoist: pick_up}", "hoist.yaml:7: events[0]: missing key 'distance_m'"),
+    (AXIAL, "  - {at_s: 1.0, hoist: pick_up}",
+     "hoist.yaml:7: events[0]: missing key 'distance_m'"),
     (AXIAL, "  - {at_s: 1.0, hoist: lift, distance_m: 1.0}",
      "events[0].hoist: must be one of pick_up, tag_bottom, got 'lift'"),
     (AXIAL, "  - {at_s: 1.0, hoist: tag_bottom, distance_m: 1.0}",
@@ -100,7 +101,8 @@ AXIAL = dict(case="case5_axial_torsional_2000m", model="lumped_axial")
             "  - {at_s: 2.0, set: {block_speed_m_s: 0.01}}",
      "events[1]: block_speed_m_s cannot change while the string is picked up"),
     (AXIAL, "  - {at_s: 1.0, ramp: {block_speed_m_s: 0.01}, over_s: 2.0}\n"
-            "  - {at_s: 2.0, hoist: pick_up, distance_m: 0.1}", "block_speed_m_s is still ramping"),
+            "  - {at_s: 2.0, hoist: pick_up, distance_m: 0.1}",
+     "block_speed_m_s is still ramping"),
     (AXIAL, "  - {at_s: 1.0, hoist: pick_up, distance_m: 0.1, speed_m_s: -0.1}",
      "speed_m_s: must be in (0, 1] [m/s], got -0.1"),
     (AXIAL, "  - {at_s: 1.0, set: {block_speed_m_s: 2.0}}",

@@ -240,7 +240,8 @@ class Plant:
 
     def _axial_outputs_on(self) -> bool:
         """The model names the axial outputs, reads the hoist and computes them (not NaN)."""
-        if self.inputs.size <= IU_HOIST or not set(AXIAL_OUTPUTS) <= set(self.spec.extra_outputs):
+        if self.inputs.size <= IU_HOIST or \
+                not set(AXIAL_OUTPUTS) <= set(self.spec.extra_outputs):
             return False
         return not math.isnan(self.extra_outputs()[AXIAL_OUTPUTS[0]])
 
@@ -253,9 +254,11 @@ class Plant:
     @property
     def bit_travel_m(self) -> float:
         """How far the bit has moved along the hole since t = 0 [m, down positive] (it
-        starts just touching the bottom)."""
+        starts just touching the bottom); NaN for a model whose state layout does not say
+        where it keeps the bit's depth (``StateLayout.bit_depth_m`` -1)."""
         self.require_axial("bit_travel_m")
-        return float(self.state[self.layout.bit_depth_m])
+        at = self.layout.bit_depth_m
+        return float(self.state[at]) if at >= 0 else math.nan
 
     @property
     def hoist_speed_m_s(self) -> float:

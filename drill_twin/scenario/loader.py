@@ -22,8 +22,8 @@ from drill_twin.scenario.document import Document, ScenarioError, parse_document
 from drill_twin.scenario.model import ControllerHints, Event, Scenario
 from drill_twin.scenario.schema import (CONTROLLER_FIELDS, DOWNHOLE_FIELDS, EVENT_FIELDS,
                                         LENGTH, OBJECTIVE_FIELDS, PICK_UP_SPEED_M_S,
-                                        QUANTITIES, ROP, SCENARIO_FIELDS, TAG_SPEED_M_S, TELEMETRY_FIELDS, channel_fields,
-                                        check_fields, check_number, downhole_channel_fields,
+                                        QUANTITIES, ROP, SCENARIO_FIELDS, TAG_SPEED_M_S,
+                                        TELEMETRY_FIELDS, channel_fields, check_fields, check_number, downhole_channel_fields,
                                         unknown_key)
 from drill_twin.sensors.channels import CHANNELS, at
 from drill_twin.units import RAD_S_PER_RPM

@@ -209,9 +209,10 @@ class Timeline:
             raise self._error(ev, f"{what} needs axial dynamics (model lumped_axial with "
                                   f"axial_dynamics: 1.0): without them the hoist moves nothing")
         if self.axial and ev.kind in ("off_bottom", "on_bottom"):
+            instead = "pick_up" if ev.kind == "off_bottom" else "tag_bottom"
             raise self._error(ev, f"bit: {ev.kind} sets the weight on bit of a run without "
                                   f"axial dynamics; here the axial balance makes it: use "
-                                  f"hoist: {'pick_up' if ev.kind == 'off_bottom' else 'tag_bottom'}")
+                                  f"hoist: {instead}")
 
     def _ramp(self, name, k, target, ev, busy) -> None:
         T, track = self.control_period_s, self.tracks[name]
