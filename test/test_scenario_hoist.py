@@ -61,9 +61,11 @@ def test_pick_up_and_tag_bottom_end_on_the_state_a_driller_watches(tmp_path):
         pytest.approx([v0, v0 + (0.012 - v0) * 0.505, 0.012], rel=1e-12)
 
 
-def test_the_lockstep_rig_repeats_the_hoist_scenario_bit_for_bit(tmp_path):
+@pytest.mark.parametrize("processes", [False, True], ids=["one_process", "processes"])
+def test_the_lockstep_rig_repeats_the_hoist_scenario_bit_for_bit(tmp_path, processes):
     cfg = RigConfig.from_scenario(_write(tmp_path, HOIST.format(duration=12.0)),
-                                  controller="pi")
+                                  controller="pi", processes=processes,
+                                  command_timeout_s=10.0)
     rig = run_rig(cfg)
     off = run_scenario(cfg.scenario, controller=cfg.offline_controller(cfg.check()),
                        dt_s=cfg.dt_s, output_dt_s=1.0 / cfg.publish_rate_hz)
@@ -73,6 +75,8 @@ def test_the_lockstep_rig_repeats_the_hoist_scenario_bit_for_bit(tmp_path):
         np.testing.assert_array_equal(getattr(rig, name), getattr(off, name), err_msg=name)
     assert [w for _, w in off.scenario.hoist_log] == ["pick_up", "off bottom", "tag_bottom",
                                                       "on bottom"]
+    for name in ("bit_axial_velocity_m_s", "hook_load_n", "weight_on_bit_n"):
+        np.testing.assert_array_equal(rig.extras[name], off.extras[name], err_msg=name)
 
 
 BASE = """\

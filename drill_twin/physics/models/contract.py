@@ -40,7 +40,8 @@ provides:
   (compiled) writes into ``out``; :meth:`~drill_twin.physics.plant.Plant.extra_outputs`
   reads them (the offline result's columns hold the two torques); a model with the bit's
   axial motion names :data:`AXIAL_OUTPUTS` among them, in that order, all NaN in a run whose
-  axial side is off (``Plant.axial`` is then False);
+  axial side is off (``Plant.axial`` is then False), and says in its ``layout`` where it
+  keeps the bit's axial speed and depth (``Plant.bit_travel_m``, ``/drill/axial_states``);
 * optional ``structure(case, dt_s)``: its discretisation of the string, for the observer and
   for tests (multi_section: its sub-lines), None if it has none;
 * optional ``from_waves(case, dt_s, table_speed, bit_speed, down, up, modes)`` (a wave model):
