@@ -114,7 +114,8 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
                              parameter_overrides=parameter_list(cfg.controller_parameters()))
         nodes.append(ctl)
         monitor = MonitorNode(cfg.expected_states, wait_for_commands=lockstep,
-                              progress=progress, context=context, **ns)
+                              progress=progress, expect_axial=sim.axial_pub is not None,
+                              context=context, **ns)
         nodes.append(monitor)
         bridge = make_bridge(context, cfg)
         if bridge is not None:
@@ -203,6 +204,8 @@ def _checks(sim, ctl, readers: Counter, lockstep: bool) -> list:
     if downhole or rec(topics.DOWNHOLE_MEASUREMENTS):
         checks.append((topics.DOWNHOLE_MEASUREMENTS, sim.downhole_pub,
                        downhole + rec(topics.DOWNHOLE_MEASUREMENTS)))
+    if sim.axial_pub is not None and rec(topics.AXIAL_STATES):
+        checks.append((topics.AXIAL_STATES, sim.axial_pub, rec(topics.AXIAL_STATES)))
     if lockstep:
         checks.append(("/clock", sim.clock_pub, 1 + rec(topics.CLOCK)))
     if rec(topics.DIAGNOSTICS):
