@@ -182,7 +182,7 @@ def test_picked_up_off_bottom_the_bit_leaves_the_rock_and_tags_the_old_surface()
     assert down[-1, 0] > left_at and np.all(down[-500:, 1] > 0.0)
 
 
-@pytest.mark.parametrize("model", ["lumped", "distributed", "multi_section"])
+@pytest.mark.parametrize("model", ["lumped", "distributed"])
 def test_axial_dynamics_in_a_model_without_axial_state_is_a_one_line_case_error(model):
     from drill_twin.case import CaseError
 

@@ -10,6 +10,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from drill_twin.physics.models import multi_section_axial as msa
+from drill_twin.physics.models import multi_section_axial_model as axial
 from drill_twin.physics.models import multi_section_kernel as ms
 from drill_twin.physics.models.contract import Model
 from drill_twin.physics.models.multi_section_lines import (history_bytes, initial_state,
@@ -26,10 +28,14 @@ def lines_of(case, dt_s: float):
 
 
 def _parameters(case, dt_s, drive):
+    if axial.axial_on(case):
+        return axial.parameters(case, lines_of(case, dt_s), dt_s, drive)
     return pack_parameters(case, lines_of(case, dt_s), drive)
 
 
 def _initial(case, dt_s, p):
+    if axial.axial_on(case):
+        return axial.initial(case, lines_of(case, dt_s), dt_s, p)
     return initial_state(lines_of(case, dt_s), case)
 
 
@@ -53,7 +59,22 @@ def steady_state(case, layout, speed: float, torque: float):
 
 
 def _steady(case, dt_s, p, speed, torque):
-    return steady_state(case, lines_of(case, dt_s), speed, torque)
+    state = steady_state(case, lines_of(case, dt_s), speed, torque)
+    if axial.axial_on(case):
+        return axial.steady(case, lines_of(case, dt_s), dt_s, p, state)
+    return state
+
+
+def _history_bytes(case, dt_s):
+    if axial.axial_on(case):
+        return axial.history_bytes(case, dt_s)
+    return history_bytes(case, dt_s)
+
+
+def _max_dt_s(case):
+    if axial.axial_on(case):
+        return axial.max_dt_s(case, max_dt_s(case))
+    return max_dt_s(case)
 
 
 def _dt_advice(case, dt_s: float) -> str | None:
@@ -86,13 +107,17 @@ def _from_waves(case, dt_s, table_speed_rad_s, bit_speed_rad_s, down, up, modes=
 
 
 def _remap(old_case, new_case, dt_s, x, hist, old_p, new_p):
+    if axial.axial_on(old_case) or axial.axial_on(new_case):
+        return axial.remap(old_case, new_case, dt_s, x, hist, lines_of(old_case, dt_s),
+                           lines_of(new_case, dt_s))
     return remap_string(old_case, lines_of(old_case, dt_s), x, hist, new_case,
                         lines_of(new_case, dt_s))
 
 
-MODEL = Model(name="multi_section", layout=ms.LAYOUT, step=ms.multi_section_step,
+MODEL = Model(name="multi_section", layout=ms.LAYOUT, step=msa.step,
               outputs=ms.multi_section_outputs, parameters=_parameters, initial=_initial,
-              steady=_steady, history_bytes=history_bytes, max_dt_s=max_dt_s, remap=_remap,
+              steady=_steady, history_bytes=_history_bytes, max_dt_s=_max_dt_s, remap=_remap,
+              extra_outputs=msa.EXTRA, extra_outputs_fn=msa.extra,
               dt_advice=_dt_advice, structure=lines_of, from_waves=_from_waves,
               law_offset=lambda p: int(p[ms.LAW_AT]), inversion="sub_lines",
               key_notes={"pipe_damping_nm_s_rad": "C_dp belongs to the lumped model; the "

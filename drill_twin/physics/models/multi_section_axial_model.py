@@ -1,0 +1,65 @@
+"""The multi_section model's contract functions with the axial side on (``axial_dynamics``
+1.0): :mod:`.multi_section` calls these when :func:`axial_on` holds, and its own otherwise."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from drill_twin.physics.models import multi_section_axial_lines as mal
+from drill_twin.physics.models import multi_section_kernel as ms
+from drill_twin.physics.models.multi_section_lines import history_bytes as torsional_bytes
+
+axial_on = mal.axial_on
+
+
+@lru_cache(maxsize=8)
+def axial_lines_of(case, dt_s: float) -> mal.AxialLines:
+    return mal.axial_lines(case, dt_s)
+
+
+def parameters(case, tl, dt_s, drive):
+    return mal.pack(case, tl, axial_lines_of(case, dt_s), drive)
+
+
+def initial(case, tl, dt_s, p):
+    return mal.initial(case, tl, axial_lines_of(case, dt_s), p)
+
+
+def steady(case, tl, dt_s, p, torsional):
+    """The torsional steady state ``torsional`` = (x, hist) in the joint layout, plus the
+    axial side's steady drilling at the bit's speed."""
+    xt, ht = torsional
+    x, hist = initial(case, tl, dt_s, p)
+    x[:ms.MODES + tl.n_lines] = xt[:ms.MODES + tl.n_lines]
+    hist[:, :ht.shape[1]] = ht[0]           # steady waves: every row the same
+    x[ms.HEAD] = 0.0
+    return mal.steady(case, tl, axial_lines_of(case, dt_s), p, x, hist, float(xt[ms.W_B]))
+
+
+def history_bytes(case, dt_s):
+    return torsional_bytes(case, dt_s) + mal.axial_history_bytes(case, dt_s)
+
+
+def max_dt_s(case, torsional_dt_s: float) -> float:
+    """The torsional limit and every axial section at least one step of axial travel (the
+    hook and the bit are implicit: no limit from their stiffness or the bit's mass)."""
+    c = mal.axial_wave_speed_m_s(case)
+    return min(torsional_dt_s, min(s.length_m / c for s in case.sections))
+
+
+def remap(old_case, new_case, dt_s, x, hist, old_tl, new_tl):
+    """A live change that keeps every sub-line (torsional and axial) keeps every wave and
+    mode; one that changes the string is refused (the axial re-lay is not written yet)."""
+    if not axial_on(old_case):
+        raise ValueError("axial_dynamics is fixed for a run")
+    same = (old_tl.n_lines == new_tl.n_lines
+            and np.array_equal(old_tl.delay_steps, new_tl.delay_steps)
+            and np.array_equal(axial_lines_of(old_case, dt_s).delay_steps,
+                               axial_lines_of(new_case, dt_s).delay_steps))
+    if not same:
+        raise ValueError("the multi_section model with axial_dynamics 1.0 keeps its string "
+                         "for a run (a change of the sections or their lengths is not "
+                         "supported yet)")
+    return x, hist
