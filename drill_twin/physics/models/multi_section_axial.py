@@ -11,8 +11,8 @@ string moves at
 (the torsional node's equation, :mod:`.multi_section_kernel`, with the weight as a source)
 and emits ``d - 2 Z1 v`` up and ``u + 2 Z2 v`` down. The hook (top): a rigid hook moves the
 string's top at the block speed ``V_0``; an elastic one (``K_h``) holds it with
-``H = K_h e``, ``de/dt = v_top - V_0``, massless, by the trapezoid rule against the line
-(implicit, no step limit); the hook load ``H = G_top - c_top v_top - F_top``.
+``H = K_h e``, ``de/dt = v_top - V_0``, massless, by BDF2 against the line (implicit and
+L-stable: no step limit, and a stiff hook tends to the rigid one); the hook load ``H = G_top - c_top v_top - F_top``.
 
 The bit (bottom), of mass ``M >= 0``:
 
@@ -45,7 +45,7 @@ from drill_twin.physics.laws import rgd
 from drill_twin.physics.models import multi_section_kernel as ms
 from drill_twin.physics.models.multi_section_axial_lines import (
     AX_C_BIT, AX_C_TOP, AX_COL, AX_CUT, AX_G_BIT, AX_G_TOP, AX_KH, AX_M_BIT, AX_NA, AX_NB, AX_V0,
-    AX_XA, BA_F, BA_G, BA_I0, BA_INV, BA_Z, N_AX_HEADER, S_D, S_EL, S_HOOK, S_U, S_U_PREV,
+    AX_XA, BA_F, BA_G, BA_I0, BA_INV, BA_Z, N_AX_HEADER, S_D, S_EL, S_EL_PREV, S_HOOK, S_U, S_U_PREV,
     S_V, S_V_PREV, S_VTOP, S_WF, S_WOB)
 from drill_twin.physics.models.multi_section_axial_surface import depth_of_cut, write_surface
 from drill_twin.physics.models.ring import wrap
@@ -122,11 +122,12 @@ def axial_torsional_step(x, hist, p, u, dt_s, q):
     z0, c0, g0, kh = p[bz], p[q + AX_C_TOP], p[q + AX_G_TOP], p[q + AX_KH]
     if kh == 0.0:
         vt = v0
-    else:
-        el = x[xa + S_EL]
-        vt = (g0 - a1 - kh * (el + 0.5 * dt_s * (x[xa + S_VTOP] - 2.0 * v0))) \
-            / (z0 + c0 + 0.5 * dt_s * kh)
-        x[xa + S_EL] = el + 0.5 * dt_s * (x[xa + S_VTOP] + vt) - dt_s * v0
+    else:                       # BDF2 on the stretch: L-stable for any hook stiffness
+        el, el_p = x[xa + S_EL], x[xa + S_EL_PREV]
+        ebar = (4.0 * el - el_p) / 3.0 - 2.0 * dt_s / 3.0 * v0
+        vt = (g0 - a1 - kh * ebar) / (z0 + c0 + 2.0 * dt_s / 3.0 * kh)
+        x[xa + S_EL_PREV] = el
+        x[xa + S_EL] = ebar + 2.0 * dt_s / 3.0 * vt
     x[xa + S_HOOK] = g0 - c0 * vt - (a1 + z0 * vt)
     x[xa + S_VTOP] = vt
     hist[new, col] = a1 + 2.0 * z0 * vt

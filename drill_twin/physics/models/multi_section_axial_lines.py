@@ -46,8 +46,8 @@ BA_I0, BA_F, BA_Z, BA_INV, BA_G = range(5)
 N_AX_BLOCKS = 5
 # the axial state (offsets from S at p[AX_XA])
 (S_V, S_U, S_EL, S_VTOP, S_TH_MAX, S_S_MAX, S_N_MAX, S_D, S_WF, S_V_PREV, S_U_PREV, S_WOB,
- S_HOOK) = range(13)
-N_AX_STATE = 13
+ S_HOOK, S_EL_PREV) = range(14)
+N_AX_STATE = 14
 
 
 def axial_on(case) -> bool:
@@ -240,7 +240,7 @@ def initial(case, tl, ax: AxialLines, p: np.ndarray):
     hook = ax.total_weight_n()
     x[xa + S_HOOK] = hook
     if case.hook_stiffness_n_m > 0.0:
-        x[xa + S_EL] = hook / case.hook_stiffness_n_m
+        x[xa + S_EL] = x[xa + S_EL_PREV] = hook / case.hook_stiffness_n_m
     return x, hist
 
 
@@ -275,7 +275,7 @@ def steady(case, tl, ax: AxialLines, p: np.ndarray, x: np.ndarray, hist: np.ndar
     x[xa + S_U_PREV] = -v0 * tl.dt_s
     x[xa + S_D], x[xa + S_WF], x[xa + S_WOB], x[xa + S_HOOK] = d, wf, wob, hook
     if case.hook_stiffness_n_m > 0.0:
-        x[xa + S_EL] = hook / case.hook_stiffness_n_m
+        x[xa + S_EL] = x[xa + S_EL_PREV] = hook / case.hook_stiffness_n_m
     s = int(p[int(p[ms.LAW_AT]) + 1])
     x[s + rgd.D], x[s + rgd.WF] = d, wf
     return x, hist
