@@ -218,3 +218,19 @@ def test_axial_dynamics_with_wall_friction_or_another_law_is_a_clear_error():
     with pytest.raises(ValueError, match="axial_dynamics 1.0 needs bit_rock_law: rgd"):
         Plant(load_case(CASE5).with_changes(bit_rock_law="stribeck"), "multi_section", 1e-3)
     assert rgd.NAME == "rgd"
+
+
+def test_drilling_does_not_depend_on_the_surface_s_node_spacing(monkeypatch):
+    """15 s of drilling at dt = 1 ms with 512 nodes of bottom-hole surface per blade passage
+    (the model's) against 2048: the bit speed and the WOB within 1e-3 of their scale (RMS)."""
+    from drill_twin.physics.models import multi_section_axial_lines as mal
+
+    case = load_case(CASE5).with_changes(**DAMPED)
+    assert mal.SURFACE_NODES == 512
+    _, w0, wob0, _ = run_model(case, 1e-3, 15.0)
+    monkeypatch.setattr(mal, "SURFACE_NODES", 2048)
+    plant = Plant(case, "multi_section", 1e-3)
+    assert plant.params[axial_slot(plant, "AX_NODES")] == 2048.0
+    _, w1, wob1, _ = run_model(case, 1e-3, 15.0)
+    assert math.sqrt(np.mean((w1 - w0) ** 2)) <= 1e-3 * 2 * math.pi
+    assert math.sqrt(np.mean((wob1 - wob0) ** 2)) <= 1e-3 * wob0.mean()

@@ -4,7 +4,10 @@ The axial waves run in every section at ``c_a = sqrt(E / rho)`` with impedance
 ``Z_a = A sqrt(E rho)`` (A the steel's cross-section), in sub-lines joined by massless nodes
 exactly as the torsional ones (:mod:`.multi_section_lines`), on a grid of their own: with
 ``k_a = round(h / (c_a dt))`` whole axial steps per node (``h`` the node spacing, at least one
-step), each section gets ``m - 1`` sub-lines of ``k_a`` steps and one remainder. The axial wave
+step), each section gets ``m - 1`` sub-lines of ``k_a`` steps and one remainder. Without
+axial string damping the nodes would carry only weight, which a linear string carries the
+same wherever it is lumped (the bit, the hook load and every wave's motion are unchanged):
+each section is then one sub-line (:func:`axial_steps_per_node`). The axial wave
 is faster than the torsional one (by sqrt(E/G), 1.61 for steel), so the torsional grid would
 give axial sub-lines shorter than a step; the axial grid of its own keeps every axial
 sub-line at least one step long and whole-step (exact) except one per section. Each node
@@ -15,10 +18,10 @@ its own buoyed weight.
 
 The packing: :func:`pack` appends the axial block (``AX_*``, then ``NA``-long blocks
 ``BA_*``) after the law block of the torsional parameter vector, before its drive code.
-The state appends ``N_AX_STATE`` slots (``S_*``) after the law's. The history appends
+The state appends ``N_AX_STATE`` slots (``S_*``) after the law's, then the bottom-hole
+surface, a ring of ``SURFACE_NODES + 4`` values (at ``AX_SURF``). The history appends
 ``2 NA`` columns of axial waves (column ``COL + j`` the down-wave emitted at the top of
-axial line ``j``, ``COL + NA + j`` the up-wave at its bottom) and a block of columns that
-holds the bottom-hole surface as one flat ring of ``SURFACE_NODES + 4`` values.
+axial line ``j``, ``COL + NA + j`` the up-wave at its bottom).
 """
 
 from __future__ import annotations
@@ -36,7 +39,7 @@ from drill_twin.physics.models.multi_section_lines import (_count, _split, histo
 
 GRAVITY_M_S2 = 9.80665
 QUADRATURE_POINTS = 16
-SURFACE_NODES = 2048            # nodes of the bottom-hole surface over one blade passage
+SURFACE_NODES = 512             # nodes of the bottom-hole surface over one blade passage
 # the axial block's scalars (offsets from its start)
 (AX_NA, AX_V0, AX_KH, AX_C_TOP, AX_G_TOP, AX_M_BIT, AX_C_BIT, AX_G_BIT, AX_NB, AX_NODES,
  AX_XA, AX_COL, AX_SURF, AX_SURF_R, AX_CUT) = range(15)
@@ -105,6 +108,17 @@ def has_wall_friction(case) -> bool:
                                             or case.wall_coulomb_friction_coefficient > 0.0)
 
 
+def axial_steps_per_node(case, dt_s: float) -> int:
+    """Whole axial steps per sub-line: the node spacing's, or with no axial string damping
+    (nothing to distribute: the nodes would carry only weight, a constant load that a linear
+    string carries the same wherever it sits) whole sections, one sub-line each."""
+    c = axial_wave_speed_m_s(case)
+    if case.string_axial_damping_n_s_m2 == 0.0:
+        longest = max(s.length_m for s in case.sections) / (c * dt_s)
+        return max(1, int(math.ceil(longest)) + 1) if math.isfinite(longest) else 1
+    return max(1, int(round(case.friction_node_spacing_m / (c * dt_s))))
+
+
 def axial_lines(case, dt_s: float) -> AxialLines:
     from drill_twin.case.errors import CaseError
 
@@ -114,7 +128,7 @@ def axial_lines(case, dt_s: float) -> AxialLines:
                         "friction coefficients 0): the wall's combined axial and tangential "
                         "slip is not modelled yet")
     c = axial_wave_speed_m_s(case)
-    k = max(1, int(round(case.friction_node_spacing_m / (c * dt_s))))
+    k = axial_steps_per_node(case, dt_s)
     section, top, length, delay = [], [], [], []
     for i, s in enumerate(case.sections):
         at = s.top_depth_m
@@ -149,17 +163,16 @@ def axial_rows(ax: AxialLines) -> int:
     return int(math.floor(float(ax.delay_steps.max()))) + 2
 
 
-def history_shape(tl, ax: AxialLines) -> tuple[int, int, int, int]:
-    """(rows, axial wave column, surface column, surface columns) of the joint history."""
+def history_shape(tl, ax: AxialLines) -> tuple[int, int, int]:
+    """(rows, axial wave column, columns) of the joint history."""
     rows = max(history_rows(tl), axial_rows(ax))
-    ring = SURFACE_NODES + 4
-    return rows, 2 * tl.n_lines, 2 * tl.n_lines + 2 * ax.n_lines, -(-ring // rows)
+    return rows, 2 * tl.n_lines, 2 * tl.n_lines + 2 * ax.n_lines
 
 
 def axial_history_bytes(case, dt_s: float) -> float:
     """Bytes the axial side adds (waves, surface, state, parameters), without building it."""
     c = axial_wave_speed_m_s(case)
-    k = max(1, int(round(case.friction_node_spacing_m / (c * dt_s))))
+    k = axial_steps_per_node(case, dt_s)
     lines, longest = 0, 0.0
     for s in case.sections:
         d = s.length_m / (c * dt_s)
@@ -169,7 +182,7 @@ def axial_history_bytes(case, dt_s: float) -> float:
         lines += m
         longest = max(longest, rest, float(k) if m > 1 else 0.0)
     rows = math.floor(longest) + 2
-    return 8.0 * (rows * 2 * lines + SURFACE_NODES + 4 + rows + N_AX_STATE
+    return 8.0 * (rows * 2 * lines + SURFACE_NODES + 4 + N_AX_STATE
                   + N_AX_HEADER + N_AX_BLOCKS * lines)
 
 
@@ -194,7 +207,7 @@ def pack(case, tl, ax: AxialLines, drive: float) -> np.ndarray:
     at = int(pt[ms.LAW_AT])
     law = laws.law_block(case, ms.MODES + n, law_layout(n))
     pt[at:at + law.size] = law
-    rows, col, surf, _ = history_shape(tl, ax)
+    rows, col, _ = history_shape(tl, ax)
     head = np.zeros(N_AX_HEADER)
     head[AX_NA] = na
     head[AX_V0] = case.block_speed_m_s
@@ -204,7 +217,8 @@ def pack(case, tl, ax: AxialLines, drive: float) -> np.ndarray:
         ax.bit_weight
     head[AX_NB], head[AX_NODES] = case.bit_blade_count, SURFACE_NODES
     head[AX_XA] = ms.MODES + n + rgd.N_STATE
-    head[AX_COL], head[AX_SURF], head[AX_SURF_R] = col, surf, SURFACE_NODES + 4
+    head[AX_COL], head[AX_SURF_R] = col, SURFACE_NODES + 4
+    head[AX_SURF] = head[AX_XA] + N_AX_STATE
     head[AX_CUT] = case.bit_radius_m * case.rgd_force_ratio * case.rgd_intrinsic_specific_energy_pa
     arriving = ax.delay_steps - 1.0
     i0 = np.floor(arriving)
@@ -227,12 +241,12 @@ def initial(case, tl, ax: AxialLines, p: np.ndarray):
     """At rest, untwisted, every node stuck, the bit just touching a flat bottom with no
     weight on it: the string hangs from the hook (each axial sub-line carries the buoyed
     weight below it as tension), the hook stretched by the whole buoyed weight."""
-    rows, col, surf, ncols = history_shape(tl, ax)
+    rows, col, cols = history_shape(tl, ax)
     n, na = tl.n_lines, ax.n_lines
     xa = ms.MODES + n + rgd.N_STATE
-    x = np.zeros(xa + N_AX_STATE)
+    x = np.zeros(xa + N_AX_STATE + SURFACE_NODES + 4)
     x[ms.STUCK] = 1.0
-    hist = np.zeros((rows, surf + ncols))
+    hist = np.zeros((rows, cols))
     below = np.concatenate([np.cumsum(ax.node_weight[1:][::-1])[::-1], [0.0]]) + ax.bit_weight
     force = -below                          # compression positive: the lines hang in tension
     hist[:, col:col + na] = force
@@ -265,12 +279,10 @@ def steady(case, tl, ax: AxialLines, p: np.ndarray, x: np.ndarray, hist: np.ndar
     hist[:, col:col + na] = force + ax.impedance * v0
     hist[:, col + na:col + 2 * na] = force - ax.impedance * v0
     hook = ax.top_weight - ax.top_damping * v0 - force[0]
-    r = int(p[q + AX_SURF_R])
-    rows, surf = hist.shape[0], int(p[q + AX_SURF])
+    r, surf = int(p[q + AX_SURF_R]), int(p[q + AX_SURF])
     dth = 2.0 * math.pi / p[q + AX_NB] / p[q + AX_NODES]
     for j in range(-r + 1, 1):
-        k = j % r
-        hist[k % rows, surf + k // rows] = v0 * j * dth / speed
+        x[surf + j % r] = v0 * j * dth / speed
     x[xa + S_V] = x[xa + S_V_PREV] = x[xa + S_VTOP] = v0
     x[xa + S_U_PREV] = -v0 * tl.dt_s
     x[xa + S_D], x[xa + S_WF], x[xa + S_WOB], x[xa + S_HOOK] = d, wf, wob, hook

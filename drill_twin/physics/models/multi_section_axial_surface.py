@@ -4,8 +4,9 @@ As in the lumped axial model (docs/model.md, Depth of cut): node j (unwrapped bi
 j dth, dth = (2 pi / N) / SURFACE_NODES) holds the depth the blade left there, kept over one
 blade passage of angle (a ring of ``SURFACE_NODES + 4`` values, so a long stick adds nothing).
 The blade at theta sees the previous blade's surface S(theta - 2 pi / N), linear between nodes;
-a bit turned back sees the surface it has just cut. The ring lives in the history's last
-columns, flat index k in row ``k % rows``, column ``SURF + k // rows``.
+a bit turned back sees the surface it has just cut. The ring lives at the end of the state
+vector (node j in ``x[SURF + j % (SURFACE_NODES + 4)]``: one contiguous block, cheap to
+index, and the wave history keeps its small rows).
 """
 
 from __future__ import annotations
@@ -19,17 +20,13 @@ from drill_twin.physics.models.multi_section_axial_lines import (AX_NB, AX_NODES
 
 
 @njit
-def _node(p, q, hist, j):
-    k = j % int(p[q + AX_SURF_R])
-    rows = hist.shape[0]
-    return hist[k % rows, int(p[q + AX_SURF]) + k // rows]
+def _node(p, q, x, j):
+    return x[int(p[q + AX_SURF]) + j % int(p[q + AX_SURF_R])]
 
 
 @njit
-def _set_node(p, q, hist, j, value):
-    k = j % int(p[q + AX_SURF_R])
-    rows = hist.shape[0]
-    hist[k % rows, int(p[q + AX_SURF]) + k // rows] = value
+def _set_node(p, q, x, j, value):
+    x[int(p[q + AX_SURF]) + j % int(p[q + AX_SURF_R])] = value
 
 
 @njit
@@ -38,13 +35,13 @@ def _dth(p, q):
 
 
 @njit
-def previous_pass(p, q, hist, theta):
+def previous_pass(p, q, x, theta):
     """S(theta - 2 pi / N): the surface the previous blade left."""
     f = theta / _dth(p, q) - p[q + AX_NODES]
     j = math.floor(f)
     f -= j
     j = int(j)
-    return (1.0 - f) * _node(p, q, hist, j) + f * _node(p, q, hist, j + 1)
+    return (1.0 - f) * _node(p, q, x, j) + f * _node(p, q, x, j + 1)
 
 
 @njit
@@ -59,16 +56,16 @@ def _this_pass(p, q, x, xa, hist, theta):
         a0 = n_max * dth
         th_max = x[xa + S_TH_MAX]
         g = (theta - a0) / (th_max - a0) if th_max > a0 else 0.0
-        return (1.0 - g) * _node(p, q, hist, n_max) + g * x[xa + S_S_MAX]
+        return (1.0 - g) * _node(p, q, x, n_max) + g * x[xa + S_S_MAX]
     g = min(max(f - j, 0.0), 1.0)
-    return (1.0 - g) * _node(p, q, hist, j) + g * _node(p, q, hist, j + 1)
+    return (1.0 - g) * _node(p, q, x, j) + g * _node(p, q, x, j + 1)
 
 
 @njit
 def depth_of_cut(p, q, x, xa, hist, theta, u):
     """N (U - S) [m per revolution] at bit angle ``theta`` and depth ``u`` (< 0: off)."""
     if theta >= x[xa + S_TH_MAX]:
-        s = previous_pass(p, q, hist, theta)
+        s = previous_pass(p, q, x, theta)
     else:
         s = _this_pass(p, q, x, xa, hist, theta)
     return p[q + AX_NB] * (u - s)
@@ -82,11 +79,11 @@ def write_surface(p, q, x, xa, hist, th0, th1, u0, u1):
         return
     dth = _dth(p, q)
     j = int(x[xa + S_N_MAX]) + 1
+    back = int(p[q + AX_NODES])
     while j * dth <= th1:
-        phi = j * dth
-        f = (phi - th0) / (th1 - th0) if th1 > th0 else 1.0
-        _set_node(p, q, hist, j, max(u0 + (u1 - u0) * f, previous_pass(p, q, hist, phi)))
+        f = (j * dth - th0) / (th1 - th0) if th1 > th0 else 1.0
+        _set_node(p, q, x, j, max(u0 + (u1 - u0) * f, _node(p, q, x, j - back)))
         x[xa + S_N_MAX] = j
         j += 1
-    x[xa + S_S_MAX] = max(u1, previous_pass(p, q, hist, th1))
+    x[xa + S_S_MAX] = max(u1, previous_pass(p, q, x, th1))
     x[xa + S_TH_MAX] = th1
