@@ -9,9 +9,9 @@ node carries its share of the buoyed weight q h (the bit: q h / 2 plus its own) 
 axial and torsional string damping (h, h / 2 at the bit), the bit also the BHA damping.
 
 The rock (Richard-Germay-Detournay): W = a zeta eps d + W_f, T = a^2 eps d / 2 + a mu gamma
-W_f / 2, with the depth of cut per revolution d = N_b (U(t) - U(t')), t' the instant the bit
-angle was theta(t) - 2 pi / N_b, read from the run's own history of (theta, U) (the bit must
-not move up or turn back: both asserted); W_f = a sigma l moving down, 0 moving up, and at
+W_f / 2, with the depth of cut per revolution d = N_b (U(t) - S(t')), t' the instant the bit angle
+was theta(t) - 2 pi / N_b and S the surface the blade left then, max(U, the surface before),
+read from the run's own history over time (the bit must not turn back: counted); W_f = a sigma l moving down, 0 moving up, and at
 rest whatever is left of the push within [0, a sigma l]. The torsional contact is set-valued
 the same way (at rest within [-T_f, T_c + T_f]). The table speed ramps from 0 to P_W0 over
 P_RAMP seconds; the block runs at P_LOAD_X V_0 until P_LOAD_S seconds (a quick loading), then
@@ -198,8 +198,8 @@ def run_chain(g, duration_s, dt_s, out_every):
             bad += 1
         if y[4 * n - 1] < 0.0:
             bad += 1000000
-        th_h[count] = y[2 * n - 1]
-        u_h[count] = y[n - 1]
+        th_h[count] = y[2 * n - 1]      # the surface the blade leaves: never above the last
+        u_h[count] = max(y[n - 1], _delayed_depth(th_h, u_h, count, y[2 * n - 1], g[P_NB]))
         count += 1
         if (s + 1) % out_every == 0:
             j = (s + 1) // out_every - 1

@@ -45,9 +45,11 @@ from drill_twin.physics.laws import rgd
 from drill_twin.physics.models import multi_section_kernel as ms
 from drill_twin.physics.models.multi_section_axial_lines import (
     AX_C_BIT, AX_C_TOP, AX_COL, AX_CUT, AX_G_BIT, AX_G_TOP, AX_KH, AX_M_BIT, AX_NA, AX_NB, AX_V0,
-    AX_XA, BA_F, BA_G, BA_I0, BA_INV, BA_Z, N_AX_HEADER, S_D, S_EL, S_EL_PREV, S_HOOK, S_U, S_U_PREV,
+    AX_MU_C, AX_MU_S, AX_NODE_X, AX_WALL, AX_XA, BA_F, BA_G, BA_I0, BA_INV, BA_N, BA_R, BA_Z,
+    N_AX_HEADER, N_NODE_STATE, S_D, S_EL, S_EL_PREV, S_HOOK, S_U, S_U_PREV,
     S_V, S_V_PREV, S_VTOP, S_WF, S_WOB)
 from drill_twin.physics.models.multi_section_axial_surface import depth_of_cut, write_surface
+from drill_twin.physics.models.multi_section_axial_wall import hand_to_torsional, node_solve
 from drill_twin.physics.models.ring import wrap
 
 LAW_BLOCK = laws.LAW_SLOTS + rgd.N_PARAMS
@@ -112,10 +114,23 @@ def axial_torsional_step(x, hist, p, u, dt_s, q):
     last = na - 1
     a1 = ms._arrival(hist, col + na, head, int(p[bi0]), p[bf], 0)
     b1 = ms._arrival(hist, col + last, head, int(p[bi0 + last]), p[bf + last], 0)
+    wall = p[q + AX_WALL] != 0.0
+    if wall:
+        n = int(p[ms.N_LINES])
+        ti0, tf, tinv = ms.block(ms.B_I0, n), ms.block(ms.B_F, n), ms.block(ms.B_INV, n)
+        bn, br, xn = _ab(q, BA_N, na), _ab(q, BA_R, na), int(p[q + AX_NODE_X])
     for j in range(1, na):
         d = ms._arrival(hist, col + j - 1, head, int(p[bi0 + j - 1]), p[bf + j - 1], 0)
         w = ms._arrival(hist, col + na + j, head, int(p[bi0 + j]), p[bf + j], 0)
-        v = (d - w + p[bg + j]) * p[binv + j]
+        if wall:
+            s_t = ms._arrival(hist, j - 1, head, int(p[ti0 + j - 1]), p[tf + j - 1], 0) \
+                - ms._arrival(hist, n + j, head, int(p[ti0 + j]), p[tf + j], 0)
+            v, w_t = node_solve(d - w + p[bg + j], s_t, p[binv + j], p[tinv + j], p[bn + j],
+                                p[br + j], p[q + AX_MU_S], p[q + AX_MU_C], x,
+                                xn + N_NODE_STATE * j)
+            hand_to_torsional(p, x, n, j, s_t, w_t)
+        else:
+            v = (d - w + p[bg + j]) * p[binv + j]
         hist[new, col + na + j - 1] = d - 2.0 * p[bz + j - 1] * v
         hist[new, col + j] = w + 2.0 * p[bz + j] * v
     # the hook

@@ -42,11 +42,13 @@ QUADRATURE_POINTS = 16
 SURFACE_NODES = 512             # nodes of the bottom-hole surface over one blade passage
 # the axial block's scalars (offsets from its start)
 (AX_NA, AX_V0, AX_KH, AX_C_TOP, AX_G_TOP, AX_M_BIT, AX_C_BIT, AX_G_BIT, AX_NB, AX_NODES,
- AX_XA, AX_COL, AX_SURF, AX_SURF_R, AX_CUT) = range(15)
-N_AX_HEADER = 15
-# ... then blocks of NA values each
-BA_I0, BA_F, BA_Z, BA_INV, BA_G = range(5)
-N_AX_BLOCKS = 5
+ AX_XA, AX_COL, AX_SURF, AX_SURF_R, AX_CUT, AX_WALL, AX_MU_S, AX_MU_C, AX_NODE_X) = range(19)
+N_AX_HEADER = 19
+# ... then blocks of NA values each (BA_N, BA_R: the wall's normal force [N] and contact
+# radius [m] at each node, with the wall coupling on)
+BA_I0, BA_F, BA_Z, BA_INV, BA_G, BA_N, BA_R = range(7)
+N_AX_BLOCKS = 7
+N_NODE_STATE = 3        # per node with the wall coupling on: stuck flag, slip direction (2)
 # the axial state (offsets from S at p[AX_XA])
 (S_V, S_U, S_EL, S_VTOP, S_TH_MAX, S_S_MAX, S_N_MAX, S_D, S_WF, S_V_PREV, S_U_PREV, S_WOB,
  S_HOOK, S_EL_PREV) = range(14)
@@ -82,6 +84,13 @@ class AxialLines:
     top_weight: float
     bit_damping: float
     bit_weight: float               # the last half sub-line's and the bit's own [N]
+    node_normal: np.ndarray = None  # wall normal force at each node [N] (wall coupling)
+    node_radius: np.ndarray = None  # ... and its contact radius [m]
+
+    @property
+    def wall(self) -> bool:
+        """True when the axial nodes are the torsional ones, coupled by the wall friction."""
+        return self.node_normal is not None
 
     @property
     def n_lines(self) -> int:
@@ -119,14 +128,62 @@ def axial_steps_per_node(case, dt_s: float) -> int:
     return max(1, int(round(case.friction_node_spacing_m / (c * dt_s))))
 
 
-def axial_lines(case, dt_s: float) -> AxialLines:
+def _sin_integral(case, top_m, length_m):
+    frac = (np.arange(QUADRATURE_POINTS) + 0.5) / QUADRATURE_POINTS
+    x = top_m[:, None] + frac[None, :] * length_m[:, None]
+    return np.sin(case.well_path.inclination_rad(x)).mean(axis=1) * length_m
+
+
+def wall_lines(case, tl) -> AxialLines:
+    """The axial sub-lines on the torsional ones (the wall couples them at every node): the
+    same nodes, fractional axial delays. The wall contact of the last half sub-line goes to
+    the node above the bit (one combined slip at every contact; the bit's own wall share is
+    then zero), the first half sub-line's to the first node, as the torsional layout does."""
     from drill_twin.case.errors import CaseError
 
+    c = axial_wave_speed_m_s(case)
+    delay = tl.length_m / (c * tl.dt_s)
+    n = tl.n_lines
+    if delay.min() < 1.0 or n < 2:
+        raise CaseError(f"{case.case_name}: axial_dynamics 1.0 with wall friction needs every "
+                        "sub-line at least one axial step long and at least one node: raise "
+                        f"friction_node_spacing_m (now {case.friction_node_spacing_m:g} m) or "
+                        "lower dt_s")
+    sec, top, half = tl.section, tl.top_m, 0.5 * tl.length_m
+    rho = case.density_kg_m3
+    area = np.array([_area_m2(s) for s in case.sections])[sec]
+    q = np.array([s.buoyed_weight_n_m for s in case.sections])[sec]
+    radius = np.array([s.outer_radius_m for s in case.sections])[sec]
+    upper, lower = _cos_integral(case, top, half) * q, _cos_integral(case, top + half, half) * q
+    n_up, n_low = _sin_integral(case, top, half) * q, _sin_integral(case, top + half, half) * q
+    damp = case.string_axial_damping_n_s_m2 * half
+    node_damp, node_weight = np.zeros(n), np.zeros(n)
+    node_damp[1:] = damp[:-1] + damp[1:]
+    node_weight[1:] = lower[:-1] + upper[1:]
+    normal, moment = np.zeros(n), np.zeros(n)
+    normal[1:] = n_low[:-1] + n_up[1:]
+    moment[1:] = n_low[:-1] * radius[:-1] + n_up[1:] * radius[1:]
+    normal[1] += n_up[0]
+    moment[1] += n_up[0] * radius[0]
+    normal[-1] += n_low[-1]
+    moment[-1] += n_low[-1] * radius[-1]
+    r = np.divide(moment, normal, out=radius.copy(), where=normal > 0.0)
+    bit_own = case.bit_mass_kg * GRAVITY_M_S2 * (1.0 - case.mud_density_kg_m3 / rho)
+    return AxialLines(dt_s=tl.dt_s, steps_per_node=tl.steps_per_node, section=sec, top_m=top,
+                      length_m=tl.length_m.copy(), delay_steps=delay,
+                      impedance=area * math.sqrt(case.youngs_modulus_pa * rho),
+                      node_damping=node_damp, node_weight=node_weight,
+                      top_damping=float(damp[0]), top_weight=float(upper[0]),
+                      bit_damping=float(damp[-1]), bit_weight=float(lower[-1] + bit_own),
+                      node_normal=normal, node_radius=r)
+
+
+def axial_lines(case, dt_s: float, tl=None) -> AxialLines:
     if has_wall_friction(case):
-        raise CaseError(f"{case.case_name}: axial_dynamics 1.0 with the multi_section model "
-                        "needs a string without wall friction (a vertical well, or the wall "
-                        "friction coefficients 0): the wall's combined axial and tangential "
-                        "slip is not modelled yet")
+        if tl is None:
+            from drill_twin.physics.models.multi_section_lines import sub_lines
+            tl = sub_lines(case, dt_s)
+        return wall_lines(case, tl)
     c = axial_wave_speed_m_s(case)
     k = axial_steps_per_node(case, dt_s)
     section, top, length, delay = [], [], [], []
@@ -173,6 +230,9 @@ def axial_history_bytes(case, dt_s: float) -> float:
     """Bytes the axial side adds (waves, surface, state, parameters), without building it."""
     c = axial_wave_speed_m_s(case)
     k = axial_steps_per_node(case, dt_s)
+    if has_wall_friction(case):     # the torsional nodes: at most as many lines, shorter
+        k = max(1, int(round(case.friction_node_spacing_m
+                             / (case.wave_speed_m_s * dt_s))))
     lines, longest = 0, 0.0
     for s in case.sections:
         d = s.length_m / (c * dt_s)
@@ -182,7 +242,7 @@ def axial_history_bytes(case, dt_s: float) -> float:
         lines += m
         longest = max(longest, rest, float(k) if m > 1 else 0.0)
     rows = math.floor(longest) + 2
-    return 8.0 * (rows * 2 * lines + SURFACE_NODES + 4 + N_AX_STATE
+    return 8.0 * (rows * 2 * lines + SURFACE_NODES + 4 + N_AX_STATE + N_NODE_STATE * lines
                   + N_AX_HEADER + N_AX_BLOCKS * lines)
 
 
@@ -220,6 +280,12 @@ def pack(case, tl, ax: AxialLines, drive: float) -> np.ndarray:
     head[AX_COL], head[AX_SURF_R] = col, SURFACE_NODES + 4
     head[AX_SURF] = head[AX_XA] + N_AX_STATE
     head[AX_CUT] = case.bit_radius_m * case.rgd_force_ratio * case.rgd_intrinsic_specific_energy_pa
+    head[AX_NODE_X] = head[AX_SURF] + SURFACE_NODES + 4
+    if ax.wall:
+        head[AX_WALL] = 1.0
+        head[AX_MU_S] = case.wall_static_friction_coefficient
+        head[AX_MU_C] = case.wall_coulomb_friction_coefficient
+        pt[ms.T_WS_BIT] = pt[ms.T_WC_BIT] = 0.0      # the bit's wall share is on the node above
     arriving = ax.delay_steps - 1.0
     i0 = np.floor(arriving)
     z = ax.impedance
@@ -227,7 +293,9 @@ def pack(case, tl, ax: AxialLines, drive: float) -> np.ndarray:
     inv[1:] = 1.0 / (z[:-1] + z[1:] + ax.node_damping[1:])
     blocks = np.zeros(N_AX_BLOCKS * na)
     for b, values in ((BA_I0, i0), (BA_F, arriving - i0), (BA_Z, z), (BA_INV, inv),
-                      (BA_G, ax.node_weight)):
+                      (BA_G, ax.node_weight),
+                      (BA_N, ax.node_normal if ax.wall else np.zeros(na)),
+                      (BA_R, ax.node_radius if ax.wall else np.zeros(na))):
         blocks[b * na:(b + 1) * na] = values
     return np.concatenate([pt[:-1], head, blocks, pt[-1:]])
 
@@ -244,13 +312,15 @@ def initial(case, tl, ax: AxialLines, p: np.ndarray):
     rows, col, cols = history_shape(tl, ax)
     n, na = tl.n_lines, ax.n_lines
     xa = ms.MODES + n + rgd.N_STATE
-    x = np.zeros(xa + N_AX_STATE + SURFACE_NODES + 4)
+    x = np.zeros(xa + N_AX_STATE + SURFACE_NODES + 4 + (N_NODE_STATE * na if ax.wall else 0))
     x[ms.STUCK] = 1.0
     hist = np.zeros((rows, cols))
     below = np.concatenate([np.cumsum(ax.node_weight[1:][::-1])[::-1], [0.0]]) + ax.bit_weight
     force = -below                          # compression positive: the lines hang in tension
     hist[:, col:col + na] = force
     hist[:, col + na:col + 2 * na] = force
+    if ax.wall:                     # every wall node stuck
+        x[int(p[axial_block_at(p) + AX_NODE_X]) + N_NODE_STATE * np.arange(na)] = 1.0
     hook = ax.total_weight_n()
     x[xa + S_HOOK] = hook
     if case.hook_stiffness_n_m > 0.0:
@@ -272,10 +342,16 @@ def steady(case, tl, ax: AxialLines, p: np.ndarray, x: np.ndarray, hist: np.ndar
     d = 2.0 * math.pi * v0 / speed
     wf = rgd.contact_limit_n(case)
     wob = rgd.weight_on_bit_n(case, d, wf)
+    drag = np.zeros(na)
+    if ax.wall:                     # every node sliding along (V_0, r Omega)
+        slip = np.hypot(v0, ax.node_radius * speed)
+        drag = case.wall_coulomb_friction_coefficient * ax.node_normal * v0 / slip
+        k = int(p[q + AX_NODE_X]) + N_NODE_STATE * np.arange(na)
+        x[k], x[k + 1], x[k + 2] = 0.0, v0 / slip, ax.node_radius * speed / slip
     force = np.empty(na)
     force[-1] = wob - ax.bit_weight + ax.bit_damping * v0
     for j in range(na - 1, 0, -1):
-        force[j - 1] = force[j] - ax.node_weight[j] + ax.node_damping[j] * v0
+        force[j - 1] = force[j] - ax.node_weight[j] + ax.node_damping[j] * v0 + drag[j]
     hist[:, col:col + na] = force + ax.impedance * v0
     hist[:, col + na:col + 2 * na] = force - ax.impedance * v0
     hook = ax.top_weight - ax.top_damping * v0 - force[0]

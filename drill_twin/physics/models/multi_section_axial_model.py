@@ -16,7 +16,9 @@ axial_on = mal.axial_on
 
 @lru_cache(maxsize=8)
 def axial_lines_of(case, dt_s: float) -> mal.AxialLines:
-    return mal.axial_lines(case, dt_s)
+    from drill_twin.physics.models.multi_section import lines_of
+
+    return mal.axial_lines(case, dt_s, lines_of(case, dt_s))
 
 
 def parameters(case, tl, dt_s, drive):
@@ -27,10 +29,24 @@ def initial(case, tl, dt_s, p):
     return mal.initial(case, tl, axial_lines_of(case, dt_s), p)
 
 
-def steady(case, tl, dt_s, p, torsional):
+def steady(case, tl, dt_s, p, torsional, torque):
     """The torsional steady state ``torsional`` = (x, hist) in the joint layout, plus the
     axial side's steady drilling at the bit's speed."""
     xt, ht = torsional
+    ax = axial_lines_of(case, dt_s)
+    speed = float(xt[ms.W_B])
+    if ax.wall and speed > 0.0 and case.block_speed_m_s > 0.0:
+        # the wall's Coulomb force lies along the combined slip (V_0, r Omega): its
+        # torsional part is the torque profile's loss
+        from dataclasses import replace
+
+        from drill_twin.physics.models.multi_section import steady_state
+
+        slip = np.hypot(case.block_speed_m_s, ax.node_radius * speed)
+        loss = case.wall_coulomb_friction_coefficient * ax.node_normal * ax.node_radius \
+            * (ax.node_radius * speed) / slip
+        xt, ht = steady_state(case, replace(tl, node_coulomb_nm=loss, bit_coulomb_nm=0.0),
+                              speed, torque)
     x, hist = initial(case, tl, dt_s, p)
     x[:ms.MODES + tl.n_lines] = xt[:ms.MODES + tl.n_lines]
     hist[:, :ht.shape[1]] = ht[0]           # steady waves: every row the same
