@@ -61,7 +61,7 @@ def steady_state(case, layout, speed: float, torque: float):
 def _steady(case, dt_s, p, speed, torque):
     state = steady_state(case, lines_of(case, dt_s), speed, torque)
     if axial.axial_on(case):
-        return axial.steady(case, lines_of(case, dt_s), dt_s, p, state, torque)
+        return axial.steady(case, lines_of(case, dt_s), dt_s, p, state, torque, steady_state)
     return state
 
 

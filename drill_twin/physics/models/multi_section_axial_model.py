@@ -10,15 +10,14 @@ import numpy as np
 from drill_twin.physics.models import multi_section_axial_lines as mal
 from drill_twin.physics.models import multi_section_kernel as ms
 from drill_twin.physics.models.multi_section_lines import history_bytes as torsional_bytes
+from drill_twin.physics.models.multi_section_lines import sub_lines
 
 axial_on = mal.axial_on
 
 
 @lru_cache(maxsize=8)
 def axial_lines_of(case, dt_s: float) -> mal.AxialLines:
-    from drill_twin.physics.models.multi_section import lines_of
-
-    return mal.axial_lines(case, dt_s, lines_of(case, dt_s))
+    return mal.axial_lines(case, dt_s, sub_lines(case, dt_s))
 
 
 def parameters(case, tl, dt_s, drive):
@@ -29,9 +28,10 @@ def initial(case, tl, dt_s, p):
     return mal.initial(case, tl, axial_lines_of(case, dt_s), p)
 
 
-def steady(case, tl, dt_s, p, torsional, torque):
+def steady(case, tl, dt_s, p, torsional, torque, steady_state):
     """The torsional steady state ``torsional`` = (x, hist) in the joint layout, plus the
-    axial side's steady drilling at the bit's speed."""
+    axial side's steady drilling at the bit's speed (``steady_state``: the torsional one of
+    :mod:`.multi_section`, for the torque profile of the combined wall slip)."""
     xt, ht = torsional
     ax = axial_lines_of(case, dt_s)
     speed = float(xt[ms.W_B])
@@ -39,8 +39,6 @@ def steady(case, tl, dt_s, p, torsional, torque):
         # the wall's Coulomb force lies along the combined slip (V_0, r Omega): its
         # torsional part is the torque profile's loss
         from dataclasses import replace
-
-        from drill_twin.physics.models.multi_section import steady_state
 
         slip = np.hypot(case.block_speed_m_s, ax.node_radius * speed)
         loss = case.wall_coulomb_friction_coefficient * ax.node_normal * ax.node_radius \

@@ -1,8 +1,9 @@
 """The bottom-hole surface of the multi_section model's axial side (compiled).
 
-As in the lumped axial model (docs/model.md, Depth of cut): node j (unwrapped bit angle
-j dth, dth = (2 pi / N) / SURFACE_NODES) holds the depth the blade left there, kept over one
-blade passage of angle (a ring of ``SURFACE_NODES + 4`` values, so a long stick adds nothing).
+As in the lumped axial model (docs/model.md, Axial-torsional lumped model): node j
+(unwrapped bit angle j dth, dth = (2 pi / N) / SURFACE_NODES) holds the depth the blade left
+there, kept over one blade passage of angle (a ring of ``SURFACE_NODES + 4`` values, so a
+long stick adds nothing).
 The blade at theta sees the previous blade's surface S(theta - 2 pi / N), linear between nodes;
 a bit turned back sees the surface it has just cut. The ring lives at the end of the state
 vector (node j in ``x[SURF + j % (SURFACE_NODES + 4)]``: one contiguous block, cheap to
