@@ -234,3 +234,28 @@ def test_drilling_does_not_depend_on_the_surface_s_node_spacing(monkeypatch):
     _, w1, wob1, _ = run_model(case, 1e-3, 15.0)
     assert math.sqrt(np.mean((w1 - w0) ** 2)) <= 1e-3 * 2 * math.pi
     assert math.sqrt(np.mean((wob1 - wob0) ** 2)) <= 1e-3 * wob0.mean()
+
+
+def test_a_torsional_wave_start_with_the_axial_side_on_is_refused():
+    """The observer's start from the torsional waves has no axial state: a clear error, not
+    a state of the wrong shape for the compiled step."""
+    from drill_twin.physics.models import model_named
+
+    zero = lambda j, ages: np.zeros_like(ages)          # noqa: E731
+    with pytest.raises(ValueError, match="does not cover the axial side"):
+        model_named("multi_section").from_waves(load_case(CASE5), 1e-3, 1.0, 1.0, zero, zero)
+
+
+def test_a_live_change_keeps_the_axial_state_or_is_refused():
+    """A new block speed mid-run keeps every wave (the bit then drills at the new speed); a
+    change of the axial switch or of the string is a clear error."""
+    case = load_case(CASE5)
+    plant = Plant(case, "multi_section", 1e-3, drive="table_speed")
+    plant.step_table_speed(2.0 * math.pi, 500)
+    before = plant.history.copy()
+    plant.set_case(case.with_changes(block_speed_m_s=0.02))
+    assert np.array_equal(plant.history, before)
+    assert plant.params[axial_slot(plant, "AX_V0")] == 0.02
+    for change in ({"axial_dynamics": 0.0}, {"section_lengths_m": [2100.0]}):
+        with pytest.raises(ValueError, match="axial_dynamics is fixed|keeps its string"):
+            plant.set_case(case.with_changes(**change))

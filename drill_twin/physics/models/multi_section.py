@@ -90,6 +90,9 @@ def _dt_advice(case, dt_s: float) -> str | None:
 
 def _from_waves(case, dt_s, table_speed_rad_s, bit_speed_rad_s, down, up, modes=None):
     """(state, history) from the waves along every sub-line (the contract's ``from_waves``)."""
+    if axial.axial_on(case):
+        raise ValueError("a start from the torsional waves does not cover the axial side: "
+                         "use axial_dynamics 0.0 for a reconstructed (observer) start")
     layout = lines_of(case, dt_s)
     x, hist = initial_state(layout, case)
     n, rows = layout.n_lines, hist.shape[0]

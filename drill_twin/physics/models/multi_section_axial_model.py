@@ -66,7 +66,7 @@ def max_dt_s(case, torsional_dt_s: float) -> float:
 def remap(old_case, new_case, dt_s, x, hist, old_tl, new_tl):
     """A live change that keeps every sub-line (torsional and axial) keeps every wave and
     mode; one that changes the string is refused (the axial re-lay is not written yet)."""
-    if not axial_on(old_case):
+    if axial_on(old_case) != axial_on(new_case):
         raise ValueError("axial_dynamics is fixed for a run")
     same = (old_tl.n_lines == new_tl.n_lines
             and np.array_equal(old_tl.delay_steps, new_tl.delay_steps)
