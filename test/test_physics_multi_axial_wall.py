@@ -107,3 +107,43 @@ def test_the_shipped_deviated_rgd_case_drills():
     assert w[-1000:].mean() > 1.0
     assert v[t < 40.0].max() == 0.0 and v[t > 50.0].max() > 0.0
     assert wob[-1] > rgd.contact_limit_n(case)
+
+
+def _spin_up(case, dt_s, duration_s=10.0):
+    """From steady drilling at 60 rpm the table speed raised 30 % over 0.5 s and held: the
+    wall nodes' combined slip turns as the string accelerates. (bit speed, WOB, hook load)
+    every 1 ms."""
+    speed, v0 = 2.0 * math.pi, case.block_speed_m_s
+    d = 2.0 * math.pi * v0 / speed
+    wf = rgd.contact_limit_n(case)
+    tob = rgd.torque_on_bit_nm(case, d, wf)
+    ax = axial_lines_of(case, dt_s)
+    slip = np.hypot(v0, ax.node_radius * speed)
+    wall = np.sum(case.wall_coulomb_friction_coefficient * ax.node_normal
+                  * ax.node_radius ** 2 * speed / slip)
+    plant = Plant(case, "multi_section", dt_s, drive="table_speed")
+    plant.start_steady(speed, tob + (case.bha_damping_nm_s_rad + case.string_damping_nm_s_rad_m
+                                     * 4700.0) * speed + wall)
+    sub, out = int(round(1e-3 / dt_s)), []
+    for k in range(int(round(duration_s / 1e-3))):
+        plant.step_table_speed(speed * (1.0 + 0.3 * min(1.0, k * 1e-3 / 0.5)), sub)
+        e = plant.extra_outputs()
+        out.append((plant.bit_speed_rad_s, e["weight_on_bit_n"], e["hook_load_n"]))
+    return np.array(out).T
+
+
+def test_the_deviated_coupling_converges_in_dt():
+    """The spin-up at dt = 1 and 0.5 ms against 0.1 ms: bit speed, WOB and hook load within
+    1e-3 of their mean (RMS; measured 5.5e-5, 3.0e-6, 3.4e-7 at 1 ms), the bit speed's and
+    the WOB's gaps falling with dt."""
+    case = load_case(CASE)
+    ref = _spin_up(case, 1e-4)
+    gaps = []
+    for dt in (1e-3, 5e-4):
+        got = _spin_up(case, dt)
+        gaps.append([math.sqrt(np.mean((a - b) ** 2)) / np.mean(np.abs(b))
+                     for a, b in zip(got, ref)])
+    gaps = np.array(gaps)
+    assert np.all(gaps <= 1e-3), gaps
+    assert np.all(gaps[1, :2] < gaps[0, :2]), gaps
+    assert ref[0].max() > 1.5 * ref[0].min()          # the string really accelerated
