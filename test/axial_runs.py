@@ -26,14 +26,13 @@ def run_model(case, dt_s, duration_s, speed_rad_s=2.0 * math.pi, load=True):
     speed) every 1 ms."""
     sub = int(round(1e-3 / dt_s))
     plant = Plant(case, "multi_section", dt_s, drive="table_speed")
-    v0 = axial_slot(plant, "AX_V0")
     if load:
-        plant.params[v0] = LOAD_X * case.block_speed_m_s
+        plant.set_hoist_speed(LOAD_X * case.block_speed_m_s)
     n = int(round(duration_s / 1e-3))
     w, wob, v = np.empty(n), np.empty(n), np.empty(n)
     for k in range(n):
         if load and k == int(round(LOAD_S / 1e-3)):
-            plant.params[v0] = case.block_speed_m_s
+            plant.set_hoist_speed(case.block_speed_m_s)
         if k * 1e-3 < RAMP_S:
             for i in range(sub):
                 plant.step_table_speed(min(speed_rad_s, speed_rad_s * (k * 1e-3 + (i + 1)

@@ -134,10 +134,9 @@ def test_axial_and_torsional_frequencies_of_a_uniform_string(bit_mass_kg):
     plant = Plant(case, "multi_section", dt, drive="table_speed")
     for name in ("S_U", "S_U_PREV"):
         plant.state[axial_slot(plant, name)] = -1.0          # a metre above the rock
-    v0 = axial_slot(plant, "AX_V0")
     v, w = np.empty(steps), np.empty(steps)
     for k in range(steps):
-        plant.params[v0] = 0.05 if k < 20 else 0.0            # a short kick of the block
+        plant.set_hoist_speed(0.05 if k < 20 else 0.0)        # a short kick of the block
         plant.step_table_speed(0.5 if k < 20 else 0.0)         # ... and of the table
         v[k] = plant.extra_outputs()["bit_axial_velocity_m_s"]
         w[k] = plant.bit_speed_rad_s
@@ -255,7 +254,7 @@ def test_a_live_change_keeps_the_axial_state_or_is_refused():
     before = plant.history.copy()
     plant.set_case(case.with_changes(block_speed_m_s=0.02))
     assert np.array_equal(plant.history, before)
-    assert plant.params[axial_slot(plant, "AX_V0")] == 0.02
+    assert plant.params[axial_slot(plant, "AX_V0")] == 0.02 == plant.hoist_speed_m_s
     for change in ({"axial_dynamics": 0.0}, {"section_lengths_m": [2100.0]}):
         with pytest.raises(ValueError, match="axial_dynamics is fixed|keeps its string"):
             plant.set_case(case.with_changes(**change))

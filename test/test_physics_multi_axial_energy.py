@@ -32,7 +32,6 @@ def _energy_residual(dt, duration_s=10.0):
     n, na = tl.n_lines, ax.n_lines
     q = mal.axial_block_at(p)
     col, xa = int(p[q + mal.AX_COL]), int(p[q + mal.AX_XA])
-    v0_slot = axial_slot(plant, "AX_V0")
     t_i0, t_f = ms.block(ms.B_I0, n), ms.block(ms.B_F, n)
     a_i0, a_f = q + mal.N_AX_HEADER + mal.BA_I0 * na, q + mal.N_AX_HEADER + mal.BA_F * na
     rows = h.shape[0]
@@ -71,7 +70,7 @@ def _energy_residual(dt, duration_s=10.0):
     work = dissipated = rock = 0.0
     steps = int(round(duration_s / dt))
     for k in range(steps):
-        p[v0_slot] = case.block_speed_m_s * (LOAD_X if k * dt < LOAD_S else 1.0)
+        plant.set_hoist_speed(case.block_speed_m_s * (LOAD_X if k * dt < LOAD_S else 1.0))
         w, v = node_speeds()                    # the nodes' speeds at the step's end
         plant.step_table_speed(min(speed, speed * (k + 1) * dt / 5.0))
         w_rt, w_b = x[ms.W_RT], x[ms.W_B]
