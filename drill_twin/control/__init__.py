@@ -4,13 +4,17 @@
     ctl = make_controller("soft_torque", case, setpoint_rpm=50.0)
     simulate(case, controller=ctl, control_period_s=0.01)      # offline closed loop
     motor_torque_nm = ctl.update(table_speed_rad_s, surface_torque_nm, dt_s)   # one step
+
+The hoist has its own loop beside any of them, the autodriller (:class:`Autodriller`: a WOB
+or ROP set-point on the block speed).
 """
 
 from __future__ import annotations
 
+from drill_twin.control.autodriller import Autodriller
 from drill_twin.control.laws import LAWS, ControlLaw, OpenLoop, SoftTorque, SpeedPI, ZTorque
 
-__all__ = ["LAWS", "ControlLaw", "OpenLoop", "SoftTorque", "SpeedPI", "ZTorque",
+__all__ = ["Autodriller", "LAWS", "ControlLaw", "OpenLoop", "SoftTorque", "SpeedPI", "ZTorque",
            "make_controller"]
 
 
