@@ -15,6 +15,7 @@ setup(
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
         (f"share/{PACKAGE}/foxglove", glob("docs/foxglove/*.json")),
         (f"share/{PACKAGE}/scenarios/standard", glob("scenarios/standard/*.yaml")),
+        (f"share/{PACKAGE}/scenarios/axial", glob("scenarios/axial/*.yaml")),
     ],
     install_requires=["setuptools", "numpy", "PyYAML"],
     extras_require={

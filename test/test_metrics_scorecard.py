@@ -135,13 +135,17 @@ def test_longest_stick_counts_consecutive_stuck_samples():
 def test_metric_table_is_the_scorecards_fields_and_the_csv_columns():
     from dataclasses import fields
 
-    from drill_twin.evaluate.tables import CSV_COLUMNS
-    from drill_twin.metrics.table import CONTEXT, METRICS
+    from drill_twin.evaluate.tables import AXIAL_CSV_COLUMNS, CSV_COLUMNS
+    from drill_twin.metrics.table import CONTEXT, METRICS, TORSIONAL_METRICS
 
     names = [m.name for m in METRICS]
     assert {f.name for f in fields(Scorecard)} == set(names) | set(CONTEXT)
-    first = CSV_COLUMNS.index(names[0])
-    assert list(CSV_COLUMNS[first:first + len(names)]) == names
+    first = AXIAL_CSV_COLUMNS.index(names[0])
+    assert list(AXIAL_CSV_COLUMNS[first:first + len(names)]) == names
+    # without an axial run: the same columns less the axial metrics'
+    torsional = [m.name for m in TORSIONAL_METRICS]
+    assert list(CSV_COLUMNS[first:first + len(torsional)]) == torsional
+    assert [c for c in AXIAL_CSV_COLUMNS if c in CSV_COLUMNS] == list(CSV_COLUMNS)
 
 
 def test_verdicts_from_the_objective():

@@ -5,10 +5,10 @@ docs/scorecard.md every scorecard metric (ranked or not) and every column of sco
 from dataclasses import fields
 from pathlib import Path
 
-from drill_twin.evaluate.tables import CSV_COLUMNS
+from drill_twin.evaluate.tables import AXIAL_CSV_COLUMNS as CSV_COLUMNS
 from drill_twin.metrics import METRICS
 from drill_twin.metrics.ranking import PRIMARY_WEIGHTS, SECONDARY_WEIGHTS, VERDICTS
-from drill_twin.scenario.schema import (CHANNELS, CONTROLLER_FIELDS, DOWNHOLE_FIELDS,
+from drill_twin.scenario.schema import (AUTODRILLER_FIELDS, CHANNELS, CONTROLLER_FIELDS, DOWNHOLE_FIELDS,
                                         EVENT_FIELDS, OBJECTIVE_FIELDS, QUANTITIES,
                                         SCENARIO_FIELDS, TELEMETRY_FIELDS, channel_fields,
                                         downhole_channel_fields)
@@ -26,7 +26,7 @@ def _missing(names, text):
 
 def test_every_key_is_documented():
     names = [f.name for f in SCENARIO_FIELDS + CONTROLLER_FIELDS + EVENT_FIELDS +
-             OBJECTIVE_FIELDS]
+             OBJECTIVE_FIELDS + AUTODRILLER_FIELDS]
     names += [f.name for c in at("surface") for f in channel_fields(c.name)] + list(CHANNELS)
     names += [f.name for f in DOWNHOLE_FIELDS + TELEMETRY_FIELDS]
     names += [f.name for c in at("downhole") for f in downhole_channel_fields(c.name)]

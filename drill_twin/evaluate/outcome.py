@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from drill_twin.trajectory import Trajectory
+from drill_twin.trajectory import Trajectory, signal_field
 
 _META = ("controller", "scenario", "success", "message", "counts", "wall_s", "recording",
          "cpu_s", "path")
@@ -31,6 +31,16 @@ class RunOutcome(Trajectory):
 
     controller: str
     scenario: str
+    # the axial side of a run with axial dynamics (offline: the model's extra outputs, and
+    # the autodriller's block-speed command); absent otherwise
+    bit_axial_velocity_m_s: np.ndarray | None = signal_field(
+        "m/s", "bit axial velocity (down positive)", optional=True)
+    weight_on_bit_n: np.ndarray | None = signal_field("N", "weight on bit", optional=True)
+    hook_load_n: np.ndarray | None = signal_field("N", "hook load", optional=True)
+    depth_of_cut_m: np.ndarray | None = signal_field("m", "depth of cut per revolution",
+                                                     optional=True)
+    hoist_speed_m_s: np.ndarray | None = signal_field("m/s", "block speed (down positive)",
+                                                      optional=True)
     counts: dict = field(default_factory=dict)
     wall_s: float = 0.0
     recording: str | None = None
@@ -90,6 +100,8 @@ class RunOutcome(Trajectory):
         """The signals of any trajectory (a SimResult, a RigResult) as a run's outcome."""
         mine = cls.signal_specs()
         signals = {name: getattr(traj, name) for name in traj.signals if name in mine}
+        extras = getattr(traj, "extras", None) or {}
+        signals.update({name: v for name, v in extras.items() if name in mine})
         return cls(controller=controller, scenario=scenario, success=traj.success,
                    message=traj.message, **signals, **kw)
 
@@ -102,7 +114,8 @@ def trace(scenario, dt_s: float):
     timeline = scenario.timeline(dt_s=dt_s)
     every = int(round(timeline.control_period_s / dt_s))
     return ScenarioTrace(scenario.name, scenario.source, timeline, dt_s, every,
-                         scenario.controller.feedback, scenario.score_from_s)
+                         scenario.controller.feedback, scenario.score_from_s,
+                         getattr(scenario, "wob_setpoint_n", None))
 
 
 def score_outcome(outcome: RunOutcome, scenario, dt_s: float):
@@ -114,7 +127,11 @@ def score_outcome(outcome: RunOutcome, scenario, dt_s: float):
     tr = trace(scenario, dt_s)
     case = tr.timeline.initial_case
     t = outcome.time_s
+    axial = {} if outcome.weight_on_bit_n is None else dict(
+        weight_on_bit_n=outcome.weight_on_bit_n,
+        bit_axial_velocity_m_s=outcome.bit_axial_velocity_m_s,
+        wob_setpoint_n=tr.wob_setpoint_n)
     return score(t, outcome.bit_speed_rad_s, tr.setpoint_rad_s(t), outcome.surface_torque_nm,
                  outcome.table_torque_nm, outcome.table_angle_rad,
                  case.gear_ratio * case.max_motor_torque_nm, tr.event_times_s,
-                 tr.score_from_s)
+                 tr.score_from_s, **axial)

@@ -181,6 +181,11 @@ def prepare(specs, scenario_files, out, overwrite: bool, workers: int,
                    "path": "rig" if spec.external or on_rig else "offline",
                    "record": str((Path(out) / "runs" / f"{name}.mcap").resolve())
                    if spec.external or on_rig else None}
+            if sc.autodriller is not None and job["path"] == "rig":
+                raise PlanError(f"{spec.label} on {sc.name}: the scenario's autodriller runs "
+                                f"through the offline core only (the rig does not carry the "
+                                f"hoist command yet): score the built-in laws without "
+                                f"--on-rig")
             cfg = job_config(job)
             cfg.record = None          # the folder is checked below, as a whole
             try:

@@ -15,6 +15,7 @@ import io
 import math
 
 from drill_twin.metrics import METRICS
+from drill_twin.metrics.table import TORSIONAL_METRICS
 
 PRECISION = 6      # significant digits of every number in the CSV
 
@@ -22,7 +23,20 @@ RUN_COLUMNS = ("controller", "scenario", "status", "reason", "verdict", "verdict
                "scenario_rank", "score", "primary_score", "secondary_score",
                "severity_ratio_to_pi", "energy_ratio_to_pi")
 COUNT_COLUMNS = ("commands_received", "commands_rejected", "commands_clamped", "states")
-CSV_COLUMNS = RUN_COLUMNS + tuple(m.name for m in METRICS) + COUNT_COLUMNS
+# the axial metrics' columns only when a run of the scorecard has axial dynamics, so a
+# battery without one gives the same file as before they existed
+CSV_COLUMNS = RUN_COLUMNS + tuple(m.name for m in TORSIONAL_METRICS) + COUNT_COLUMNS
+AXIAL_CSV_COLUMNS = RUN_COLUMNS + tuple(m.name for m in METRICS) + COUNT_COLUMNS
+
+
+def axial_runs(board, scenario: str | None = None) -> bool:
+    """Some run of the board (of ``scenario``) has axial dynamics (its axial metrics)."""
+    return any(card is not None and card.axial for per in board.cards.values()
+               for name, card in per.items() if scenario is None or name == scenario)
+
+
+def csv_columns(axial: bool) -> tuple[str, ...]:
+    return AXIAL_CSV_COLUMNS if axial else CSV_COLUMNS
 
 
 def number(value, digits: int = PRECISION) -> str:
@@ -43,7 +57,10 @@ def csv_text(board, outcomes: dict) -> str:
     ``board``: the runs' :class:`~drill_twin.evaluate.board.Board`."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(CSV_COLUMNS)
+    axial = axial_runs(board)
+    columns = csv_columns(axial)
+    metrics = METRICS if axial else TORSIONAL_METRICS
+    w.writerow(columns)
     for c in board.labels:
         for s in board.names:
             o, card, p = outcomes[(c, s)], board.cards[c][s], board.placing(c, s)
@@ -60,10 +77,10 @@ def csv_text(board, outcomes: dict) -> str:
                 row.update(score=number(p.score.total), primary_score=number(p.score.primary),
                            secondary_score=number(p.score.secondary))
             if card is not None:
-                for m in METRICS:
+                for m in metrics:
                     v = getattr(card, m.name)
                     row[m.name] = ";".join(number(x) for x in v) if m.per_event else number(v)
-            w.writerow([row.get(k, "") for k in CSV_COLUMNS])
+            w.writerow([row.get(k, "") for k in columns])
     return buf.getvalue()
 
 
@@ -80,17 +97,19 @@ def _cell(value, scale: float = 1.0, digits: int = 3, percent: bool = False,
     return text + (" %" if percent else "")
 
 
-# the Markdown's metric columns: the metric table's, in its order, those with a header
-MD_METRICS = tuple(m for m in METRICS if m.header is not None)
+# the Markdown's metric columns: the metric table's, in its order, those with a header (the
+# axial ones in the tables of scenarios with an axial run)
+MD_METRICS = tuple(m for m in TORSIONAL_METRICS if m.header is not None)
+AXIAL_MD_METRICS = tuple(m for m in METRICS if m.header is not None)
 VERDICT_TEXT = {"drilled": "drilled", "did_not_drill": "did not drill", "stuck": "stuck",
                 "failed": "failed"}
 
 
-def _metric_cells(card) -> list[str]:
+def _metric_cells(card, metrics=MD_METRICS) -> list[str]:
     if card is None:
-        return ["–"] * len(MD_METRICS)
+        return ["–"] * len(metrics)
     return [_cell(getattr(card, m.name), m.scale, m.digits, m.percent, m.inf_text)
-            for m in MD_METRICS]
+            for m in metrics]
 
 
 def _verdict_cell(p) -> str:
@@ -103,6 +122,15 @@ def _score_cell(p) -> str:
         return "–"
     return (f"{_cell(p.score.total)} ({_cell(p.score.primary)} + "
             f"{_cell(p.score.secondary)})")
+
+
+def _autodriller_text(sc) -> str:
+    a = getattr(sc, "autodriller", None)
+    if a is None:
+        return ""
+    what = f"{a.setpoint / 1e3:g} kN weight on bit" if a.mode == "wob" else \
+        f"{a.setpoint * 3600.0:g} m/h rate of penetration"
+    return f"The hoist: the autodriller holding {what} ({a.feedback} weight). "
 
 
 def _ratio_cell(value) -> str:
@@ -144,22 +172,29 @@ def markdown_text(specs: list, scenarios: list, outcomes: dict, board, figures: 
     if comparison:
         out += ["", f"![comparison]({comparison})"]
     out += ["", "## Controllers", ""] + [f"- {s.describe()}" for s in specs]
-    head = ("| place | controller | verdict | score (primary + secondary) | severity / PI | "
-            "energy / PI | " + " | ".join(m.header for m in MD_METRICS) + " |")
-    rule = "|" + "---|" * (6 + len(MD_METRICS))
+    if axial_runs(board):
+        out[out.index("## Ranking") + 2] += (
+            " With the axial string, the scenario may ask for drilling ahead (a least mean "
+            "rate of penetration), and where its autodriller holds a weight-on-bit set-point "
+            "the secondary score adds 0.1 relative WOB error.")
     for sc in scenarios:
+        metrics = AXIAL_MD_METRICS if axial_runs(board, sc.name) else MD_METRICS
+        head = ("| place | controller | verdict | score (primary + secondary) | severity / PI | "
+                "energy / PI | " + " | ".join(m.header for m in metrics) + " |")
+        rule = "|" + "---|" * (6 + len(metrics))
         objective = "; ".join(board.objectives[sc.name].lines())
         out += ["", f"## {sc.name}", "", sc.description or "", "",
                 f"{sc.duration_s:g} s, {sc.model} model, scored from {sc.score_from_s:g} s, "
-                f"{sc.controller.feedback} feedback for the built-in laws. Objective: "
-                f"{objective}.", "", head, rule]
+                f"{sc.controller.feedback} feedback for the built-in laws. "
+                + _autodriller_text(sc) + f"Objective: {objective}.", "", head, rule]
         ordered = sorted(labels, key=lambda c: board.placing(c, sc.name).position)
         for label in ordered:
             p = board.placing(label, sc.name)
             sev, energy = board.ratios[(label, sc.name)]
             out.append(f"| {p.position} | {label} | {_verdict_cell(p)} | {_score_cell(p)} | "
                        f"{_ratio_cell(sev)} | {_ratio_cell(energy)} | "
-                       + " | ".join(_metric_cells(board.cards[label][sc.name])) + " |")
+                       + " | ".join(_metric_cells(board.cards[label][sc.name], metrics))
+                       + " |")
         if sc.name in figures:
             out += ["", f"![{sc.name}]({figures[sc.name]})"]
     failed = [(c, s) for c in labels for s in names if not outcomes[(c, s)].success]

@@ -4,7 +4,8 @@ A run first has to do the job the scenario sets (its :class:`Objective`); its
 :class:`Verdict` is one of :data:`VERDICTS`, best first:
 
 * ``drilled``: the bit turned on bottom at the set-point within the objective's bounds;
-* ``did_not_drill``: the run missed a bound (the reason names each one it missed);
+* ``did_not_drill``: the run missed a bound (the reason names each one it missed; with the
+  axial string and ``min_rop_m_s``: drilling ahead, a mean rate of penetration below it);
 * ``stuck``: the bit did not turn for a whole stick-slip index window (20 s of the scored
   window, or all of it when shorter): the windowed index is infinite there, and the run is
   this state instead of a number;
@@ -29,7 +30,13 @@ drive power            0.1     drive_energy / (T_max RMS(w_set) duration): the m
                                cost, secondary to doing the job
 surface torque         0.1     surface_torque_rms / T_max: the load the string, the top drive
                                and the connections carry; wear, secondary
-(secondary: the sum of the two; score = primary + secondary)
+relative WOB error     0.1     axial runs whose autodriller holds a WOB set-point only (left
+                               out of the others' scores): RMS(W - W_set) / W_set, the weight
+                               swing of stick-slip and bit bounce that chips cutters; wear,
+                               secondary: the autodriller, not the torque law, holds the mean
+                               weight, and the swing follows from the stick-slip the primary
+                               terms count
+(secondary: the sum of these; score = primary + secondary)
 =====================  ======  =============================================================
 
 The primary terms are each about 0 to 1 for runs that drill, and the secondary weights a
@@ -51,22 +58,31 @@ from drill_twin.units import RAD_S_PER_RPM, RPM_PER_RAD_S
 
 VERDICTS = ("drilled", "did_not_drill", "stuck", "failed")
 PRIMARY_WEIGHTS = {"severity": 0.4, "stick_fraction": 0.3, "speed_error": 0.3}
-SECONDARY_WEIGHTS = {"drive_power": 0.1, "surface_torque": 0.1}
+# terms a run may not have (NaN: a run without axial dynamics or without a WOB set-point):
+# left out of its score rather than making it NaN
+OPTIONAL_TERMS = ("wob_error",)
+SECONDARY_WEIGHTS = {"drive_power": 0.1, "surface_torque": 0.1, "wob_error": 0.1}
 
 
 @dataclass(frozen=True)
 class Objective:
     """What counts as drilling in a scenario (SI): over the scored window, the stick fraction,
-    the RMS bit-speed error and the share of time at the table-torque limit at most these."""
+    the RMS bit-speed error and the share of time at the table-torque limit at most these;
+    with axial dynamics and ``min_rop_m_s``, drilling ahead: the mean rate of penetration at
+    least that."""
 
     max_stick_fraction: float = 0.05
     max_speed_error_rms_rad_s: float = 10.0 * RAD_S_PER_RPM
     max_torque_limit_fraction: float = 0.25
+    min_rop_m_s: float | None = None     # drilling ahead (axial dynamics): mean ROP at least
 
     def lines(self) -> list[str]:
-        return [f"stick fraction <= {100 * self.max_stick_fraction:g} %",
-                f"bit-speed error RMS <= {self.max_speed_error_rms_rad_s * RPM_PER_RAD_S:g} rpm",
-                f"time at the torque limit <= {100 * self.max_torque_limit_fraction:g} %"]
+        out = [f"stick fraction <= {100 * self.max_stick_fraction:g} %",
+               f"bit-speed error RMS <= {self.max_speed_error_rms_rad_s * RPM_PER_RAD_S:g} rpm",
+               f"time at the torque limit <= {100 * self.max_torque_limit_fraction:g} %"]
+        if self.min_rop_m_s is not None:
+            out.append(f"mean rate of penetration >= {self.min_rop_m_s * 3600.0:g} m/h")
+        return out
 
 
 @dataclass(frozen=True)
@@ -111,6 +127,12 @@ def verdict(card, objective: Objective) -> Verdict:
     if card.torque_limit_fraction > objective.max_torque_limit_fraction:
         missed.append(f"at the torque limit {100 * card.torque_limit_fraction:.1f} % of the "
                       f"time (> {100 * objective.max_torque_limit_fraction:g} %)")
+    rop = getattr(card, "rop_mean_m_s", math.nan)
+    if objective.min_rop_m_s is not None and not rop >= objective.min_rop_m_s:
+        missed.append("no rate of penetration (the run has no axial dynamics)"
+                      if math.isnan(rop) else
+                      f"mean rate of penetration {rop * 3600.0:.2f} m/h "
+                      f"(< {objective.min_rop_m_s * 3600.0:g} m/h)")
     return Verdict("did_not_drill", "; ".join(missed)) if missed else Verdict("drilled")
 
 
@@ -126,6 +148,7 @@ def terms(card) -> dict:
     full_power = t_max * w_ref * duration
     return {"severity": severity_term(card), "stick_fraction": card.stick_fraction,
             "speed_error": _ratio(card.speed_error_rms_rad_s, w_ref),
+            "wob_error": _ratio(card.wob_error_rms_n, card.wob_setpoint_n),
             "drive_power": _ratio(card.drive_energy_j, full_power),
             "surface_torque": _ratio(card.surface_torque_rms_nm, t_max)}
 
@@ -143,8 +166,12 @@ class RunScore:
 def run_score(card) -> RunScore:
     """Primary and secondary score of a finished run (see the module docstring)."""
     t = terms(card)
-    return RunScore(sum(w * t[k] for k, w in PRIMARY_WEIGHTS.items()),
-                    sum(w * t[k] for k, w in SECONDARY_WEIGHTS.items()))
+
+    def weighted(weights):
+        return sum(w * t[k] for k, w in weights.items()
+                   if not (k in OPTIONAL_TERMS and math.isnan(t[k])))
+
+    return RunScore(weighted(PRIMARY_WEIGHTS), weighted(SECONDARY_WEIGHTS))
 
 
 def ratios(card, reference) -> tuple[float, float]:

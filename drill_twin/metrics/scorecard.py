@@ -27,7 +27,15 @@ table angle th_rt, table-torque limit T_max = n T_m,max.
 
 ``longest_stick_s``            the longest stretch of consecutive stuck samples in W (samples
                                times the sample period)
+``rop_mean_m_s``               axial dynamics: mean(V_b), the bit's axial velocity (down
+                               positive), over W: the mean rate of penetration
+``wob_error_rms_n``            axial, with a WOB set-point W_set (the autodriller's):
+                               sqrt(mean((W - W_set)^2)), W the weight on bit
+``wob_range_n``                axial: max W - min W over W (the swing of stick-slip and
+                               bit bounce)
 =============================  ==============================================================
+
+The axial metrics are NaN for a run without axial dynamics (its weight on bit is a given).
 
 The metric names, units and display: :mod:`drill_twin.metrics.table` (one table). The
 ranking of runs over these metrics: :mod:`drill_twin.metrics.ranking`.
@@ -72,6 +80,15 @@ class Scorecard:
     torque_limit_fraction: float
     longest_stick_s: float
     longest_stick_from_s: float
+    rop_mean_m_s: float = math.nan
+    wob_error_rms_n: float = math.nan
+    wob_range_n: float = math.nan
+    wob_setpoint_n: float = math.nan
+
+    @property
+    def axial(self) -> bool:
+        """The run had axial dynamics (its axial metrics are numbers)."""
+        return not math.isnan(self.rop_mean_m_s)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -99,7 +116,12 @@ class Scorecard:
             f"drive energy:           {self.drive_energy_j / 1e6:.3f} MJ",
             f"at the torque limit:    {100.0 * self.torque_limit_fraction:.1f} % of the time",
             f"longest stick:          {self.longest_stick_s:.1f} s",
-        ]
+        ] + ([] if not self.axial else [
+            f"mean rate of penetration: {self.rop_mean_m_s * 3600.0:.2f} m/h",
+            f"weight on bit:          {self.wob_range_n / 1e3:.1f} kN range"
+            + ("" if math.isnan(self.wob_error_rms_n) else
+               f", {self.wob_error_rms_n / 1e3:.2f} kN RMS from the set-point "
+               f"{self.wob_setpoint_n / 1e3:.1f} kN")])
 
 
 def windowed_severity(time_s, bit_speed_rad_s, window_s: float = SSI_WINDOW_S) -> np.ndarray:
@@ -149,9 +171,13 @@ def suppression_times(time_s, bit_speed_rad_s, event_times_s, hold_s: float = HO
 def score(time_s, bit_speed_rad_s, setpoint_rad_s, surface_torque_nm, table_torque_nm,
           table_angle_rad, table_torque_limit_nm: float, event_times_s=(),
           start_s: float = 0.0, window_s: float = SSI_WINDOW_S, hold_s: float = HOLD_S,
-          stick_band_rad_s: float = DEFAULT_STICK_BAND_RAD_S) -> Scorecard:
+          stick_band_rad_s: float = DEFAULT_STICK_BAND_RAD_S, weight_on_bit_n=None,
+          bit_axial_velocity_m_s=None, wob_setpoint_n: float | None = None) -> Scorecard:
     """The scorecard of one run from its sampled series (SI). ``event_times_s``: the
-    scenario's events; the run's start (the first sample) is added as the first event."""
+    scenario's events; the run's start (the first sample) is added as the first event.
+    ``weight_on_bit_n``, ``bit_axial_velocity_m_s``: the axial series of a run with axial
+    dynamics (None: the axial metrics are NaN); ``wob_setpoint_n``: the autodriller's
+    WOB set-point, for the WOB error (None: NaN)."""
     t = np.asarray(time_s, dtype=float)
     arrays = [np.broadcast_to(np.asarray(a, dtype=float), t.shape) for a in
               (bit_speed_rad_s, setpoint_rad_s, surface_torque_nm, table_torque_nm,
@@ -182,7 +208,22 @@ def score(time_s, bit_speed_rad_s, setpoint_rad_s, surface_torque_nm, table_torq
         surface_torque_peak_nm=float(np.max(np.abs(t_s))),
         drive_energy_j=float(np.sum(t_rt[:-1] * np.diff(th))),
         torque_limit_fraction=float(np.mean(np.abs(t_rt) >= limit)),
-        longest_stick_s=longest[0], longest_stick_from_s=longest[1])
+        longest_stick_s=longest[0], longest_stick_from_s=longest[1],
+        **axial_metrics(t, sel, weight_on_bit_n, bit_axial_velocity_m_s, wob_setpoint_n))
+
+
+def axial_metrics(t, sel, weight_on_bit_n, bit_axial_velocity_m_s, wob_setpoint_n) -> dict:
+    """The axial metrics over the samples ``sel`` of ``t`` (the module docstring); {} (all
+    NaN) without the axial series."""
+    if weight_on_bit_n is None or bit_axial_velocity_m_s is None:
+        return {}
+    w = np.broadcast_to(np.asarray(weight_on_bit_n, dtype=float), t.shape)[sel]
+    v = np.broadcast_to(np.asarray(bit_axial_velocity_m_s, dtype=float), t.shape)[sel]
+    out = {"rop_mean_m_s": float(np.mean(v)), "wob_range_n": float(np.max(w) - np.min(w))}
+    if wob_setpoint_n is not None:
+        out["wob_setpoint_n"] = float(wob_setpoint_n)
+        out["wob_error_rms_n"] = float(np.sqrt(np.mean((w - wob_setpoint_n) ** 2)))
+    return out
 
 
 def longest_stick(time_s, bit_speed_rad_s,
@@ -214,6 +255,11 @@ def score_result(res, start_s: float | None = None, **kwargs) -> Scorecard:
     if trace is None:
         raise ValueError("the result has no scenario: run it with simulate(scenario=...)")
     case = res.case
+    extras = getattr(res, "extras", None) or {}
+    if "weight_on_bit_n" in extras and "weight_on_bit_n" not in kwargs:
+        kwargs.update(weight_on_bit_n=extras["weight_on_bit_n"],
+                      bit_axial_velocity_m_s=extras["bit_axial_velocity_m_s"],
+                      wob_setpoint_n=getattr(trace, "wob_setpoint_n", None))
     return score(res.time_s, res.bit_speed_rad_s, trace.setpoint_rad_s(res.time_s),
                  res.surface_torque_nm, res.table_torque_nm, res.table_angle_rad,
                  case.gear_ratio * case.max_motor_torque_nm, trace.event_times_s,

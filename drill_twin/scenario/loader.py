@@ -3,7 +3,8 @@ file, the line and the key (``standard/wob_step.yaml:14: events[1].set.weight_on
 
 Checked here: the YAML itself (a key given twice), unknown keys (with a did-you-mean), types,
 units and ranges (:mod:`drill_twin.scenario.schema`; case keys by the case schema), the case
-and its overrides, the controller hints (a law and gains it has), the surface sensors (periods and
+and its overrides, the controller hints (a law and gains it has), the autodriller (one
+set-point, a case with axial dynamics, its gains), the surface sensors (periods and
 latencies on the control-period grid), the downhole sensor and its telemetry, events in time order and before the end, keys that
 cannot change live. The timeline is then built once with the scenario's own case and control
 period (:class:`~drill_twin.scenario.timeline.Timeline`), which checks overlapping changes and
@@ -19,8 +20,8 @@ from pathlib import Path
 from drill_twin.case import CaseError, case_path, load_case
 from drill_twin.case.schema import KEYS_BY_NAME, LIVE_KEYS
 from drill_twin.scenario.document import Document, ScenarioError, parse_document, read_document
-from drill_twin.scenario.model import ControllerHints, Event, Scenario
-from drill_twin.scenario.schema import (CONTROLLER_FIELDS, DOWNHOLE_FIELDS, EVENT_FIELDS,
+from drill_twin.scenario.model import AutodrillerHints, ControllerHints, Event, Scenario
+from drill_twin.scenario.schema import (AUTODRILLER_FIELDS, CONTROLLER_FIELDS, DOWNHOLE_FIELDS, EVENT_FIELDS,
                                         LENGTH, OBJECTIVE_FIELDS, QUANTITIES, ROP,
                                         SCENARIO_FIELDS, TELEMETRY_FIELDS, channel_fields,
                                         check_fields, check_number, downhole_channel_fields,
@@ -86,12 +87,15 @@ def scenario_from_document(doc: Document, base_dir: Path, name: str) -> Scenario
         _sensors(doc, top["sensors"], top["downhole"], hints.control_period_s)
     events = _events(doc, top["events"], top["duration_s"])
     objective = _objective(doc, top["objective"])
+    autodriller = None if top["autodriller"] is None else \
+        _autodriller(doc, top["autodriller"], case, top["model"], top["speed_setpoint_rpm"])
     scenario = Scenario(
         name=top["name"] or name, description=top["description"], source=doc.source,
         case_ref=top["case"], case=case, model=top["model"], duration_s=top["duration_s"],
         setpoint_rpm=top["speed_setpoint_rpm"], score_from_s=top["score_from_s"],
         controller=hints, sensors=sensors, events=events,
-        case_overrides=tuple(top["case_overrides"].items()), objective=objective, doc=doc)
+        case_overrides=tuple(top["case_overrides"].items()), objective=objective,
+        autodriller=autodriller, doc=doc)
     if top["score_from_s"] >= top["duration_s"]:
         raise doc.error(("score_from_s",), f"must be before the end of the run "
                                            f"({top['duration_s']:g} s)")
@@ -124,9 +128,43 @@ def _objective(doc, raw):
     from drill_twin.metrics import Objective
 
     o = check_fields(doc, ("objective",), raw, OBJECTIVE_FIELDS)
+    rop = o["min_rop_m_h"]
     return Objective(max_stick_fraction=o["max_stick_fraction"],
                      max_speed_error_rms_rad_s=o["max_speed_error_rms_rpm"] * RAD_S_PER_RPM,
-                     max_torque_limit_fraction=o["max_torque_limit_fraction"])
+                     max_torque_limit_fraction=o["max_torque_limit_fraction"],
+                     min_rop_m_s=None if rop is None else rop / 3600.0)
+
+
+def _autodriller(doc, raw, case, model, setpoint_rpm):
+    """The autodriller block, checked by building the law on the scenario's case."""
+    from drill_twin.control import Autodriller
+    from drill_twin.physics.models import model_named
+
+    path = ("autodriller",)
+    a = check_fields(doc, path, raw, AUTODRILLER_FIELDS)
+    given = [k for k in ("weight_on_bit_n", ROP) if a[k] is not None]
+    if len(given) != 1:
+        raise doc.error(path, f"give exactly one set-point: weight_on_bit_n [N] (WOB mode) or "
+                              f"{ROP} [m/h] (ROP mode), got {len(given)}")
+    if case.axial_dynamics == 0.0 or model_named(model).n_inputs < 2:
+        raise doc.error(path, f"the autodriller drives the hoist, which needs axial dynamics: "
+                              f"axial_dynamics: 1.0 and a model with the hoist as an input "
+                              f"(lumped_axial), got axial_dynamics {case.axial_dynamics:g} "
+                              f"and {model}")
+    mode = "wob" if given[0] == "weight_on_bit_n" else "rop"
+    setpoint = a["weight_on_bit_n"] if mode == "wob" else a[ROP] / 3600.0
+    gains = {}
+    for key, value in a["gains"].items():
+        gains[key] = check_number(doc, path + ("gains", key), value, "SI")
+    hints = AutodrillerHints(mode, setpoint, a["feedback"], a["time_constant_s"],
+                             tuple(gains.items()))
+    try:
+        Autodriller(case, mode=mode, setpoint=setpoint, speed_setpoint_rpm=setpoint_rpm,
+                    feedback=a["feedback"], time_constant_s=a["time_constant_s"], **gains)
+    except ValueError as exc:
+        bad = [k for k in gains if f"{k}" in str(exc)]
+        raise doc.error(path + (("gains", bad[0]) if bad else ()), str(exc)) from None
+    return hints
 
 
 def _controller(doc, raw, has_sensors) -> tuple[ControllerHints, dict]:

@@ -39,6 +39,18 @@ class ControllerHints:
     feedback: str = "truth"
 
 
+@dataclass(frozen=True)
+class AutodrillerHints:
+    """The scenario's autodriller (docs/control.md): ``mode`` wob or rop, ``setpoint`` in SI
+    (N or m/s), the weight it reads, its time constant and gain overrides (SI)."""
+
+    mode: str
+    setpoint: float
+    feedback: str = "surface"
+    time_constant_s: float = 20.0
+    gains: tuple[tuple[str, float], ...] = ()
+
+
 @dataclass(frozen=True, eq=False)
 class Scenario:
     """A validated scenario file. ``case`` is the scenario's case with its overrides applied;
@@ -59,6 +71,7 @@ class Scenario:
     events: tuple[Event, ...]
     case_overrides: tuple[tuple[str, object], ...] = ()
     objective: object = None        # drill_twin.metrics.Objective: what counts as drilling
+    autodriller: AutodrillerHints | None = None     # the hoist's loop, if any
     doc: Document = field(repr=False, default=None)
 
     @property
@@ -97,3 +110,21 @@ class Scenario:
         return make_controller(law, self.case if case is None else case,
                                setpoint_rpm=self.setpoint_rpm,
                                **{**hinted, **gains})
+
+    def make_autodriller(self, case=None):
+        """The scenario's autodriller (None without one), at the initial table set-point."""
+        if self.autodriller is None:
+            return None
+        from drill_twin.control import Autodriller
+
+        a = self.autodriller
+        return Autodriller(self.case if case is None else case, mode=a.mode,
+                           setpoint=a.setpoint, speed_setpoint_rpm=self.setpoint_rpm,
+                           feedback=a.feedback, time_constant_s=a.time_constant_s,
+                           **dict(a.gains))
+
+    @property
+    def wob_setpoint_n(self) -> float | None:
+        """The autodriller's WOB set-point [N] (None: no autodriller, or ROP mode)."""
+        a = self.autodriller
+        return a.setpoint if a is not None and a.mode == "wob" else None

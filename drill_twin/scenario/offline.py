@@ -10,11 +10,15 @@ the state (and the sensors), let the controller answer, step the plant
   so each stretch is one call of the compiled closed loop
   (:meth:`~drill_twin.physics.loop.OutputBuffer.run`: the same kernel and control law the node
   and ``simulate()`` run).
-* Sensors, or sensed or downhole feedback: the sensors sample once per period in Python
+* Sensors, or sensed or downhole feedback, or an autodriller: the sensors sample once per
+  period in Python
   (:class:`~drill_twin.sensors.SensorBank`, the object the simulator node uses), the law
   is the same compiled ``control_step`` called once per period (on sensed feedback the
   surface channels, on downhole feedback the downhole ones: the bit speed is its speed), and
   the plant steps in the compiled loop with the torque held, as the node's ``Plant.step``.
+  The scenario's autodriller (:class:`~drill_twin.control.Autodriller`) reads the same
+  state at the period's start (the hook load and the weight on bit) and its block speed is
+  held over the period (``u[1]``, the hoist), beside the torque.
 
 Either way there is one plant step: ``plant_step``, called inside the loop's ``run_chunk``.
 Importing this module makes ``simulate(scenario=...)`` hand over to :func:`run_scenario`.
@@ -82,7 +86,10 @@ def run_scenario(scenario, case=None, model=None, duration_s=None, dt_s: float =
         check_feedback(controller.name, controller.inputs, location,
                        measurement_topic(location))
     run = _Run(plant, timeline, every, out_every, controller, table_torque_nm, n_steps)
-    if sc.sensors is None and feedback == "truth":
+    run.autodriller = sc.make_autodriller(timeline.initial_case)
+    if run.autodriller is not None:
+        plant.require_axial("the scenario's autodriller")
+    if sc.sensors is None and feedback == "truth" and run.autodriller is None:
         run.segments(progress)
         sensed = None
     else:
@@ -91,11 +98,18 @@ def run_scenario(scenario, case=None, model=None, duration_s=None, dt_s: float =
         sensors = sc.sensors or SensorModel()
         sensed = run.periods(sensors.bind(timeline.control_period_s),
                              SensorLog(timeline.control_period_s), location, progress)
+        if sc.sensors is None and feedback == "truth":
+            sensed = None                # period by period for the autodriller alone
     data = run.finish()
-    trace = ScenarioTrace(sc.name, sc.source, timeline, dt, every, feedback, sc.score_from_s)
+    trace = ScenarioTrace(sc.name, sc.source, timeline, dt, every, feedback, sc.score_from_s,
+                          sc.wob_setpoint_n)
+    extras = run.buffer.extras()
+    if run.autodriller is not None:
+        extras["hoist_speed_m_s"] = run.hoist_column(data[:, 0])
+    meta = {} if run.autodriller is None else {"autodriller": run.autodriller.describe()}
     return SimResult.from_rows(data, case=timeline.initial_case, model=model, dt_s=dt,
                                controller=None if controller is None else controller.describe(),
-                               scenario=trace, sensed=sensed)
+                               scenario=trace, sensed=sensed, extras=extras or None, meta=meta)
 
 
 class _Run:
@@ -112,15 +126,34 @@ class _Run:
             self.cstate = controller.new_state()
         self.driver = PeriodDriver(timeline, plant)      # the simulator node's, too
         self.held = self.buffer.held
+        self.autodriller = None          # the hoist's loop (drill_twin.control.Autodriller)
+        self.hoist_m_s = np.zeros(0)     # its command per period
 
     def _torque(self, k0: int, n: int) -> np.ndarray:
         if self.kind >= 0:
             return np.zeros(1)
         return torque_samples(self.torque_nm, (k0 + np.arange(n) + 0.5) * self.plant.dt_s)
 
-    def _chunk(self, k0, n, kind, torque) -> None:
+    def _chunk(self, k0, n, kind, torque, hoist=None) -> None:
         self.buffer.run(self.plant, k0, n, torque, kind, self.cstate, self.gains,
-                        self.driver.setpoint_rad_s, self.every)
+                        self.driver.setpoint_rad_s, self.every, hoist=hoist)
+
+    def _hoist(self, k: int, period_s: float):
+        """The autodriller's block speed for period k (None: no autodriller, held), from the
+        state at the period's start, as the torque law reads it."""
+        ad = self.autodriller
+        if ad is None:
+            return None
+        p = self.plant
+        v = ad.update(p.hook_load_n, p.weight_on_bit_n, period_s)
+        self.hoist_m_s[k] = v
+        return np.array([v])
+
+    def hoist_column(self, time_s) -> np.ndarray:
+        """The block speed commanded in the period of each output row (the final row: the
+        last period's)."""
+        steps = np.rint(np.asarray(time_s) / self.plant.dt_s).astype(np.int64)
+        return self.hoist_m_s[np.minimum(steps // self.every, self.timeline.n_periods - 1)]
 
     def segments(self, progress) -> None:
         """Closed loop on the truth: one compiled call per stretch without changes."""
@@ -146,9 +179,11 @@ class _Run:
         report = max(1, CHUNK_STEPS // every)
         w_rt = p.layout.table_speed_rad_s
         u = 0.0
+        self.hoist_m_s = np.zeros(tl.n_periods)
         for k in range(tl.n_periods):
             self.driver.apply(k)
             log.add(bank.observe(k, p))          # each channel reads its plant signal
+            hoist = self._hoist(k, period_s)
             if self.kind >= 0:
                 if location is None:
                     surface, _ = dispatch.plant_outputs(*p.kernel_args())
@@ -162,7 +197,7 @@ class _Run:
                 table = np.array([u])
             else:
                 table = self._torque(k * every, every)
-            self._chunk(k * every, every, -1, table)
+            self._chunk(k * every, every, -1, table, hoist)
             if progress is not None and (k + 1) % report == 0:
                 progress((k + 1) / tl.n_periods)
         if progress is not None:

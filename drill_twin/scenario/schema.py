@@ -75,6 +75,8 @@ SCENARIO_FIELDS: tuple[Field, ...] = (
     Field("events", "list", "-", "timed changes, in time order", default=[]),
     Field("objective", "mapping", "-", "what counts as drilling here: bounds a run must keep "
           "over the scored window, or the scorecard says it did not drill", default={}),
+    Field("autodriller", "mapping", "-", "the hoist's loop beside the torque law (axial "
+          "dynamics only): a WOB or an ROP set-point on the block speed", default=None),
 )
 
 # the scorecard's objective (drill_twin.metrics.Objective); the defaults are its defaults
@@ -85,6 +87,24 @@ OBJECTIVE_FIELDS: tuple[Field, ...] = (
           "set-point", default=10.0, minimum=0.0, exclusive_min=True),
     Field("max_torque_limit_fraction", "number", "-", "largest share of the scored time with "
           "the table torque at its limit", default=0.25, minimum=0.0, maximum=1.0),
+    Field("min_rop_m_h", "number", "m/h", "drilling ahead (axial dynamics): the smallest mean "
+          "rate of penetration over the scored window", default=None, minimum=0.0,
+          exclusive_min=True),
+)
+
+# the autodriller (drill_twin.control.Autodriller, docs/control.md): one set-point, its mode
+AUTODRILLER_FIELDS: tuple[Field, ...] = (
+    Field("weight_on_bit_n", "number", "N", "WOB mode: the weight-on-bit set-point",
+          minimum=0.0, exclusive_min=True),
+    Field(ROP, "number", "m/h", "ROP mode: the rate-of-penetration set-point", minimum=0.0,
+          exclusive_min=True),
+    Field("feedback", "str", "-", "the weight it regulates: surface (the weight indicator, "
+          "off-bottom hook load minus hook load) or downhole (the bit's)", default="surface",
+          choices=("surface", "downhole")),
+    Field("time_constant_s", "number", "s", "the closed loop's time constant (the tuning "
+          "rule's T_c)", default=20.0, minimum=0.0, exclusive_min=True),
+    Field("gains", "mapping", "-", "overrides of its gains and limits by name (SI)",
+          default={}),
 )
 
 CONTROLLER_FIELDS: tuple[Field, ...] = (

@@ -21,6 +21,7 @@ class ScenarioTrace:
     steps_per_period: int
     feedback: str
     score_from_s: float
+    wob_setpoint_n: float | None = None      # the autodriller's (None: none, or ROP mode)
 
     def periods(self, time_s) -> np.ndarray:
         """Control period of each sample time (a sample at t_k belongs to period k; the final
