@@ -1,4 +1,5 @@
-"""``drill-twin map``: stick-slip map of weight on bit against the surface rpm set-point."""
+"""``drill-twin map``: stick-slip map of weight on bit (or, for the axial string, block speed)
+against the surface rpm set-point."""
 
 from __future__ import annotations
 
@@ -14,18 +15,27 @@ from drill_twin.run.exits import EXIT_FAILED, EXIT_OK
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
-        "map", help="stick-slip map: WOB against surface rpm set-point, speed loop closed",
+        "map", help="stick-slip map: WOB (or block speed) against surface rpm set-point, "
+                    "speed loop closed",
         description="For every (weight on bit, set-point) cell, run the case from rest with "
                     "the speed controller closed and judge the steady state. Writes one CSV "
                     "row per cell: wob_n,setpoint_rpm,mean_table_speed_rpm,regime,ssi,"
                     "stick_fraction,peak_bit_speed_rpm, and optionally a heat map of the "
                     "stick-slip severity with the smooth/stick-slip boundary (the safe "
-                    "operating window). Cells run in parallel over all cores, or on a Dask "
-                    "cluster.",
+                    "operating window). For the axial string (axial_dynamics 1.0, "
+                    "--model lumped_axial) --block-speed-range maps the hoist's block speed "
+                    "instead of the weight on bit, which then comes out of the cutting law: "
+                    "the rows start block_speed_m_h and end mean_rop_m_h,mean_wob_n,"
+                    "wob_range_n. Cells run in parallel over all cores, or on a Dask cluster.",
         formatter_class=HelpFormatter)
     add_options(p, ("case", "model"))
-    p.add_argument("--wob-range", default="40000:120000:2000", metavar="START:STOP:STEP",
-                   help="weight on bit W_ob [N], STOP included")
+    first = p.add_mutually_exclusive_group()
+    first.add_argument("--wob-range", default=None, metavar="START:STOP:STEP",
+                       help="weight on bit W_ob [N], STOP included (default "
+                            f"{DEFAULT_WOB_RANGE})")
+    first.add_argument("--block-speed-range", default=None, metavar="START:STOP:STEP",
+                       help="the axial string: the hoist's block speed, down positive [m/h], "
+                            "STOP included (e.g. 10:60:10)")
     p.add_argument("--rpm-range", default="20:200:5", metavar="START:STOP:STEP",
                    help="surface speed set-point [rpm], STOP included")
     add_options(p, ("controller",), {"controller": {"help": "speed control law "
@@ -34,6 +44,9 @@ def add_parser(sub) -> None:
                    help="override a controller gain, e.g. kp_nm_s_rad=3000 (SI; repeatable)")
     add_grid_options(p)
     p.set_defaults(func=run)
+
+
+DEFAULT_WOB_RANGE = "40000:120000:2000"
 
 
 def parse_gains(items) -> dict:
@@ -59,23 +72,29 @@ def run(args) -> int:
     csv, png = check_outputs(args)
     check_options(args, GRID_OPTIONS + ("model", "controller"))
     gains = parse_gains(args.gain)
+    axis = "wob" if args.block_speed_range is None else "block_speed"
     with bad_input_from(CaseError, DtError, RangeError, ValueError):
         case = load_case(args.case)
-        wobs = parse_range(args.wob_range, "--wob-range", "N")
+        if axis == "wob":
+            wobs = parse_range(args.wob_range or DEFAULT_WOB_RANGE, "--wob-range", "N")
+        else:
+            wobs = parse_range(args.block_speed_range, "--block-speed-range", "m/h")
         rpms = parse_range(args.rpm_range, "--rpm-range", "rpm")
         check_dt(case, args.model, args.dt)
-        map_cells(case, args.model, args.controller, wobs, rpms[:1])   # every WOB validates
+        map_cells(case, args.model, args.controller, wobs, rpms[:1], axis=axis)  # all validate
         make_controller(args.controller, case, setpoint_rpm=rpms[0], **gains)
     settings = run_settings(args, case, (args.model,), len(wobs) * len(rpms))
+    what = "WOB" if axis == "wob" else "block speed"
     print(f"case {case.case_name}, {args.model} model, {args.controller} control: "
-          f"{len(wobs)} x {len(rpms)} cells of {settings.duration_s:g} s from rest, steady "
-          f"state over t >= {settings.window_start_s:g} s", flush=True)
+          f"{len(wobs)} x {len(rpms)} cells ({what} x rpm) of {settings.duration_s:g} s from "
+          f"rest, steady state over t >= {settings.window_start_s:g} s", flush=True)
     try:
         with interrupt_on_signals(), scheduler_from(args) as client, \
                 bad_input_from(TableError), reported_failures("map", csv):
             res = run_map(case, args.model, args.controller, wobs, rpms, settings,
                           overrides=gains, out=csv, resume=args.resume, workers=args.workers,
-                          scheduler=client, progress=Progress("map", enabled=not args.quiet))
+                          scheduler=client, progress=Progress("map", enabled=not args.quiet),
+                          axis=axis)
     except SweepFailed:
         return EXIT_FAILED
     counts = res.counts()

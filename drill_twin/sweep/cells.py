@@ -139,7 +139,20 @@ def run_cell(cell: Cell, settings: RunSettings) -> CellResult:
         regime=s.regime, ssi=s.severity, stick_fraction=s.stick_fraction,
         peak_bit_speed_rpm=s.bit_speed_max_rad_s * RPM_PER_RAD_S,
         extra={"stick_cycles": s.stick_cycles, "stick_period_s": s.stick_period_s,
-               "mean_bit_speed_rpm": s.mean_bit_speed_rad_s * RPM_PER_RAD_S})
+               "mean_bit_speed_rpm": s.mean_bit_speed_rad_s * RPM_PER_RAD_S,
+               **axial_steady_state(res, s.window_start_s)})
+
+
+def axial_steady_state(res, start_s: float) -> dict:
+    """The axial string's steady state over ``t >= start_s``: mean rate of penetration
+    [m/h], mean weight on bit and its swing (max - min) [N]; {} without axial outputs."""
+    extras = res.extras or {}
+    if "weight_on_bit_n" not in extras:
+        return {}
+    sel = res.time_s >= start_s
+    w = extras["weight_on_bit_n"][sel]
+    return {"mean_rop_m_h": float(extras["bit_axial_velocity_m_s"][sel].mean()) * 3600.0,
+            "mean_wob_n": float(w.mean()), "wob_range_n": float(w.max() - w.min())}
 
 
 def run_batch(cells, settings: RunSettings) -> list[CellResult]:

@@ -74,13 +74,16 @@ def _save(plt, fig, path):
 
 
 def plot_map(result, path=None):
-    """Heat map of severity over (set-point rpm, WOB), the smooth/stick-slip boundary
-    contoured and stopped cells grey: the safe operating window at a glance."""
+    """Heat map of severity over (set-point rpm, the first axis: WOB or block speed), the
+    smooth/stick-slip boundary contoured and stopped cells grey: the safe operating window
+    at a glance."""
     import numpy as np
 
     plt = pyplot()
-    rpm, wob = np.array(result.setpoints_rpm), np.array(result.wobs_n)
-    ssi = np.full((wob.size, rpm.size), np.nan)
+    axis = result.axis
+    rpm = np.array(result.setpoints_rpm)
+    level = np.array(result.levels) * axis.plot_scale         # in the axis's plot unit
+    ssi = np.full((level.size, rpm.size), np.nan)
     slip = np.zeros_like(ssi)
     stopped = np.zeros_like(ssi)
     for (i, j), r in result.grid().items():
@@ -89,20 +92,20 @@ def plot_map(result, path=None):
         stopped[i, j] = r["regime"] == "stopped"
     fig, ax = plt.subplots(figsize=(8, 5.5))
     shown = np.where(stopped > 0, np.nan, ssi)
-    mesh = ax.pcolormesh(rpm, wob / 1e3, shown, shading="nearest", cmap="magma_r",
+    mesh = ax.pcolormesh(rpm, level, shown, shading="nearest", cmap="magma_r",
                          vmin=0.0, vmax=SSI_CAP)
     fig.colorbar(mesh, ax=ax, label=f"stick-slip severity (capped at {SSI_CAP:g})")
     if stopped.any():
-        ax.pcolormesh(rpm, wob / 1e3, np.where(stopped > 0, 1.0, np.nan), shading="nearest",
+        ax.pcolormesh(rpm, level, np.where(stopped > 0, 1.0, np.nan), shading="nearest",
                       cmap="Greys", vmin=0, vmax=2)
-    if rpm.size > 1 and wob.size > 1 and 0 < slip.sum() < slip.size:
-        ax.contour(rpm, wob / 1e3, slip, levels=[0.5], colors="tab:cyan", linewidths=1.5)
+    if rpm.size > 1 and level.size > 1 and 0 < slip.sum() < slip.size:
+        ax.contour(rpm, level, slip, levels=[0.5], colors="tab:cyan", linewidths=1.5)
         ax.plot([], [], color="tab:cyan", label="smooth / stick-slip boundary")
         ax.legend(loc="upper right", fontsize=8)
     ax.set_xlabel("surface speed set-point [rpm]")
-    ax.set_ylabel("weight on bit [kN]")
+    ax.set_ylabel(axis.label)
     s = result.settings
-    ax.set_title(f"{result.case.case_name}, {result.model} model, {result.law} speed control: "
+    ax.set_title(f"{result.case.case_name}, {result.model} model, {result.law} speed control:\n"
                  f"severity over t >= {s.window_start_s:g} s of {s.duration_s:g} s runs "
                  f"(grey: stopped)", fontsize=9)
     fig.tight_layout()
