@@ -21,10 +21,14 @@ def add_parser(sub) -> None:
                     "and period of stick-slip cycles and peak bit speed over mean table "
                     "speed. The torque on bit is the bit joint's effort. A damaged chunk "
                     "(CRC or decompression) is skipped and reported as a warning; exit 1 if "
-                    "nothing usable remains. Given a prediction CSV instead (simulate "
-                    "--table-speed-from RUN --out pred.csv): bit_speed.png (predicted against "
-                    "measured bit speed), torque_on_bit_loop.png (torque on bit against bit "
-                    "speed, both) and report.md with the comparison.",
+                    "nothing usable remains. A recording with /drill/axial_states (axial "
+                    "dynamics) adds axial.png (bit axial velocity and block speed, weight on "
+                    "bit and hook load) and its metrics. Given an offline run's CSV instead "
+                    "(simulate --out run.csv): the same figures and metrics, with the depth of "
+                    "cut in axial.png when the run has axial dynamics. Given a prediction CSV "
+                    "(simulate --table-speed-from RUN --out pred.csv): bit_speed.png "
+                    "(predicted against measured bit speed), torque_on_bit_loop.png (torque on "
+                    "bit against bit speed, both) and report.md with the comparison.",
         formatter_class=HelpFormatter)
     p.add_argument("mcap", help="the recording (.mcap); a cut-off one is read up to its last "
                    "whole chunk; or a prediction CSV")
@@ -51,7 +55,16 @@ def run(args) -> int:
         raise BadInput(f"--start must be a finite number >= 0 [s], got {args.start:g}")
     out = output_dir(args.out)
     if path.suffix.lower() == ".csv":
+        from drill_twin.report.csv_report import CsvReportError, csv_report, is_run_csv
         from drill_twin.report.twin_figures import TwinReportError, twin_report
+
+        if is_run_csv(path):
+            try:
+                report_path = csv_report(path, out, start_s=args.start)
+            except CsvReportError as exc:
+                raise BadInput(str(exc)) from None
+            print(f"wrote {report_path} and its figures in {out}")
+            return EXIT_OK
 
         try:
             report_path = twin_report(path, out)

@@ -7,7 +7,9 @@ Time is the header stamp (or the receive time when the stamps do not advance), c
 the first sample. The metrics are :func:`drill_twin.metrics.summarize` over the full-rate
 samples; the file is read chunk by chunk (:class:`drill_twin.recording.reader.Recording`).
 A damaged chunk is skipped and counted: the report says so, and :class:`NothingUsable` is
-raised when nothing of the topic remains (or the file was cut before its first chunk).
+raised when nothing of the topic remains (or the file was cut before its first chunk). A
+recording with ``/drill/axial_states`` (axial dynamics) gets the axial section
+(:mod:`drill_twin.report.axial`).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import numpy as np
 from drill_twin.files.atomic import write_text
 from drill_twin.metrics import summarize
 from drill_twin.report import figures
+from drill_twin.report.axial import axial_section, read_axial_states
 from drill_twin.report.markdown import render
 from drill_twin.report.observer_overlay import observer_section
 from drill_twin.recording.reader import Damage, McapReadError, Recording
@@ -138,6 +141,9 @@ def build_report(mcap_path, out_dir, topic: str = "/drill/joint_states", progres
         notes.append(f"`{bit_joint}` has no effort: no torque figures.")
     sections = observer_section(recording, info, out, full, t0, base, info.path.name,
                                 names, notes)
+    sections = list(sections) + axial_section(read_axial_states(recording, info, t0, base),
+                                              out, (s.window_start_s, s.window_end_s),
+                                              info.path.name, names)
     if recording.damage:
         notes.append(f"{recording.damage.text()}: the report is computed without them.")
     text = render(info=info, topic=topic, joints=joints, samples=len(full), time_base=base,
