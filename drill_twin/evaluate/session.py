@@ -182,10 +182,11 @@ def prepare(specs, scenario_files, out, overwrite: bool, workers: int,
                    "record": str((Path(out) / "runs" / f"{name}.mcap").resolve())
                    if spec.external or on_rig else None}
             if sc.autodriller is not None and job["path"] == "rig":
-                raise PlanError(f"{spec.label} on {sc.name}: the scenario's autodriller runs "
-                                f"through the offline core only (the rig does not carry the "
-                                f"hoist command yet): score the built-in laws without "
-                                f"--on-rig")
+                raise PlanError(f"{spec.label} on {sc.name}: a scenario with an autodriller is "
+                                f"scored through the offline core only (an evaluation's rig "
+                                f"run records no axial states yet, and a command of yours "
+                                f"would have to answer the hoist): score the built-in laws "
+                                f"without --on-rig")
             cfg = job_config(job)
             cfg.record = None          # the folder is checked below, as a whole
             try:

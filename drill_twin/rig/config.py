@@ -16,6 +16,7 @@ import numpy as np
 from drill_twin.rig.estimates import check_observer, observer_lines
 from drill_twin.rig.scenario import (case_parameters, check_scenario, scenario_file,
                                      scenario_options)
+from drill_twin.rig.scenario import load as load_scenario_file
 from drill_twin.run import schema
 from drill_twin.run.schema import CLOCK_MODES as CLOCKS
 from drill_twin.run.schema import run_default
@@ -149,9 +150,12 @@ class RigConfig:
 
     def simulator_parameters(self, wait_for_subscribers: int = 1,
                              wait_for_clock_subscribers: int = 0, autostart: bool = True) -> dict:
-        return {**self._node_values(schema.SIMULATOR), "autostart": bool(autostart),
-                "wait_for_subscribers": int(wait_for_subscribers),
-                "wait_for_clock_subscribers": int(wait_for_clock_subscribers)}
+        params = {**self._node_values(schema.SIMULATOR), "autostart": bool(autostart),
+                  "wait_for_subscribers": int(wait_for_subscribers),
+                  "wait_for_clock_subscribers": int(wait_for_clock_subscribers)}
+        if self.scenario and load_scenario_file(self.scenario).autodriller is not None:
+            params["hoist_answers"] = True    # the controller answers the hoist as well
+        return params
 
     def controller_parameters(self, min_command_subscribers: int = 1) -> dict:
         params = {**self._node_values(schema.CONTROLLER),

@@ -229,8 +229,9 @@ PARAMS: tuple[Param, ...] = (
     Param("scenario", str, "", "-", "scenario YAML file or shipped name "
           "(standard/steady_60rpm): the simulator runs its timeline (events, drilling ahead, "
           "set-points) and its surface sensors; its case, model, duration and control period "
-          "are the run's (\"\": none)", flag="--scenario", run_default=None, metavar="FILE",
-          nodes=(SIMULATOR,)),
+          "are the run's; the controller runs its autodriller, if it has one, on the hoist "
+          "(\"\": none)", flag="--scenario", run_default=None, metavar="FILE",
+          nodes=(SIMULATOR, CONTROLLER)),
     Param("controller", str, "pi", "-", "control law", choices=tuple(LAWS),
           flag="--controller", nodes=(CONTROLLER,)),
     Param("speed_setpoint_rpm", float, 0.0, "rpm", "table speed set-point (the simulator "

@@ -19,6 +19,12 @@ The set-point follows ``/drill/speed_setpoint`` (rad/s, transient-local): the no
 its ``speed_setpoint_rpm`` parameter, and the latest of the two wins, a message once received
 or a later live parameter change (until the next message).
 
+With a ``scenario`` whose file has an autodriller (docs/control.md), the node runs it too,
+a second loop beside the law: each ``/drill/axial_states`` (hook load, weight on bit) is
+answered with one ``/drill/hoist_speed_cmd`` (the block speed [m/s, down positive]), the
+update interval again the stamp difference; the simulator waits for both answers in
+lockstep (its ``hoist_answers``), so the run repeats ``simulate(scenario=...)``.
+
 Parameters: ``controller`` (open_loop | pi | soft_torque | ztorque), ``speed_setpoint_rpm``
 (live), ``feedback_topic``, the law's gains (live; defaults derived from the case, see
 :mod:`drill_twin.control.tuning`), ``control_period_s``, ``min_command_subscribers``, and the
@@ -83,6 +89,14 @@ class ControllerNode(Node):
             self._feeds = tuple(None if c is None else names.index(c.name) for c in fed)
             self._held = [0.0] * len(names)      # the latest delivered value per channel
         self._fast = m.JointStateBytes()  # the simulator's state layout, read without messages
+        self.autodriller = _scenario_autodriller(p["scenario"], self.case)
+        self.hoist_updates = 0
+        self._last_axial_ns: int | None = None
+        self._axial_fast = m.JointStateBytes(topics.AXIAL_JOINTS)
+        self.hoist_pub = None if self.autodriller is None else self.create_publisher(
+            Float64, topics.local(topics.HOIST_SPEED_CMD), qos.command_qos(),
+            event_callbacks=PublisherEventCallbacks(matched=self._on_matched))
+        self.axial_sub = None
         self.updates = self.bad_states = self.bad_setpoints = self.setpoints = 0
         self.last_command_nm: float | None = None
         self._last_stamp_ns: int | None = None
@@ -164,6 +178,37 @@ class ControllerNode(Node):
         speed, torque = (0.0 if i is None else self._held[i] for i in self._feeds)
         self._send(self.law.update(speed, torque, dt_s))
 
+    def _on_axial_bytes(self, data: bytes) -> None:
+        """An axial state: the autodriller's answer on the hoist (hook load, weight on bit)."""
+        row = self._axial_fast.read(data)
+        if row is None:
+            try:
+                msg = deserialize_message(data, JointState)
+                names = list(msg.name)
+                hook, bit = names.index("hook"), names.index("bit")
+                stamp_ns = msg.header.stamp.sec * m.NS_PER_S + msg.header.stamp.nanosec
+                hook_load, wob = float(msg.effort[hook]), float(msg.effort[bit])
+            except Exception as exc:         # a payload or layout no axial state has
+                self._bad_state(f"an axial state it cannot read ({exc})")
+                return
+        else:
+            sec, nanosec, *_rest, hook_load, wob = row
+            stamp_ns = sec * m.NS_PER_S + nanosec
+        if not (math.isfinite(hook_load) and math.isfinite(wob)):
+            self._bad_state(f"non-finite axial state: hook load {hook_load}, WOB {wob}")
+            return
+        if self._last_axial_ns is None:
+            dt_s = self.control_period_s
+        elif stamp_ns > self._last_axial_ns:
+            dt_s = (stamp_ns - self._last_axial_ns) / 1e9
+        else:
+            self._bad_state(f"axial stamp {stamp_ns} ns does not advance past "
+                            f"{self._last_axial_ns}")
+            return
+        self._last_axial_ns = stamp_ns
+        self.hoist_updates += 1
+        self.hoist_pub.publish(m.float64_bytes(self.autodriller.update(hook_load, wob, dt_s)))
+
     def _on_setpoint(self, msg: Float64) -> None:
         value = float(msg.data)
         if not math.isfinite(value):
@@ -198,7 +243,13 @@ class ControllerNode(Node):
         the first answer already follows the topic."""
         if self.state_sub is None and \
                 self.command_pub.get_subscription_count() >= self.min_command_subscribers \
+                and (self.hoist_pub is None or self.hoist_pub.get_subscription_count() >= 1) \
                 and (self.setpoints or not self.setpoint_sub.get_publisher_count()):
+            if self.hoist_pub is not None:        # first: the simulator waits for the states'
+                self.axial_sub = self.create_subscription(
+                    JointState, topics.local(topics.AXIAL_STATES), self._on_axial_bytes,
+                    qos.state_qos(), raw=True,
+                    event_callbacks=self._witness(topics.AXIAL_STATES))
             self.state_sub = self.create_subscription(
                 JointState, topics.local(self.feedback_topic),
                 self._on_state_bytes if self._truth else self._on_measurement,
@@ -242,6 +293,16 @@ class ControllerNode(Node):
                 self.law.setpoint_rad_s = float(p.value) * RAD_S_PER_RPM   # as the law does
         if gains or any(p.name == SETPOINT for p in params):
             self.get_logger().info(f"now {self.law.describe()}")
+
+
+def _scenario_autodriller(scenario: str, case):
+    """The autodriller of the scenario file (None: no scenario, or none in it), on the
+    node's case (the scenario's overrides are among its case parameters)."""
+    if not scenario:
+        return None
+    from drill_twin.scenario import load_scenario
+
+    return load_scenario(scenario).make_autodriller(case)
 
 
 def main(args=None) -> int:
