@@ -152,3 +152,34 @@ def test_bad_autodriller_blocks_are_one_line_errors(text, match):
 def test_an_autodriller_needs_axial_dynamics():
     with pytest.raises(ScenarioError, match="needs axial dynamics"):
         _scenario(case="case2", model="distributed")
+
+
+def test_evaluate_scores_an_autodriller_scenario_offline_and_refuses_the_rig(tmp_path, capsys):
+    from drill_twin.cli.main import main
+
+    path = tmp_path / "ad.yaml"
+    path.write_text(f"""
+name: ad
+case: {CASE5}
+model: lumped_axial
+duration_s: 60.0
+speed_setpoint_rpm: 60.0
+score_from_s: 40.0
+controller: {{law: pi}}
+autodriller: {{weight_on_bit_n: 100000.0}}
+objective: {{max_speed_error_rms_rpm: 30.0, min_rop_m_h: 10.0}}
+""")
+    out = tmp_path / "eval"
+    assert main(["evaluate", "--controller", "pi", "--scenarios", str(path), "--out",
+                 str(out), "--quiet"]) == 0
+    rows = list(csv.DictReader(io.StringIO((out / "scorecard.csv").read_text())))
+    res = simulate(scenario=str(path), output_dt_s=0.01)
+    card = score_result(res)
+    assert float(rows[0]["rop_mean_m_s"]) == pytest.approx(card.rop_mean_m_s, rel=1e-5)
+    assert float(rows[0]["wob_error_rms_n"]) == pytest.approx(card.wob_error_rms_n, rel=1e-5)
+    assert rows[0]["verdict"] == verdict(card, Objective(
+        max_speed_error_rms_rad_s=math.pi, min_rop_m_s=10 / 3600)).state
+    capsys.readouterr()
+    assert main(["evaluate", "--controller", "pi", "--scenarios", str(path), "--out",
+                 str(tmp_path / "rig"), "--on-rig"]) == 2
+    assert "scored through the offline core only" in capsys.readouterr().err

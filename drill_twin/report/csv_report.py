@@ -20,7 +20,8 @@ from drill_twin.report.axial import axial_section
 from drill_twin.report.markdown import metric_rows
 from drill_twin.trajectory import CSV_COLUMNS
 
-AXIAL_COLUMNS = ("bit_axial_velocity_m_s", "weight_on_bit_n", "hook_load_n", "depth_of_cut_m")
+AXIAL_COLUMNS = ("bit_axial_velocity_m_s", "weight_on_bit_n", "hook_load_n", "depth_of_cut_m",
+                 "hoist_speed_m_s")      # the last: a scenario's autodriller's command
 
 
 class CsvReportError(ValueError):
