@@ -183,3 +183,19 @@ objective: {{max_speed_error_rms_rpm: 30.0, min_rop_m_h: 10.0}}
     assert main(["evaluate", "--controller", "pi", "--scenarios", str(path), "--out",
                  str(tmp_path / "rig"), "--on-rig"]) == 2
     assert "scored through the offline core only" in capsys.readouterr().err
+
+
+def test_hoist_events_cannot_go_with_an_autodriller():
+    text = """
+name: ad
+case: case5_axial_torsional_2000m
+model: lumped_axial
+duration_s: 20.0
+speed_setpoint_rpm: 60.0
+controller: {law: pi}
+autodriller: {weight_on_bit_n: 100000.0}
+events:
+  - {at_s: 5.0, hoist: pick_up, distance_m: 0.5}
+"""
+    with pytest.raises(ScenarioError, match="events\\[0\\]: the scenario's autodriller drives"):
+        parse_scenario(text, source="ad.yaml")

@@ -115,7 +115,7 @@ def trace(scenario, dt_s: float):
     every = int(round(timeline.control_period_s / dt_s))
     return ScenarioTrace(scenario.name, scenario.source, timeline, dt_s, every,
                          scenario.controller.feedback, scenario.score_from_s,
-                         getattr(scenario, "wob_setpoint_n", None))
+                         wob_setpoint_n=getattr(scenario, "wob_setpoint_n", None))
 
 
 def score_outcome(outcome: RunOutcome, scenario, dt_s: float):

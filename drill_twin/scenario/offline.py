@@ -102,7 +102,7 @@ def run_scenario(scenario, case=None, model=None, duration_s=None, dt_s: float =
             sensed = None                # period by period for the autodriller alone
     data = run.finish()
     trace = ScenarioTrace(sc.name, sc.source, timeline, dt, every, feedback, sc.score_from_s,
-                          sc.wob_setpoint_n)
+                          tuple(run.driver.hoist_log), wob_setpoint_n=sc.wob_setpoint_n)
     extras = run.buffer.extras()
     if run.autodriller is not None:
         extras["hoist_speed_m_s"] = run.hoist_column(data[:, 0])

@@ -21,6 +21,7 @@ class ScenarioTrace:
     steps_per_period: int
     feedback: str
     score_from_s: float
+    hoist_log: tuple = ()       # (period, what): each hoist action's start and end, as run
     wob_setpoint_n: float | None = None      # the autodriller's (None: none, or ROP mode)
 
     def periods(self, time_s) -> np.ndarray:
