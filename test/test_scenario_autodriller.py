@@ -154,7 +154,7 @@ def test_an_autodriller_needs_axial_dynamics():
         _scenario(case="case2", model="distributed")
 
 
-def test_evaluate_scores_an_autodriller_scenario_offline_and_refuses_the_rig(tmp_path, capsys):
+def test_evaluate_scores_an_autodriller_scenario_offline_as_on_the_rig(tmp_path, capsys):
     from drill_twin.cli.main import main
 
     path = tmp_path / "ad.yaml"
@@ -179,10 +179,15 @@ objective: {{max_speed_error_rms_rpm: 30.0, min_rop_m_h: 10.0}}
     assert float(rows[0]["wob_error_rms_n"]) == pytest.approx(card.wob_error_rms_n, rel=1e-5)
     assert rows[0]["verdict"] == verdict(card, Objective(
         max_speed_error_rms_rad_s=math.pi, min_rop_m_s=10 / 3600)).state
-    capsys.readouterr()
+    # the lockstep rig (the controller node answering the hoist): the same bytes
     assert main(["evaluate", "--controller", "pi", "--scenarios", str(path), "--out",
-                 str(tmp_path / "rig"), "--on-rig"]) == 2
-    assert "scored through the offline core only" in capsys.readouterr().err
+                 str(tmp_path / "rig"), "--on-rig", "--quiet"]) == 0
+    assert (tmp_path / "rig" / "scorecard.csv").read_bytes() == \
+        (out / "scorecard.csv").read_bytes()
+    capsys.readouterr()
+    assert main(["evaluate", "--controller-cmd", "true", "--scenarios", str(path), "--out",
+                 str(tmp_path / "cmd")]) == 2
+    assert "would have to answer the hoist itself" in capsys.readouterr().err
 
 
 def test_hoist_events_cannot_go_with_an_autodriller():

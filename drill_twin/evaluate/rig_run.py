@@ -71,9 +71,32 @@ class Taps:
                                               "timeouts": self.sim.timeouts}
         if ok and k < n - 1:
             ok, reason = False, f"the simulator stepped {k} periods for {n} states"
+        if n:
+            cols.update(_axial(m, np.frombuffer(m.stamps_ns, dtype=np.int64)[:n]))
         return RunOutcome(controller=controller, scenario=scenario, success=ok, message=reason,
                           time_s=t, **cols, table_torque_nm=held, counts=counts, wall_s=wall_s,
                           recording=recording, path="rig")
+
+
+# the monitor's /drill/axial_states values (drill_twin.rig.config.AXIAL_COLUMNS) the outcome
+# keeps, by their index in a message's six: velocity [block, bit], effort [hook load, WOB]
+_AXIAL = {"hoist_speed_m_s": 2, "bit_axial_velocity_m_s": 3, "hook_load_n": 4,
+          "weight_on_bit_n": 5}
+
+
+def _axial(monitor, stamps) -> dict:
+    """The axial states the monitor saw, at the stamps of its joint states ({} without
+    them; NaN at a state without its axial state)."""
+    got = np.frombuffer(getattr(monitor, "axial_stamps_ns", b""), dtype=np.int64)
+    if not got.size:
+        return {}
+    a = np.frombuffer(monitor.axial_values, dtype=float).reshape(-1, 6)
+    at = {int(s): i for i, s in enumerate(got)}
+    rows = np.full((len(stamps), 6), np.nan)
+    for i, s in enumerate(stamps.tolist()):
+        if s in at:
+            rows[i] = a[at[s]]
+    return {name: rows[:, j].copy() for name, j in _AXIAL.items()}
 
 
 def garbage_reason(counts: dict) -> str:

@@ -181,12 +181,11 @@ def prepare(specs, scenario_files, out, overwrite: bool, workers: int,
                    "path": "rig" if spec.external or on_rig else "offline",
                    "record": str((Path(out) / "runs" / f"{name}.mcap").resolve())
                    if spec.external or on_rig else None}
-            if sc.autodriller is not None and job["path"] == "rig":
-                raise PlanError(f"{spec.label} on {sc.name}: a scenario with an autodriller is "
-                                f"scored through the offline core only (an evaluation's rig "
-                                f"run records no axial states yet, and a command of yours "
-                                f"would have to answer the hoist): score the built-in laws "
-                                f"without --on-rig")
+            if sc.autodriller is not None and spec.external:
+                raise PlanError(f"{spec.label} on {sc.name}: the scenario's autodriller is "
+                                f"run by the built-in controller node; a command of yours "
+                                f"would have to answer the hoist itself: score the built-in "
+                                f"laws on it")
             cfg = job_config(job)
             cfg.record = None          # the folder is checked below, as a whole
             try:
