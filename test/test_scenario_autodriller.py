@@ -204,3 +204,23 @@ events:
 """
     with pytest.raises(ScenarioError, match="events\\[0\\]: the scenario's autodriller drives"):
         parse_scenario(text, source="ad.yaml")
+
+
+def test_simulate_takes_an_autodriller_beside_a_torque_law():
+    """simulate(autodriller=...) without a scenario: the hand-driven Plant with both loops,
+    bit for bit, and the same run as the scenario that says the same."""
+    sc = _scenario()
+    ctl = make_controller("soft_torque", sc.case, setpoint_rpm=60.0)
+    ad = Autodriller(sc.case, "wob", 100e3, speed_setpoint_rpm=60.0)
+    res = simulate(sc.case, model="lumped_axial", controller=ctl, autodriller=ad,
+                   duration_s=20.0, output_dt_s=0.01)
+    ref = simulate(scenario=sc, output_dt_s=0.01)
+    assert np.array_equal(res.bit_speed_rad_s, ref.bit_speed_rad_s)
+    for name in ("weight_on_bit_n", "hook_load_n", "hoist_speed_m_s"):
+        assert np.array_equal(res.extras[name], ref.extras[name]), name
+    with pytest.raises(ValueError, match="at most one of hoist_speed_m_s and autodriller"):
+        simulate(sc.case, model="lumped_axial", controller=ctl, autodriller=ad,
+                 hoist_speed_m_s=0.01, duration_s=1.0)
+    with pytest.raises(ValueError, match="needs axial dynamics"):
+        simulate("case2", model="lumped", table_torque_nm=9000.0, duration_s=1.0,
+                 autodriller=Autodriller(sc.case, "wob", 100e3))

@@ -54,7 +54,7 @@ def simulate(case=None, model: str = _ScenarioOr("distributed"),
              output_dt_s: float | None = None, controller=None,
              control_period_s: float = _ScenarioOr(0.01),
              progress: Callable[[float], None] | None = None, scenario=None,
-             hoist_speed_m_s: float | Callable | None = None) -> SimResult:
+             hoist_speed_m_s: float | Callable | None = None, autodriller=None) -> SimResult:
     """Run one case from rest and return a :class:`SimResult` (SI arrays).
 
     ``case``: a :class:`~drill_twin.case.Case` or a shipped name / YAML path.
@@ -70,6 +70,11 @@ def simulate(case=None, model: str = _ScenarioOr("distributed"),
     ``lambda t: np.interp(t, times_s, speeds_m_s)``); None holds the case's
     ``block_speed_m_s``, and so does giving that very number, bit for bit. A ValueError for a
     run without axial dynamics.
+    ``autodriller``: with axial dynamics, the hoist's loop (a
+    :class:`~drill_twin.control.Autodriller`) instead of ``hoist_speed_m_s``: every
+    ``control_period_s`` it reads the hook load and the weight on bit and its block speed is
+    held over the period (:mod:`drill_twin.physics.hoist_loop`); the result's extras add its
+    command, ``hoist_speed_m_s``.
     ``output_dt_s``: keep one sample per this interval (a multiple of ``dt_s``; default every
     step). ``progress`` is called with the fraction done after each chunk.
     ``scenario``: a :class:`~drill_twin.scenario.Scenario`, a scenario file or a shipped name;
@@ -78,6 +83,9 @@ def simulate(case=None, model: str = _ScenarioOr("distributed"),
     (``drill_twin.scenario.offline.run_scenario``, which registers itself here).
     """
     if scenario is not None:
+        if autodriller is not None:
+            raise ValueError("simulate(scenario=...) takes the autodriller from the scenario "
+                             "file (its autodriller block)")
         if hoist_speed_m_s is not None:
             raise ValueError("simulate(scenario=...) takes the hoist from the scenario's events "
                              "(hoist_speed_m_s is for a run without a scenario)")
@@ -102,7 +110,10 @@ def simulate(case=None, model: str = _ScenarioOr("distributed"),
     dt = check_dt(case, model, dt_s)
     n_steps = whole_steps(duration_s, dt, "duration_s")
     out_every = 1 if output_dt_s is None else whole_steps(output_dt_s, dt, "output_dt_s")
-    ctrl_every = whole_steps(control_period_s, dt, "control_period_s") if controller else 1
+    if autodriller is not None and hoist_speed_m_s is not None:
+        raise ValueError("give at most one of hoist_speed_m_s and autodriller")
+    ctrl_every = whole_steps(control_period_s, dt, "control_period_s") \
+        if controller or autodriller else 1
     check_run_memory(case, model, dt, n_steps // out_every + 1, len(COLUMNS),
                      what=f"simulating {format_number(duration_s)} s of {case.case_name} "
                           f"with an output step of {format_number(out_every * dt)} s",
@@ -116,6 +127,13 @@ def simulate(case=None, model: str = _ScenarioOr("distributed"),
     if controller is not None:
         kind, gains, cstate = controller.kind, controller.gains_vector(case), controller.new_state()
         setpoint = controller.setpoint_rad_s
+    if autodriller is not None:
+        from drill_twin.physics.hoist_loop import run_with_autodriller
+
+        return run_with_autodriller(plant, buf, autodriller, n_steps, ctrl_every,
+                                    table_torque_nm, (kind, cstate, gains, setpoint), progress,
+                                    controller=None if controller is None
+                                    else controller.describe())
     k = 0
     while k < n_steps:
         n = min(CHUNK_STEPS, n_steps - k)
