@@ -212,6 +212,6 @@ def test_bad_input_is_one_clear_error(kwargs, match):
         Autodriller(CASE5, **args)
 
 
-def test_a_case_without_the_cutting_law_is_refused():
-    with pytest.raises(ValueError, match="needs the rgd bit-rock law"):
+def test_a_case_without_axial_dynamics_is_refused():
+    with pytest.raises(ValueError, match="drives the hoist, which needs axial dynamics"):
         Autodriller(load_case("case2"), "wob", 100e3)

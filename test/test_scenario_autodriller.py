@@ -224,3 +224,22 @@ def test_simulate_takes_an_autodriller_beside_a_torque_law():
     with pytest.raises(ValueError, match="needs axial dynamics"):
         simulate("case2", model="lumped", table_torque_nm=9000.0, duration_s=1.0,
                  autodriller=Autodriller(sc.case, "wob", 100e3))
+
+
+def test_cli_simulate_runs_an_autodriller_and_refuses_bad_ones(tmp_path, capsys):
+    from drill_twin.cli.main import main
+
+    out = tmp_path / "run.csv"
+    base = ["simulate", "--case", CASE5, "--model", "lumped_axial", "--table-torque", "9000",
+            "--duration", "5", "--quiet"]
+    assert main(base + ["--autodriller-wob", "100000", "--out", str(out)]) == 0
+    header = out.read_text().splitlines()[0].split(",")
+    assert header[-1] == "hoist_speed_m_s" and "weight_on_bit_n" in header
+    assert "the autodriller at 100 kN" in capsys.readouterr().out
+    for argv, words in ((["--autodriller-rop", "-3"], "--autodriller-rop must be a finite "
+                                                      "number > 0 [m/h]"),
+                        (["--autodriller-wob", "1e5", "--case", "case2", "--model", "lumped"],
+                         "needs axial dynamics")):
+        assert main(base + argv) == 2
+        err = capsys.readouterr().err
+        assert words in err and len(err.strip().splitlines()) == 1

@@ -37,6 +37,14 @@ def add_parser(sub) -> None:
     p.add_argument("--table-torque", type=float, metavar="N_M",
                    help="rotary-table torque T_rt = n * T_m [N m] (required without --scenario;"
                         " with it, runs the scenario open loop)")
+    hoist = p.add_mutually_exclusive_group()
+    hoist.add_argument("--autodriller-wob", type=float, metavar="N",
+                       help="axial dynamics, without --scenario: the autodriller lowers the "
+                            "block to hold this weight on bit [N] on the weight indicator "
+                            "(docs/control.md; a scenario sets it in its autodriller block)")
+    hoist.add_argument("--autodriller-rop", type=float, metavar="M_H",
+                       help="the same in ROP mode: the block at this rate of penetration "
+                            "[m/h], the weight on bit limited")
     p.add_argument("--table-speed-from", metavar="RUN", help="replay: prescribe the table "
                    "speed recorded in RUN (instead of --table-torque or --scenario), " + RUN_HELP)
     add_mcap_options(p)
@@ -96,6 +104,13 @@ def run(args) -> int:
                        "drill-twin rig)")
     if args.start is not None or args.end is not None:
         raise BadInput("--start/--end pick the window of a replay (--table-speed-from RUN)")
+    wob, rop = args.autodriller_wob, args.autodriller_rop
+    if args.scenario is not None and (wob is not None or rop is not None):
+        raise BadInput("--autodriller-wob/--autodriller-rop: a scenario's autodriller is its "
+                       "file's autodriller block")
+    for value, flag, unit in ((wob, "--autodriller-wob", "N"), (rop, "--autodriller-rop", "m/h")):
+        if value is not None and not (value > 0 and math.isfinite(value)):
+            raise BadInput(f"{flag} must be a finite number > 0 [{unit}], got {value:g}")
     csv = output_path(args.out, overwrite=args.overwrite)
     png = plot_path(args.plot, overwrite=args.overwrite)
     mcap = output_path(args.mcap, overwrite=args.overwrite)
@@ -113,11 +128,21 @@ def run(args) -> int:
             duration = run_default("duration_s") if args.duration is None else args.duration
             dt = check_dt(case, model, args.dt)
             long_run = math.isfinite(duration) and duration / dt > LONG_RUN_STEPS
+            autodriller = None
+            if wob is not None or rop is not None:
+                from drill_twin.control import Autodriller
+
+                autodriller = Autodriller(case, "wob" if wob is not None else "rop",
+                                          wob if wob is not None else rop / 3600.0)
             res = simulate(case, model=model, table_torque_nm=args.table_torque,
                            duration_s=duration, dt_s=dt, output_dt_s=args.output_dt,
+                           autodriller=autodriller,
                            progress=Progress("simulate", enabled=not args.quiet and long_run))
-        print(f"case {case.case_name}, {model} model, T_rt = {args.table_torque:.1f} N m, "
-              f"{duration:g} s at dt = {args.dt:g} s")
+        hoist = "" if autodriller is None else (
+            f", the autodriller at {wob / 1e3:g} kN" if wob is not None else
+            f", the autodriller at {rop:g} m/h")
+        print(f"case {case.case_name}, {model} model, T_rt = {args.table_torque:.1f} N m"
+              f"{hoist}, {duration:g} s at dt = {args.dt:g} s")
     with bad_input_from(ValueError):
         summary = res.summary(args.transient)
     print("\n".join(summary.lines()))

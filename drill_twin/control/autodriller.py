@@ -58,6 +58,10 @@ class Autodriller:
         if feedback not in FEEDBACKS:
             raise ValueError(f"autodriller feedback must be one of {', '.join(FEEDBACKS)}, "
                              f"got {feedback!r}")
+        if case.axial_dynamics == 0.0:
+            raise ValueError(f"the autodriller drives the hoist, which needs axial dynamics "
+                             f"(axial_dynamics: 1.0 with the rgd law); {case.case_name} has "
+                             f"none")
         self.case, self.mode, self.feedback = case, mode, feedback
         self.speed_setpoint_rad_s = float(speed_setpoint_rpm) * RAD_S_PER_RPM
         self.time_constant_s = float(time_constant_s)
