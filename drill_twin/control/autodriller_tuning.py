@@ -6,7 +6,8 @@ weight on bit W = W_s - H (the buoyed weight W_s less what the hook holds):
 
     dW/dt = K_a (V_0 - V(W))
 
-``K_a`` the string's axial spring in series with the hook's, ``V(W)`` the rate of
+``K_a`` the string's axial spring in series with the hook's (:func:`axial_stiffness_n_m`),
+``V(W)`` the rate of
 penetration the bit makes under ``W``. With the rgd law at the table speed Omega,
 ``V(W) = Omega (W - a sigma l) / (2 pi a zeta eps)`` while cutting, so the weight drills off
 (the block held) with the time constant
@@ -48,18 +49,21 @@ def _needs_rgd(case, what: str) -> None:
 
 
 def axial_stiffness_n_m(case) -> float:
-    """K_a: the string's axial spring in series with the hook's [N/m] (the axial model's)."""
-    from drill_twin.physics.models.lumped_axial import axial_constants
-
-    return axial_constants(case)["stiffness_n_m"]
+    """K_a: the string's axial spring, every section's ``l / (E A)`` in series, and the
+    hook's [N/m]: what a driller reads off the pipe tables (``case.sections``; the lumped
+    model's own spring carries the drill pipe alone, 0.1 % stiffer in case 5)."""
+    compliance = sum(s.length_m / (case.youngs_modulus_pa * math.pi / 4.0
+                                   * (s.outer_diameter_m ** 2 - s.inner_diameter_m ** 2))
+                     for s in case.sections)
+    if case.hook_stiffness_n_m > 0.0:
+        compliance += 1.0 / case.hook_stiffness_n_m
+    return 1.0 / compliance
 
 
 def off_bottom_hook_load_n(case) -> float:
     """The hook load of the string hanging at rest off bottom: its buoyed weight W_s [N]
-    (the zero of the driller's weight indicator)."""
-    from drill_twin.physics.models.lumped_axial import axial_constants
-
-    return axial_constants(case)["buoyed_weight_n"]
+    (a vertical string; the zero of the driller's weight indicator)."""
+    return sum(s.buoyed_weight_n_m * s.length_m for s in case.sections)
 
 
 def cutting_stiffness_n_m(case) -> float:
