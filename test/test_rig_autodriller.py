@@ -34,6 +34,8 @@ def test_the_lockstep_rig_runs_the_autodriller_as_the_offline_core(tmp_path):
     assert np.array_equal(rig.bit_speed_rad_s, off.bit_speed_rad_s)
     assert np.array_equal(rig.bit_torque_nm, off.bit_torque_nm)
     assert rig.counts["hoist_received"] == 501 and rig.counts["hoist_extra"] == 0
+    for name in ("weight_on_bit_n", "hook_load_n", "bit_axial_velocity_m_s", "hoist_speed_m_s"):
+        assert np.array_equal(rig.extras[name], off.extras[name]), name
     # the hoist did move the string: without the autodriller the torque on bit differs
     assert off.extras["hoist_speed_m_s"][-1] > 0.0
     held = simulate(scenario=_file(tmp_path, ""), output_dt_s=0.01)

@@ -52,7 +52,10 @@ def test_the_offline_run_is_a_hand_driven_plant_with_both_loops_bit_for_bit():
     assert np.array_equal(res.bit_speed_rad_s[:-1], rows[:, 0])
     assert np.array_equal(res.extras["weight_on_bit_n"][:-1], rows[:, 1])
     assert np.array_equal(res.extras["hook_load_n"][:-1], rows[:, 2])
-    assert np.array_equal(res.extras["hoist_speed_m_s"][:-1], rows[:, 3])
+    # the block speed in force at each sample (as /drill/axial_states gives it): the command
+    # of the period that ends there; at t = 0 the case's
+    assert np.array_equal(res.extras["hoist_speed_m_s"][1:], rows[:, 3])
+    assert res.extras["hoist_speed_m_s"][0] == sc.case.block_speed_m_s
     assert res.bit_speed_rad_s[-1] == plant.bit_speed_rad_s
     # it did lower the block and load the bit (else the comparison says little)
     assert rows[-1, 3] > 0 and rows[-1, 1] > 50e3

@@ -25,13 +25,14 @@ def run_with_autodriller(plant, buf, autodriller, n_steps: int, every: int, torq
     dt = plant.dt_s
     period_s = every * dt
     n_periods = -(-n_steps // every)
-    commands = np.zeros(n_periods)
+    commands = np.zeros(n_periods + 1)       # [0]: the case's; [j + 1]: period j's
+    commands[0] = plant.hoist_speed_m_s
     report = max(1, CHUNK_STEPS // every)
     for j in range(n_periods):
         k0 = j * every
         n = min(every, n_steps - k0)
         v = autodriller.update(plant.hook_load_n, plant.weight_on_bit_n, period_s)
-        commands[j] = v
+        commands[j + 1] = v
         torque = np.zeros(1) if kind >= 0 else \
             torque_samples(torque_nm, (k0 + np.arange(n) + 0.5) * dt)
         buf.run(plant, k0, n, torque, kind, cstate, gains, setpoint, every, np.array([v]))
@@ -42,7 +43,9 @@ def run_with_autodriller(plant, buf, autodriller, n_steps: int, every: int, torq
     rows = buf.finish(plant, last_u)
     steps = np.rint(rows[:, 0] / dt).astype(np.int64)
     extras = buf.extras()
-    extras["hoist_speed_m_s"] = commands[np.minimum(steps // every, n_periods - 1)]
+    # the block speed in force at each row (as /drill/axial_states gives it): the one held
+    # over the period that ends there
+    extras["hoist_speed_m_s"] = commands[np.minimum(-(-steps // every), n_periods)]
     return SimResult.from_rows(rows, case=plant.case, model=plant.model, dt_s=dt,
                                controller=controller, extras=extras,
                                meta={"autodriller": autodriller.describe()})

@@ -146,15 +146,17 @@ class _Run:
         if ad is None:
             return None
         p = self.plant
+        if k == 0:
+            self.hoist_m_s[0] = p.hoist_speed_m_s
         v = ad.update(p.hook_load_n, p.weight_on_bit_n, period_s)
-        self.hoist_m_s[k] = v
+        self.hoist_m_s[k + 1] = v
         return np.array([v])
 
     def hoist_column(self, time_s) -> np.ndarray:
-        """The block speed commanded in the period of each output row (the final row: the
-        last period's)."""
+        """The block speed in force at each output row, as ``/drill/axial_states`` gives it:
+        the one held over the period that ends there (at t = 0 the case's)."""
         steps = np.rint(np.asarray(time_s) / self.plant.dt_s).astype(np.int64)
-        return self.hoist_m_s[np.minimum(steps // self.every, self.timeline.n_periods - 1)]
+        return self.hoist_m_s[np.minimum(-(-steps // self.every), self.timeline.n_periods)]
 
     def segments(self, progress) -> None:
         """Closed loop on the truth: one compiled call per stretch without changes."""
@@ -180,7 +182,7 @@ class _Run:
         report = max(1, CHUNK_STEPS // every)
         w_rt = p.layout.table_speed_rad_s
         u = 0.0
-        self.hoist_m_s = np.zeros(tl.n_periods)
+        self.hoist_m_s = np.zeros(tl.n_periods + 1)
         for k in range(tl.n_periods):
             self.driver.apply(k)
             log.add(bank.observe(k, p))          # each channel reads its plant signal
