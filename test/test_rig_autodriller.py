@@ -3,6 +3,7 @@ beside its torque law (one /drill/hoist_speed_cmd per /drill/axial_states), the 
 waits for both answers, and the run is ``simulate(scenario=...)`` bit for bit."""
 
 import numpy as np
+import pytest
 
 from drill_twin.physics import simulate
 from drill_twin.rig import RigConfig, run_rig
@@ -24,16 +25,18 @@ def _file(tmp_path, autodriller):
     return path
 
 
-def test_the_lockstep_rig_runs_the_autodriller_as_the_offline_core(tmp_path):
+@pytest.mark.parametrize("processes", [False, True], ids=["one_process", "processes"])
+def test_the_lockstep_rig_runs_the_autodriller_as_the_offline_core(tmp_path, processes):
     path = _file(tmp_path, "autodriller: {weight_on_bit_n: 100000.0, "
                            "gains: {max_block_acceleration_m_s2: 0.01}}")
-    rig = run_rig(RigConfig.from_scenario(path))
+    rig = run_rig(RigConfig.from_scenario(path, processes=processes))
     assert rig.success, rig.message
     off = simulate(scenario=path, output_dt_s=0.01)
     assert len(rig) == len(off) == 501
     assert np.array_equal(rig.bit_speed_rad_s, off.bit_speed_rad_s)
     assert np.array_equal(rig.bit_torque_nm, off.bit_torque_nm)
-    assert rig.counts["hoist_received"] == 501 and rig.counts["hoist_extra"] == 0
+    if not processes:       # (a processes rig's counts are its last /diagnostics)
+        assert rig.counts["hoist_received"] == 501 and rig.counts["hoist_extra"] == 0
     for name in ("weight_on_bit_n", "hook_load_n", "bit_axial_velocity_m_s", "hoist_speed_m_s"):
         assert np.array_equal(rig.extras[name], off.extras[name]), name
     # the hoist did move the string: without the autodriller the torque on bit differs
