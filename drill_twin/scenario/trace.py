@@ -22,6 +22,7 @@ class ScenarioTrace:
     feedback: str
     score_from_s: float
     hoist_log: tuple = ()       # (period, what): each hoist action's start and end, as run
+    wob_setpoint_n: float | None = None      # the autodriller's (None: none, or ROP mode)
 
     def periods(self, time_s) -> np.ndarray:
         """Control period of each sample time (a sample at t_k belongs to period k; the final
