@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -110,13 +111,53 @@ def max_dt_s(case) -> float:
     return min(0.5 / max(rates), min(s.wave_travel_time_s for s in case.sections))
 
 
+_FRACTIONS = (np.arange(QUADRATURE_POINTS) + 0.5) / QUADRATURE_POINTS
+
+
+@lru_cache(maxsize=16)
+def _survey(well_path) -> tuple[np.ndarray, np.ndarray]:
+    """The well path's stations as arrays (``np.interp`` would convert its tuples on every
+    call; drilling ahead lays the string out once per control period)."""
+    return (np.asarray(well_path.measured_depths_m, dtype=float),
+            np.asarray(well_path.inclinations_deg, dtype=float))
+
+
 def _wall_integral(case, top_m: np.ndarray, length_m: np.ndarray) -> np.ndarray:
-    """integral of sin(inclination) dx over each [top, top + length] [m]."""
+    """integral of sin(inclination) dx over each [top, top + length] [m]: the midpoint rule,
+    each row on its own (so any rows may be stacked into one call). The mean is
+    ``add.reduce / n``, as ``ndarray.mean`` computes it, without its Python overhead."""
     if case.well_path.vertical:
         return np.zeros(len(top_m))
-    frac = (np.arange(QUADRATURE_POINTS) + 0.5) / QUADRATURE_POINTS
-    x = top_m[:, None] + frac[None, :] * length_m[:, None]
-    return np.sin(case.well_path.inclination_rad(x)).mean(axis=1) * length_m
+    x = top_m[:, None] + _FRACTIONS[None, :] * length_m[:, None]
+    depths, inclinations = _survey(case.well_path)
+    sines = np.sin(np.radians(np.interp(x, depths, inclinations)))
+    return np.add.reduce(sines, axis=1) / QUADRATURE_POINTS * length_m
+
+
+_WALL_ROWS: dict = {}        # well path -> {(top, length): wall integral of that stretch}
+WALL_ROWS_KEPT = 1 << 15
+
+
+def _wall_rows(case, top_m: np.ndarray, length_m: np.ndarray) -> np.ndarray:
+    """:func:`_wall_integral` of each row, each stretch computed once per well path (and the
+    same number as computing it anew: the rows are independent). Drilling ahead lays the
+    string out once per control period, and all but its few moved sub-lines (the top
+    section's tail and the sections below) keep their place, so most rows are known."""
+    if case.well_path.vertical:
+        return np.zeros(len(top_m))
+    known = _WALL_ROWS.get(case.well_path)
+    if known is None or len(known) > WALL_ROWS_KEPT:
+        if known is None and len(_WALL_ROWS) >= 4:
+            _WALL_ROWS.clear()
+        known = _WALL_ROWS[case.well_path] = {}
+    keys = list(zip(top_m.tolist(), length_m.tolist()))
+    values = [known.get(key) for key in keys]
+    missing = [i for i, v in enumerate(values) if v is None]
+    if missing:
+        fresh = _wall_integral(case, top_m[missing], length_m[missing])
+        for i, v in zip(missing, fresh.tolist()):
+            known[keys[i]] = values[i] = v
+    return np.array(values)
 
 
 def sub_lines(case, dt_s: float) -> SubLines:
@@ -140,8 +181,9 @@ def sub_lines(case, dt_s: float) -> SubLines:
     damp = case.string_damping_nm_s_rad_m * half
     q_r = np.array([s.buoyed_weight_n_m * s.outer_radius_m for s in case.sections])[sec]
     top = np.array(top)
-    upper = _wall_integral(case, top, half) * q_r
-    lower = _wall_integral(case, top + half, half) * q_r
+    # each line's upper and lower halves in one call (the rows are independent)
+    wall = _wall_rows(case, np.concatenate((top, top + half)), np.concatenate((half, half)))
+    upper, lower = wall[:n] * q_r, wall[n:] * q_r
     node_damp, node_wall = np.zeros(n), np.zeros(n)
     node_damp[1:] = damp[:-1] + damp[1:]
     node_wall[1:] = lower[:-1] + upper[1:]
