@@ -54,36 +54,61 @@ def top_growth(old_case, old_layout, new_case, new_layout):
     if min(old_layout.n_lines, new_layout.n_lines) < 2 or len(old_s) != len(new_s) \
             or old_s[0].impedance_nm_s_rad != new_s[0].impedance_nm_s_rad:
         return None
-    old_end = int(np.count_nonzero(old_layout.section == 0))
-    new_end = int(np.count_nonzero(new_layout.section == 0))
-    if not (np.array_equal(old_layout.delay_steps[old_end:], new_layout.delay_steps[new_end:])
-            and np.array_equal(old_layout.impedance[old_end:], new_layout.impedance[new_end:])):
-        return None
-    same = old_layout.delay_steps[:min(old_end, new_end) - 1] \
-        == new_layout.delay_steps[:min(old_end, new_end) - 1]
-    p = int(np.argmin(same)) if not same.all() else len(same)
-    if old_layout.top_m[p] != new_layout.top_m[p]:
-        return None
+    p, old_end, new_end = _compare_lines(old_layout.section, old_layout.delay_steps,
+                                         old_layout.impedance, old_layout.top_m,
+                                         new_layout.section, new_layout.delay_steps,
+                                         new_layout.impedance, new_layout.top_m)
+    return None if p < 0 else (p, old_end, new_end)
+
+
+@njit
+def _compare_lines(o_sec, o_delay, o_z, o_top, sec, delay, z, top):
+    """:func:`top_growth`'s comparison of the sub-lines, one pass; ``p = -1``: not a growth.
+    The top section's lines: those with section 0 (they come first); below them both
+    layouts must have the same delays and impedances; ``p``: the first top-section line
+    (before the last of the shorter top section) whose delay differs, at the same top."""
+    old_end, new_end = 0, 0
+    for j in range(o_sec.size):
+        old_end += o_sec[j] == 0
+    for j in range(sec.size):
+        new_end += sec[j] == 0
+    if o_sec.size - old_end != sec.size - new_end:
+        return -1, old_end, new_end
+    for i in range(sec.size - new_end):
+        if o_delay[old_end + i] != delay[new_end + i] or o_z[old_end + i] != z[new_end + i]:
+            return -1, old_end, new_end
+    p = min(old_end, new_end) - 1
+    for j in range(min(old_end, new_end) - 1):
+        if o_delay[j] != delay[j]:
+            p = j
+            break
+    if o_top[p] != top[p]:
+        return -1, old_end, new_end
     return p, old_end, new_end
 
 
-def _tail_waves(old_layout, x, hist, new_layout, p, old_end, new_end, rows):
-    """The new tail's (down, up) columns in age order, ``rows`` ages, re-sampled from the old
-    tail stretched onto the new one (one compiled pass over the tail's samples)."""
+def _stretch(old_layout, new_layout, p, old_end, new_end) -> tuple[float, float]:
+    """(a, stretch): the tail's top and the factor from new depth below ``a`` to old."""
     a = new_layout.top_m[p]
-    stretch = (old_layout.top_m[old_end - 1] + old_layout.length_m[old_end - 1] - a) / (
+    return a, (old_layout.top_m[old_end - 1] + old_layout.length_m[old_end - 1] - a) / (
         new_layout.top_m[new_end - 1] + new_layout.length_m[new_end - 1] - a)
-    down, up = np.empty((rows, new_end - p)), np.empty((rows, new_end - p))
+
+
+def _tail_into(old_layout, x, hist, new_layout, p, old_end, new_end, rows, out, slots,
+               down_col, up_col):
+    """The new tail's down and up waves, ``rows`` ages, re-sampled from the old tail stretched
+    onto the new one (one compiled pass over the tail's samples), written to
+    ``out[slots[age], down_col + c]`` and ``out[slots[age], up_col + c]``."""
+    a, stretch = _stretch(old_layout, new_layout, p, old_end, new_end)
     _resample(hist, int(x[ms.HEAD]), old_layout.n_lines, p, old_end, old_layout.top_m,
               old_layout.length_m, old_layout.delay_steps, old_layout.impedance, new_end,
               new_layout.top_m, new_layout.length_m, new_layout.delay_steps,
-              new_layout.impedance, a, stretch, down, up)
-    return down, up
+              new_layout.impedance, a, stretch, rows, out, slots, down_col, up_col)
 
 
 @njit
 def _resample(hist, head, n_old, p, old_end, o_top, o_len, o_delay, o_z, new_end, top, length,
-              delay, z, a, stretch, down, up):
+              delay, z, a, stretch, rows, out, slots, down_col, up_col):
     """Each new tail sample: the old tail line at its stretched depth (a sample past a line's
     end from that line's own waves), its (T, w) re-split with the new impedance."""
     m = hist.shape[0]
@@ -91,7 +116,7 @@ def _resample(hist, head, n_old, p, old_end, o_top, o_len, o_delay, o_z, new_end
     for c in range(new_end - p):
         j = p + c
         step = length[j] / delay[j]
-        for age in range(down.shape[0]):
+        for age in range(rows):
             for side in range(2):
                 depth = top[j] + age * step if side == 0 else (top[j] + length[j]) - age * step
                 inside = min(max(depth, top[j]), top[j] + length[j] * (1.0 - 1e-12))
@@ -105,9 +130,9 @@ def _resample(hist, head, n_old, p, old_end, o_top, o_len, o_delay, o_z, new_end
                 u = _sample(hist, head, m, last, n_old + k, (o_top[k] + o_len[k] - at) / speed)
                 torque, w = 0.5 * (d + u), 0.5 * (d - u) / o_z[k]
                 if side == 0:
-                    down[age, c] = torque + z[j] * w
+                    out[slots[age], down_col + c] = torque + z[j] * w
                 else:
-                    up[age, c] = torque - z[j] * w
+                    out[slots[age], up_col + c] = torque - z[j] * w
 
 
 @njit
@@ -121,6 +146,13 @@ def _sample(hist, head, m, last, col, age):
     return (1.0 - f) * hist[r, col] + f * hist[(r - 1 + m) % m, col]
 
 
+@njit
+def _copy_columns(src, src_col, dst, dst_col, count):
+    for r in range(src.shape[0]):
+        for c in range(count):
+            dst[r, dst_col + c] = src[r, src_col + c]
+
+
 def grow_string(old_layout, x, hist, new_layout, growth):
     """(state, history) for ``new_layout`` after a change of the top section's length only
     (``growth`` from :func:`top_growth`), by the rule of this module."""
@@ -128,25 +160,24 @@ def grow_string(old_layout, x, hist, new_layout, growth):
     n_old, n = old_layout.n_lines, new_layout.n_lines
     m_old, m = hist.shape[0], history_rows(new_layout)
     head = int(x[ms.HEAD])
-    down_tail, up_tail = _tail_waves(old_layout, x, hist, new_layout, p, old_end, new_end, m)
-    keep_old = np.r_[0:p, old_end:n_old]                # untouched lines, old indices
-    keep_new = np.r_[0:p, new_end:n]                    # ... and new ones
     new_hist = np.empty((m, 2 * n))
     if m == m_old:                                      # the ring keeps its rows and head
-        slots = (head - np.arange(m)) % m
-        new_hist[:, keep_new] = hist[:, keep_old]
-        new_hist[:, n + keep_new] = hist[:, n_old + keep_old]
-        new_hist[slots, p:new_end] = down_tail
-        new_hist[slots, n + p:n + new_end] = up_tail
+        for src, dst, count in ((0, 0, p), (old_end, new_end, n - new_end),
+                                (n_old, n, p), (n_old + old_end, n + new_end, n - new_end)):
+            _copy_columns(hist, src, new_hist, dst, count)
+        _tail_into(old_layout, x, hist, new_layout, p, old_end, new_end, m, new_hist,
+                   (head - np.arange(m)) % m, p, n + p)
         new_head = head
     else:                                               # re-ordered, head 0 holds age 0
+        keep_old = np.r_[0:p, old_end:n_old]            # untouched lines, old indices
+        keep_new = np.r_[0:p, new_end:n]                # ... and new ones
         ordered = hist[(head - np.arange(m_old)) % m_old]
         ages = np.minimum(np.arange(m), m_old - 1)      # held beyond the old ring
         by_age = np.empty((m, 2 * n))
         by_age[:, keep_new] = ordered[ages][:, keep_old]
         by_age[:, n + keep_new] = ordered[ages][:, n_old + keep_old]
-        by_age[:, p:new_end] = down_tail
-        by_age[:, n + p:n + new_end] = up_tail
+        _tail_into(old_layout, x, hist, new_layout, p, old_end, new_end, m, by_age,
+                   np.arange(m), p, n + p)
         new_hist[(-np.arange(m)) % m] = by_age
         new_head = 0
     kept = x[ms.MODES + n_old:]                          # the bit-rock law's own state
@@ -154,12 +185,11 @@ def grow_string(old_layout, x, hist, new_layout, growth):
     new_x[:ms.MODES] = x[:ms.MODES]
     new_x[ms.HEAD] = new_head
     new_x[ms.MODES + n:] = kept
-    new_x[ms.MODES + keep_new] = x[ms.MODES + keep_old]
+    new_x[ms.MODES:ms.MODES + p] = x[ms.MODES:ms.MODES + p]      # the untouched lines' nodes
+    new_x[ms.MODES + new_end:ms.MODES + n] = x[ms.MODES + old_end:ms.MODES + n_old]
     new_x[ms.MODES + p] = x[ms.MODES + p]               # the node at the tail's top stays
     if new_end - p > 1:                                 # nodes inside the new tail
-        a = new_layout.top_m[p]
-        stretch = (old_layout.top_m[old_end - 1] + old_layout.length_m[old_end - 1] - a) / (
-            new_layout.top_m[new_end - 1] + new_layout.length_m[new_end - 1] - a)
+        a, stretch = _stretch(old_layout, new_layout, p, old_end, new_end)
         cand = np.arange(max(p, 1), min(old_end, n_old - 1) + 1)   # old tail's nodes, ends too
         depth = a + (new_layout.top_m[p + 1:new_end] - a) * stretch
         k = cand[np.argmin(np.abs(old_layout.top_m[cand][None, :] - depth[:, None]), axis=1)]

@@ -21,12 +21,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 
 import drill_twin.physics.laws as laws
 from drill_twin.physics.models import multi_section_kernel as ms
+from drill_twin.compiled import njit
 from drill_twin.physics.drive import TABLE_TORQUE
 
 QUADRATURE_POINTS = 16
@@ -65,6 +65,7 @@ def _steps_per_node(case, dt_s: float) -> int:
     return max(1, int(round(case.friction_node_spacing_m / (case.wave_speed_m_s * dt_s))))
 
 
+@njit
 def _count(delay: float, k: int) -> tuple[int, float]:
     """(sub-lines, delay of the last one) of a section of ``delay`` steps."""
     m = max(1, int(math.floor(delay / k + 0.5)))
@@ -72,11 +73,6 @@ def _count(delay: float, k: int) -> tuple[int, float]:
     if rest < 1.0 and m > 1:
         m, rest = m - 1, rest + k
     return m, rest
-
-
-def _split(delay: float, k: int) -> list[float]:
-    m, rest = _count(delay, k)
-    return [float(k)] * (m - 1) + [rest]
 
 
 def history_bytes(case, dt_s: float) -> float:
@@ -114,12 +110,17 @@ def max_dt_s(case) -> float:
 _FRACTIONS = (np.arange(QUADRATURE_POINTS) + 0.5) / QUADRATURE_POINTS
 
 
-@lru_cache(maxsize=16)
+_SURVEY: list = [None, None]     # the last well path and its stations as arrays
+
+
 def _survey(well_path) -> tuple[np.ndarray, np.ndarray]:
     """The well path's stations as arrays (``np.interp`` would convert its tuples on every
-    call; drilling ahead lays the string out once per control period)."""
-    return (np.asarray(well_path.measured_depths_m, dtype=float),
-            np.asarray(well_path.inclinations_deg, dtype=float))
+    call; drilling ahead lays the string out once per control period, and its cases share
+    one well path object)."""
+    if _SURVEY[0] is not well_path:
+        _SURVEY[:] = well_path, (np.asarray(well_path.measured_depths_m, dtype=float),
+                                 np.asarray(well_path.inclinations_deg, dtype=float))
+    return _SURVEY[1]
 
 
 def _wall_integral(case, top_m: np.ndarray, length_m: np.ndarray) -> np.ndarray:
@@ -134,71 +135,97 @@ def _wall_integral(case, top_m: np.ndarray, length_m: np.ndarray) -> np.ndarray:
     return np.add.reduce(sines, axis=1) / QUADRATURE_POINTS * length_m
 
 
-_WALL_ROWS: dict = {}        # well path -> {(top, length): wall integral of that stretch}
-WALL_ROWS_KEPT = 1 << 15
+_LAST_WALL: dict = {}        # well path -> (tops, lengths, integrals) of its last layout
 
 
 def _wall_rows(case, top_m: np.ndarray, length_m: np.ndarray) -> np.ndarray:
-    """:func:`_wall_integral` of each row, each stretch computed once per well path (and the
-    same number as computing it anew: the rows are independent). Drilling ahead lays the
-    string out once per control period, and all but its few moved sub-lines (the top
-    section's tail and the sections below) keep their place, so most rows are known."""
+    """:func:`_wall_integral` of each row; a row equal to the same row of the well path's
+    last call keeps its value (the same number as computing it anew: the rows are
+    independent). Drilling ahead lays the string out once per control period, and all but
+    its few moved sub-lines (the top section's tail and the sections below) keep their
+    place. The arrays are kept: the caller must not change them."""
     if case.well_path.vertical:
         return np.zeros(len(top_m))
-    known = _WALL_ROWS.get(case.well_path)
-    if known is None or len(known) > WALL_ROWS_KEPT:
-        if known is None and len(_WALL_ROWS) >= 4:
-            _WALL_ROWS.clear()
-        known = _WALL_ROWS[case.well_path] = {}
-    keys = list(zip(top_m.tolist(), length_m.tolist()))
-    values = [known.get(key) for key in keys]
-    missing = [i for i, v in enumerate(values) if v is None]
-    if missing:
-        fresh = _wall_integral(case, top_m[missing], length_m[missing])
-        for i, v in zip(missing, fresh.tolist()):
-            known[keys[i]] = values[i] = v
-    return np.array(values)
+    last = _LAST_WALL.get(case.well_path)
+    if last is not None and last[0].size == top_m.size:
+        fresh = np.flatnonzero((last[0] != top_m) | (last[1] != length_m))
+        wall = last[2].copy()
+        if fresh.size:
+            wall[fresh] = _wall_integral(case, top_m[fresh], length_m[fresh])
+    else:
+        wall = _wall_integral(case, top_m, length_m)
+    if last is None and len(_LAST_WALL) >= 4:
+        _LAST_WALL.clear()
+    _LAST_WALL[case.well_path] = (top_m, length_m, wall)
+    return wall
+
+
+@njit
+def _lines(sec_top, sec_length, sec_bottom, c, dt_s, k):
+    """(section, top, length, delay) of every sub-line and the (top, length) of each one's
+    upper then lower half (the wall integral's rows), by the module's rule."""
+    n = 0
+    for i in range(sec_top.size):
+        n += _count(sec_length[i] / (c * dt_s), k)[0]
+    section, top = np.empty(n, np.int64), np.empty(n)
+    length, delay = np.empty(n), np.empty(n)
+    j = 0
+    for i in range(sec_top.size):
+        m, rest = _count(sec_length[i] / (c * dt_s), k)
+        at = sec_top[i]
+        for q in range(m):
+            d = float(k) if q < m - 1 else rest
+            section[j], top[j], length[j], delay[j] = i, at, d * c * dt_s, d
+            at += d * c * dt_s
+            j += 1
+        length[j - 1] = sec_bottom[i] - top[j - 1]   # no round-off drift down the string
+    wall_top, wall_length = np.empty(2 * n), np.empty(2 * n)
+    for j in range(n):
+        half = 0.5 * length[j]
+        wall_top[j], wall_top[n + j] = top[j], top[j] + half
+        wall_length[j] = wall_length[n + j] = half
+    return section, top, length, delay, wall_top, wall_length
+
+
+@njit
+def _nodes(section, length, wall, z_of, q_r_of, c_string, mu_s, mu_c):
+    """Each line's impedance, each node's damping and wall friction, and the ends' shares
+    (``wall``: the upper halves' integrals, then the lower halves')."""
+    n = length.size
+    z, node_damp = np.empty(n), np.zeros(n)
+    node_static, node_coulomb = np.empty(n), np.empty(n)
+    for j in range(n):
+        z[j] = z_of[section[j]]
+        wall_j = 0.0
+        if j > 0:
+            node_damp[j] = c_string * (0.5 * length[j - 1]) + c_string * (0.5 * length[j])
+            wall_j = wall[n + j - 1] * q_r_of[section[j - 1]] + wall[j] * q_r_of[section[j]]
+            if j == 1:
+                wall_j += wall[0] * q_r_of[section[0]]
+        node_static[j], node_coulomb[j] = mu_s * wall_j, mu_c * wall_j
+    bit_wall = wall[2 * n - 1] * q_r_of[section[n - 1]]
+    if n == 1:
+        bit_wall += wall[0] * q_r_of[section[0]]
+    return (z, node_damp, node_static, node_coulomb, c_string * (0.5 * length[0]),
+            c_string * (0.5 * length[n - 1]), mu_s * bit_wall, mu_c * bit_wall)
 
 
 def sub_lines(case, dt_s: float) -> SubLines:
-    c = case.wave_speed_m_s
     k = _steps_per_node(case, dt_s)
-    section, top, length, delay = [], [], [], []
-    for i, s in enumerate(case.sections):
-        at = s.top_depth_m
-        for d in _split(s.length_m / (c * dt_s), k):
-            section.append(i)
-            top.append(at)
-            length.append(d * c * dt_s)
-            delay.append(d)
-            at += d * c * dt_s
-        length[-1] = s.bottom_depth_m - top[-1]   # no round-off drift down the string
-    n = len(length)
-    sec = np.array(section)
-    z = np.array([s.impedance_nm_s_rad for s in case.sections])[sec]
-    half = 0.5 * np.array(length)
+    per = np.array([(s.top_depth_m, s.length_m, s.bottom_depth_m, s.impedance_nm_s_rad,
+                     s.buoyed_weight_n_m * s.outer_radius_m) for s in case.sections])
+    section, top, length, delay, wall_top, wall_length = _lines(
+        per[:, 0], per[:, 1], per[:, 2], case.wave_speed_m_s, dt_s, k)
     # each line's upper and lower half: damping c*l/2, wall integral with its own section
-    damp = case.string_damping_nm_s_rad_m * half
-    q_r = np.array([s.buoyed_weight_n_m * s.outer_radius_m for s in case.sections])[sec]
-    top = np.array(top)
-    # each line's upper and lower halves in one call (the rows are independent)
-    wall = _wall_rows(case, np.concatenate((top, top + half)), np.concatenate((half, half)))
-    upper, lower = wall[:n] * q_r, wall[n:] * q_r
-    node_damp, node_wall = np.zeros(n), np.zeros(n)
-    node_damp[1:] = damp[:-1] + damp[1:]
-    node_wall[1:] = lower[:-1] + upper[1:]
-    bit_wall = lower[-1]
-    if n > 1:
-        node_wall[1] += upper[0]
-    else:
-        bit_wall += upper[0]
-    mu_s, mu_c = case.wall_static_friction_coefficient, case.wall_coulomb_friction_coefficient
-    return SubLines(dt_s=dt_s, steps_per_node=k, section=sec, top_m=top,
-                  length_m=np.array(length), delay_steps=np.array(delay), impedance=z,
-                  node_damping=node_damp, node_static_nm=mu_s * node_wall,
-                  node_coulomb_nm=mu_c * node_wall, top_damping=float(damp[0]),
-                  bit_damping=float(damp[-1]), bit_static_nm=float(mu_s * bit_wall),
-                  bit_coulomb_nm=float(mu_c * bit_wall))
+    z, node_damp, node_static, node_coulomb, top_damp, bit_damp, bit_static, bit_coulomb = \
+        _nodes(section, length, _wall_rows(case, wall_top, wall_length), per[:, 3],
+               per[:, 4], case.string_damping_nm_s_rad_m, case.wall_static_friction_coefficient,
+               case.wall_coulomb_friction_coefficient)
+    return SubLines(dt_s=dt_s, steps_per_node=k, section=section, top_m=top, length_m=length,
+                    delay_steps=delay, impedance=z, node_damping=node_damp,
+                    node_static_nm=node_static, node_coulomb_nm=node_coulomb,
+                    top_damping=float(top_damp), bit_damping=float(bit_damp),
+                    bit_static_nm=float(bit_static), bit_coulomb_nm=float(bit_coulomb))
 
 
 def pack_parameters(case, layout: SubLines, drive: float = TABLE_TORQUE) -> np.ndarray:
@@ -219,16 +246,25 @@ def pack_parameters(case, layout: SubLines, drive: float = TABLE_TORQUE) -> np.n
     p[ms.T_WC_BIT] = layout.bit_coulomb_nm
     p[ms.N_LINES] = n
     p[ms.C_STRING_TOP] = layout.top_damping
-    arriving = layout.delay_steps - 1.0       # arrival at t + dt, read from the row of t
-    i0 = np.floor(arriving)
-    z = layout.impedance
-    inv = np.zeros(n)
-    inv[1:] = 1.0 / (z[:-1] + z[1:] + layout.node_damping[1:])
-    for b, values in ((ms.B_I0, i0), (ms.B_F, arriving - i0), (ms.B_Z, z), (ms.B_INV, inv),
-                      (ms.B_TS, layout.node_static_nm), (ms.B_TC, layout.node_coulomb_nm),
-                      (ms.B_C, layout.node_damping)):
-        p[ms.block(b, n):ms.block(b, n) + n] = values
+    _pack_blocks(p, ms.block(ms.B_I0, n), ms.block(ms.B_F, n), ms.block(ms.B_Z, n),
+                 ms.block(ms.B_INV, n), ms.block(ms.B_TS, n), ms.block(ms.B_TC, n),
+                 ms.block(ms.B_C, n), layout.delay_steps, layout.impedance,
+                 layout.node_damping, layout.node_static_nm, layout.node_coulomb_nm)
     return p
+
+
+@njit
+def _pack_blocks(p, at_i0, at_f, at_z, at_inv, at_ts, at_tc, at_c, delay, z, damping, static,
+                 coulomb):
+    """The per-line blocks: the arrival's whole and fractional rows (arrival at t + dt, read
+    from the row of t), the impedance, the node's inverse admittance, its wall friction and
+    damping."""
+    for j in range(delay.size):
+        arriving = delay[j] - 1.0
+        i0 = np.floor(arriving)
+        p[at_i0 + j], p[at_f + j], p[at_z + j] = i0, arriving - i0, z[j]
+        p[at_inv + j] = 0.0 if j == 0 else 1.0 / (z[j - 1] + z[j] + damping[j])
+        p[at_ts + j], p[at_tc + j], p[at_c + j] = static[j], coulomb[j], damping[j]
 
 
 def history_rows(layout: SubLines) -> int:
