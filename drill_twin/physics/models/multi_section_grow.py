@@ -146,13 +146,6 @@ def _sample(hist, head, m, last, col, age):
     return (1.0 - f) * hist[r, col] + f * hist[(r - 1 + m) % m, col]
 
 
-@njit
-def _copy_columns(src, src_col, dst, dst_col, count):
-    for r in range(src.shape[0]):
-        for c in range(count):
-            dst[r, dst_col + c] = src[r, src_col + c]
-
-
 def grow_string(old_layout, x, hist, new_layout, growth):
     """(state, history) for ``new_layout`` after a change of the top section's length only
     (``growth`` from :func:`top_growth`), by the rule of this module."""
@@ -162,9 +155,10 @@ def grow_string(old_layout, x, hist, new_layout, growth):
     head = int(x[ms.HEAD])
     new_hist = np.empty((m, 2 * n))
     if m == m_old:                                      # the ring keeps its rows and head
-        for src, dst, count in ((0, 0, p), (old_end, new_end, n - new_end),
-                                (n_old, n, p), (n_old + old_end, n + new_end, n - new_end)):
-            _copy_columns(hist, src, new_hist, dst, count)
+        new_hist[:, :p] = hist[:, :p]                   # the untouched lines' columns
+        new_hist[:, new_end:n] = hist[:, old_end:n_old]
+        new_hist[:, n:n + p] = hist[:, n_old:n_old + p]
+        new_hist[:, n + new_end:] = hist[:, n_old + old_end:]
         _tail_into(old_layout, x, hist, new_layout, p, old_end, new_end, m, new_hist,
                    (head - np.arange(m)) % m, p, n + p)
         new_head = head
