@@ -6,8 +6,6 @@ Its kernel and layouts: :mod:`.multi_section_kernel`; how the string is cut into
 
 from __future__ import annotations
 
-from functools import lru_cache
-
 import numpy as np
 
 from drill_twin.physics.models import multi_section_kernel as ms
@@ -18,23 +16,19 @@ from drill_twin.physics.models.multi_section_lines import (history_bytes, initia
 from drill_twin.physics.models.multi_section_remap import remap_string
 
 
-@lru_cache(maxsize=8)
-def _lines_of(case, dt_s: float):
-    return sub_lines(case, dt_s)
-
-
 _RECENT: dict = {}          # (id(case), dt_s) -> (case, layout), the last few cases
 
 
 def lines_of(case, dt_s: float):
     """The :class:`~.multi_section_lines.SubLines` of ``case`` at ``dt_s`` (kept for the
-    last few cases: a live change needs the old and the new one). The case itself is looked
-    up first (a case is frozen; the entry holds it, so its id is not reused), before the
-    cache by value that hashes all its keys: drilling ahead asks for each case three times."""
+    last few cases: a live change needs the old and the new one). Kept by the case object
+    (a case is frozen; the entry holds it, so its id is not reused), not by value: hashing
+    all of a case's keys costs more than a cheap layout, and drilling ahead asks for each
+    period's new case three times."""
     hit = _RECENT.get((id(case), dt_s))
     if hit is not None and hit[0] is case:
         return hit[1]
-    layout = _lines_of(case, dt_s)
+    layout = sub_lines(case, dt_s)
     if len(_RECENT) >= 8:
         del _RECENT[next(iter(_RECENT))]
     _RECENT[(id(case), dt_s)] = (case, layout)
