@@ -7,8 +7,8 @@
 # (control_period_s 0.2 s, the live rig's publish rate): 50 samples per stick-slip cycle,
 # and 18 000 control periods in the hour. Each period of drilling ahead hands the plant the
 # longer string (Plant.set_case: the layout rebuilt, only the top section's tail re-sampled,
-# about 0.4 ms), which dominates the cost of the run, so the rate is no higher than the
-# control needs.
+# about 0.2 ms, more than the period's 200 steps of physics), which dominates the cost of the
+# run, so the rate is no higher than the control needs.
 name: drill_ahead_1h_case4
 description: an hour of drilling ahead at 30 m/h on the deviated case 4 well, 50 rpm, 5 Hz control
 case: case4
