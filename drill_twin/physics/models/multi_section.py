@@ -30,7 +30,10 @@ def lines_of(case, dt_s: float):
         return hit[1]
     layout = sub_lines(case, dt_s)
     if len(_RECENT) >= 8:
-        del _RECENT[next(iter(_RECENT))]
+        try:                                # the oldest out (another thread may be at it)
+            del _RECENT[next(iter(_RECENT))]
+        except (RuntimeError, KeyError, StopIteration):
+            pass
     _RECENT[(id(case), dt_s)] = (case, layout)
     return layout
 

@@ -110,17 +110,19 @@ def max_dt_s(case) -> float:
 _FRACTIONS = (np.arange(QUADRATURE_POINTS) + 0.5) / QUADRATURE_POINTS
 
 
-_SURVEY: list = [None, None]     # the last well path and its stations as arrays
+_SURVEY: tuple = (None, None)    # the last well path and its stations as arrays
 
 
 def _survey(well_path) -> tuple[np.ndarray, np.ndarray]:
     """The well path's stations as arrays (``np.interp`` would convert its tuples on every
     call; drilling ahead lays the string out once per control period, and its cases share
-    one well path object)."""
-    if _SURVEY[0] is not well_path:
-        _SURVEY[:] = well_path, (np.asarray(well_path.measured_depths_m, dtype=float),
-                                 np.asarray(well_path.inclinations_deg, dtype=float))
-    return _SURVEY[1]
+    one well path object). One tuple, read and replaced whole: safe across threads."""
+    global _SURVEY
+    last = _SURVEY
+    if last[0] is not well_path:
+        last = _SURVEY = (well_path, (np.asarray(well_path.measured_depths_m, dtype=float),
+                                      np.asarray(well_path.inclinations_deg, dtype=float)))
+    return last[1]
 
 
 def _wall_integral(case, top_m: np.ndarray, length_m: np.ndarray) -> np.ndarray:
