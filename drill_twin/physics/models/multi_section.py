@@ -6,8 +6,6 @@ Its kernel and layouts: :mod:`.multi_section_kernel`; how the string is cut into
 
 from __future__ import annotations
 
-from functools import lru_cache
-
 import numpy as np
 
 from drill_twin.physics.models import multi_section_axial as msa
@@ -22,11 +20,26 @@ from drill_twin.physics.models.multi_section_lines import (bit_damping_nm_s_rad,
 from drill_twin.physics.models.multi_section_remap import remap_string
 
 
-@lru_cache(maxsize=8)
+_RECENT: dict = {}          # (id(case), dt_s) -> (case, layout), the last few cases
+
+
 def lines_of(case, dt_s: float):
     """The :class:`~.multi_section_lines.SubLines` of ``case`` at ``dt_s`` (kept for the
-    last few cases: a live change needs the old and the new one)."""
-    return sub_lines(case, dt_s)
+    last few cases: a live change needs the old and the new one). Kept by the case object
+    (a case is frozen; the entry holds it, so its id is not reused), not by value: hashing
+    all of a case's keys costs more than a cheap layout, and drilling ahead asks for each
+    period's new case three times."""
+    hit = _RECENT.get((id(case), dt_s))
+    if hit is not None and hit[0] is case:
+        return hit[1]
+    layout = sub_lines(case, dt_s)
+    if len(_RECENT) >= 8:
+        try:                                # the oldest out (another thread may be at it)
+            del _RECENT[next(iter(_RECENT))]
+        except (RuntimeError, KeyError, StopIteration):
+            pass
+    _RECENT[(id(case), dt_s)] = (case, layout)
+    return layout
 
 
 def _parameters(case, dt_s, drive):
