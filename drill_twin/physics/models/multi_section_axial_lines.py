@@ -34,7 +34,7 @@ import numpy as np
 import drill_twin.physics.laws as laws
 from drill_twin.physics.laws import rgd
 from drill_twin.physics.models import multi_section_kernel as ms
-from drill_twin.physics.models.multi_section_lines import (_count, _split, history_rows,
+from drill_twin.physics.models.multi_section_lines import (_count, history_rows, split_delays,
                                                            pack_parameters)
 
 GRAVITY_M_S2 = 9.80665
@@ -189,7 +189,7 @@ def axial_lines(case, dt_s: float, tl=None) -> AxialLines:
     section, top, length, delay = [], [], [], []
     for i, s in enumerate(case.sections):
         at = s.top_depth_m
-        for d in _split(s.length_m / (c * dt_s), k):
+        for d in split_delays(s.length_m / (c * dt_s), k):
             section.append(i)
             top.append(at)
             length.append(d * c * dt_s)

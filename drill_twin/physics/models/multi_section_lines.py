@@ -76,6 +76,13 @@ def _count(delay: float, k: int) -> tuple[int, float]:
     return m, rest
 
 
+def split_delays(delay: float, k: int) -> list[float]:
+    """The delays [steps] of the sub-lines of a section of ``delay`` steps (``k`` steps per
+    node), by the rule of :func:`_count` (the axial grid's lines follow it too)."""
+    m, rest = _count(float(delay), int(k))
+    return [float(k)] * (m - 1) + [rest]
+
+
 def history_bytes(case, dt_s: float) -> float:
     """Bytes of the wave history, state and parameters at ``dt_s``, without building the
     layout (a float, so the memory budget can refuse an absurd size first)."""
