@@ -117,6 +117,8 @@ def _corner_case(values: dict) -> Case:
         params["wall_coulomb_friction_coefficient"], params["wall_static_friction_coefficient"])
     params["mud_density_kg_m3"] = min(params["mud_density_kg_m3"],
                                       0.5 * params["density_kg_m3"])
+    if params["axial_dynamics"] != 0.0:      # the axial side needs the cutting law
+        params["bit_rock_law"] = "rgd"
     return load_case("case2").with_changes(**params)
 
 

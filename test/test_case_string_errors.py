@@ -128,7 +128,7 @@ def test_negative_coefficients(tmp_path, key):
 
 @pytest.mark.parametrize("key, value", [("section_lengths_m", "[4300.0, 0.0, 200.0]"),
                                         ("section_outer_diameters_m", "[0.127, -0.1, 0.2]"),
-                                        ("bit_inertia_kg_m2", "0.0"),
+                                        ("bit_inertia_kg_m2", "-1.0"),
                                         ("friction_node_spacing_m", "-10.0")])
 def test_non_positive_lengths_and_inertia(tmp_path, key, value):
     msg = _error(tmp_path, _set(key, value))

@@ -193,9 +193,14 @@ def test_axial_dynamics_in_a_model_without_axial_state_is_a_one_line_case_error(
 
 
 def test_axial_dynamics_needs_the_rgd_law():
-    case = load_case(CASE5).with_changes(bit_rock_law="stribeck")
-    with pytest.raises(ValueError, match="axial_dynamics 1.0 needs bit_rock_law: rgd"):
-        simulate(case, model="lumped_axial", table_torque_nm=9000.0, duration_s=0.01)
+    """A case-level rule: the case with the axial side on and the paper's law is refused as it
+    is made, whatever model would run it; and a switch is 0 or 1, nothing between."""
+    from drill_twin.case import CaseError
+
+    with pytest.raises(CaseError, match="axial_dynamics 1.0 needs bit_rock_law: rgd"):
+        load_case(CASE5).with_changes(bit_rock_law="stribeck")
+    with pytest.raises(CaseError, match="'axial_dynamics' is a switch, 0.0 .off. or 1.0"):
+        load_case(CASE5).with_changes(axial_dynamics=0.5)
 
 
 def test_a_live_change_keeps_the_hook_load_and_refuses_a_new_blade_count():

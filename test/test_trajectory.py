@@ -36,7 +36,8 @@ def _rig_result(sim, n_commands=None):
     commands = sim.table_torque_nm[:n_commands] / load_case("case2").gear_ratio
     monitor = SimpleNamespace(values=array("d", values.ravel()),
                               stamps_ns=array("q", np.round(sim.time_s * 1e9).astype(np.int64)),
-                              commands_nm=array("d", commands))
+                              commands_nm=array("d", commands),
+                              axial_stamps_ns=array("q"), axial_values=array("d"))
     cfg = RigConfig(case="case2", controller="open_loop", duration_s=12.0)
     return RigResult.from_monitor(cfg, monitor, wall_time_s=2.0, counts={"received": 5})
 

@@ -226,6 +226,12 @@ def validate_parameters(params: Mapping[str, Any], source: str = "case") -> dict
         raise CaseError(f"{source}: 'coulomb_friction_coefficient' "
                         f"({clean['coulomb_friction_coefficient']}) must not exceed "
                         f"'static_friction_coefficient' ({clean['static_friction_coefficient']})")
+    if clean["axial_dynamics"] not in (0.0, 1.0):
+        raise CaseError(f"{source}: 'axial_dynamics' is a switch, 0.0 (off) or 1.0 (on), got "
+                        f"{clean['axial_dynamics']!r}")
+    if clean["axial_dynamics"] == 1.0 and clean["bit_rock_law"] != "rgd":
+        raise CaseError(f"{source}: axial_dynamics 1.0 needs bit_rock_law: rgd (the weight on "
+                        f"bit then comes from the cutting law), got {clean['bit_rock_law']}")
     check_string(clean, source)
     return clean
 

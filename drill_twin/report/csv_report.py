@@ -29,13 +29,16 @@ class CsvReportError(ValueError):
 
 
 def is_run_csv(path) -> bool:
-    """The file's header starts with the columns ``simulate --out`` writes."""
+    """The file's header starts with the columns ``simulate --out`` writes and has no
+    measured columns (a prediction against a RUN, ``simulate --table-speed-from``, has them:
+    its report is the twin's, :func:`drill_twin.report.twin_figures.twin_report`)."""
     try:
         with open(path, encoding="utf-8") as f:
             header = tuple(n.strip() for n in f.readline().strip().split(","))
     except (OSError, UnicodeDecodeError):
         return False
-    return header[:len(CSV_COLUMNS)] == CSV_COLUMNS
+    return header[:len(CSV_COLUMNS)] == CSV_COLUMNS and \
+        not any(n.startswith("measured_") for n in header)
 
 
 def read_run_csv(path) -> dict:
