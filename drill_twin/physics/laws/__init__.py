@@ -98,19 +98,39 @@ def steady_torque_nm(case, speed_rad_s: float) -> float:
     return float(law_of(case).steady_torque_nm(case, speed_rad_s))
 
 
+# the compiled dispatch: name -> its arguments after the law id, and its value for an id
+# outside the registry
+DISPATCHED = {"torque": (("p", "o", "x", "w"), "math.nan"),
+              "slip_direction": (("p", "o", "x", "stuck", "w", "applied", "held"), "math.nan"),
+              "sticks": (("p", "o", "x", "d", "w", "applied", "held"), "False"),
+              "advance": (("p", "o", "x", "w", "dt_s"), "None")}
+
+
+def _dispatch(laws: list) -> dict:
+    return {name: compiled_dispatch(name, args, [getattr(m, name) for m in laws], default)
+            for name, (args, default) in DISPATCHED.items()}
+
+
 def _build() -> None:
     """(Re)generate the compiled dispatch from :data:`LAWS` (module attributes)."""
-    global torque, slip_direction, sticks, advance
-    laws = list(LAWS.values())
-    torque = compiled_dispatch("torque", ("p", "o", "x", "w"), [m.torque for m in laws],
-                          "math.nan")
-    slip_direction = compiled_dispatch(
-        "slip_direction", ("p", "o", "x", "stuck", "w", "applied", "held"),
-        [m.slip_direction for m in laws], "math.nan")
-    sticks = compiled_dispatch("sticks", ("p", "o", "x", "d", "w", "applied", "held"),
-                          [m.sticks for m in laws], "False")
-    advance = compiled_dispatch("advance", ("p", "o", "x", "w", "dt_s"),
-                           [m.advance for m in laws], "None")
+    globals().update(_dispatch(list(LAWS.values())))
+    _SINGLE.clear()
+
+
+_SINGLE: dict[int, ModuleType] = {}
+
+
+def single_law(law_index: int) -> ModuleType:
+    """This package as the kernels see it when the law is known to be the ``law_index``-th
+    of :data:`LAWS`: its compiled dispatch calls that law whatever id it is given. The
+    model dispatch compiles each model's step once per law against it
+    (:func:`~drill_twin.physics.registry_dispatch.specialised`)."""
+    if law_index not in _SINGLE:
+        view = ModuleType(f"{__name__}[{list(LAWS)[law_index]}]")
+        view.__dict__.update({k: v for k, v in globals().items() if not k.startswith("__")})
+        view.__dict__.update(_dispatch([list(LAWS.values())[law_index]]))
+        _SINGLE[law_index] = view
+    return _SINGLE[law_index]
 
 
 def register_law(module: ModuleType) -> None:
@@ -129,9 +149,12 @@ def register_law(module: ModuleType) -> None:
     LAWS[module.NAME] = module
     stop_disk_cache()
     _build()
+    for listener in _LISTENERS:
+        listener()
 
 
 torque = slip_direction = sticks = advance = None
+_LISTENERS: list = []      # called after a registration (the model dispatch rebuilds)
 _build()
 __all__ = ["DEFAULT_LAW", "LAWS", "law_block", "law_names", "law_of", "register_law",
            "steady_torque_nm", "steepest_slope_nm_s_rad"]
