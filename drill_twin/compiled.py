@@ -65,17 +65,20 @@ if HAVE_NUMBA:
 KERNELS: list = []      # every function compiled through njit(), for stop_disk_cache()
 
 
-def njit(fn=None, *, nogil: bool = False):
+def njit(fn=None, *, nogil: bool = False, inline: bool = False):
     """Compile ``fn`` in nopython mode with on-disk caching; identity without numba.
 
     fastmath stays off so that a kernel called from Python and the same kernel inlined in a
     compiled loop give bit-identical results (lockstep vs offline agreement). ``nogil=True``
     (as ``@njit(nogil=True)``) releases the GIL, for loops that run on several threads.
+    ``inline=True``: a compiled caller takes in its body at Numba's IR level (no call; a
+    call from Python still runs the cached function).
     """
     if fn is None:
-        return lambda f: njit(f, nogil=nogil)
+        return lambda f: njit(f, nogil=nogil, inline=inline)
     if HAVE_NUMBA:
-        kernel = _numba.njit(cache=True, fastmath=False, nogil=nogil)(fn)
+        kernel = _numba.njit(cache=True, fastmath=False, nogil=nogil,
+                             inline="always" if inline else "never")(fn)
         KERNELS.append(kernel)
         return kernel
     return fn

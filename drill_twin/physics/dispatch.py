@@ -22,7 +22,7 @@ from drill_twin.physics.registry_dispatch import compiled_dispatch, specialised
 
 STEP_ARGS = ("x", "hist", "p", "u", "dt_s")
 
-plant_step = plant_outputs = plant_extra = None
+_step = _outputs = _extra = None       # the generated dispatch over the registry
 
 
 @njit
@@ -31,36 +31,56 @@ def _no_extra(x, hist, p, out):
     return None
 
 
+@njit(inline=True)
+def plant_step(model, x, hist, p, u, dt_s):
+    """One step of model ``model`` (its id) from the state ``x``, ``hist`` in place."""
+    _step(model, x, hist, p, u, dt_s)
+
+
+@njit(inline=True)
+def plant_outputs(model, x, hist, p):
+    """(surface torque, torque on bit) [N m] of model ``model`` in the state ``x``, ``hist``."""
+    return _outputs(model, x, hist, p)
+
+
+@njit(inline=True)
+def plant_extra(model, x, hist, p, out):
+    """The outputs of model ``model`` beyond the two torques, into ``out``."""
+    _extra(model, x, hist, p, out)
+
+
 def _build(check_only: bool = False) -> None:
-    global plant_step, plant_outputs, plant_extra
-    if any_compiled() or getattr(plant_step, "signatures", None):
+    global _step, _outputs, _extra
+    if any_compiled():
         raise RuntimeError("register models before the first run of the process: the "
                            "compiled loops already bound the model dispatch")
     if check_only:
         return
     entries = list(models.MODELS.values())
-    plant_step = compiled_dispatch("plant_step", STEP_ARGS, [_law_steps(m) for m in entries])
-    plant_outputs = compiled_dispatch("plant_outputs", ("x", "hist", "p"),
-                                      [m.outputs for m in entries], "(math.nan, math.nan)")
-    # plant_extra(model_id, x, hist, p, out): the model's outputs beyond the two torques
-    plant_extra = compiled_dispatch("plant_extra", ("x", "hist", "p", "out"),
-                                    [m.extra_outputs_fn or _no_extra for m in entries])
+    memos = [{} for _ in laws.LAWS]
+    _step = compiled_dispatch("plant_step", STEP_ARGS, [_law_steps(m, memos) for m in entries])
+    _outputs = compiled_dispatch("plant_outputs", ("x", "hist", "p"),
+                                 [m.outputs for m in entries], "(math.nan, math.nan)")
+    _extra = compiled_dispatch("plant_extra", ("x", "hist", "p", "out"),
+                               [m.extra_outputs_fn or _no_extra for m in entries])
 
 
-def _law_steps(model):
+def _law_steps(model, memos: list):
     """``model``'s step, as one copy per bit-rock law behind a dispatch on the law id in
     ``p`` (the law's slot ``p[model.law_offset(p)]``); the step itself for a model whose
-    law block is not declared, or without Numba."""
+    law block is not declared, or without Numba. ``memos``: one per law, the copies made so
+    far (a helper two models share is copied once)."""
     if model.law_offset is None or not HAVE_NUMBA:
         return model.step
     import numba
 
-    offset = numba.njit(inline="always")(model.law_offset)
+    offset = numba.njit(inline="always")(getattr(model.law_offset, "py_func",
+                                                 model.law_offset))
 
     def law_of(x, hist, p, u, dt_s):
         return int(p[offset(p)])
 
-    copies = [specialised(model.step, {id(laws): laws.single_law(i)}, {})
+    copies = [specialised(model.step, {id(laws): laws.single_law(i)}, memos[i])
               for i in range(len(laws.LAWS))]
     return compiled_dispatch(f"{model.name}_step", STEP_ARGS, copies,
                              select=numba.njit(inline="always")(law_of))

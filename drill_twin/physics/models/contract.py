@@ -32,7 +32,10 @@ provides:
 * optional ``law_offset(p)``: where the bit-rock law's block
   (:func:`drill_twin.physics.laws.law_block`) starts in the parameter vector ``p``, for code
   that sets the law's parameters step by step (a prediction driven by a measured weight on
-  bit, :mod:`drill_twin.calibration.predict`); None if the model does not say;
+  bit, :mod:`drill_twin.calibration.predict`), and for the model dispatch, which reads the
+  law id there to step through the model's step compiled for that law (so it must be a
+  plain function of ``p`` that Numba compiles, as ``lambda p: LAW``); None if the model does
+  not say (its step then goes through the general law dispatch);
 * optional ``n_inputs`` (default 1) and ``extra_outputs``: the names of outputs beyond the
   two torques (say WOB and hook load), which ``extra_outputs_fn(x, hist, p, out)``
   (compiled) writes into ``out``; :meth:`~drill_twin.physics.plant.Plant.extra_outputs`
