@@ -95,4 +95,4 @@ def plant_steps(model, x, hist, p, u, dt_s, n_steps):
 
 _build()
 models.on_register(_build)
-laws._LISTENERS.append(_build)
+laws.on_register(_build)

@@ -133,6 +133,12 @@ def single_law(law_index: int) -> ModuleType:
     return _SINGLE[law_index]
 
 
+def on_register(listener) -> None:
+    """Call ``listener()`` after each :func:`register_law` (the model dispatch, which
+    compiles each model's step once per law, rebuilds)."""
+    _LISTENERS.append(listener)
+
+
 def register_law(module: ModuleType) -> None:
     """Add a law module (providing :data:`PROVIDES`) to the registry.
 
@@ -154,7 +160,7 @@ def register_law(module: ModuleType) -> None:
 
 
 torque = slip_direction = sticks = advance = None
-_LISTENERS: list = []      # called after a registration (the model dispatch rebuilds)
+_LISTENERS: list = []      # called after a registration (on_register)
 _build()
 __all__ = ["DEFAULT_LAW", "LAWS", "law_block", "law_names", "law_of", "register_law",
            "steady_torque_nm", "steepest_slope_nm_s_rad"]
