@@ -387,5 +387,5 @@ MODEL = Model(name="lumped_axial", layout=LAYOUT, step=lumped_axial_step,
               parameters=lambda case, dt_s, drive: parameters(case, drive),
               initial=_initial, steady=_steady, history_bytes=history_bytes,
               max_dt_s=max_dt_s, remap=_remap, n_inputs=2, extra_outputs=EXTRA,
-              extra_outputs_fn=lumped_axial_extra,
+              extra_outputs_fn=lumped_axial_extra, law_offset=lambda p: LAW,
               description="two inertias and an axial BHA mass, drilling through rgd")
