@@ -256,5 +256,5 @@ def test_a_live_change_keeps_the_axial_state_or_is_refused():
     assert np.array_equal(plant.history, before)
     assert plant.params[axial_slot(plant, "AX_V0")] == 0.02 == plant.hoist_speed_m_s
     for change in ({"axial_dynamics": 0.0}, {"section_lengths_m": [2100.0]}):
-        with pytest.raises(ValueError, match="axial_dynamics is fixed|keeps its string"):
+        with pytest.raises(ValueError, match="axial_dynamics is fixed|only by drilling ahead"):
             plant.set_case(case.with_changes(**change))

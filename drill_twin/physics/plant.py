@@ -258,6 +258,8 @@ class Plant:
         where it keeps the bit's depth (``StateLayout.bit_depth_m`` -1)."""
         self.require_axial("bit_travel_m")
         at = self.layout.bit_depth_m
+        if at < 0 and self.spec.bit_depth_at is not None:
+            at = self.spec.bit_depth_at(self.params)
         return float(self.state[at]) if at >= 0 else math.nan
 
     @property

@@ -21,9 +21,29 @@ stops), or a weight on bit above 0 (the block then goes on at the timeline's blo
 While one runs, :attr:`PeriodDriver.next_change` is the next period, so it is looked at every
 period. A hoist command on the rig (``/drill/hoist_speed_cmd``) overrides the scenario's from
 the period it arrives in.
+
+Drilling ahead with axial dynamics (the multi_section model, ``axial_dynamics: 1.0``, the
+``rgd`` law): the rate of penetration is the cutting law's output, so the string grows by the
+bit's own advance, not by a scenario rate. Before each period the pipe length is
+``L = L_0 + max(U)``, ``U`` the bit's depth from its start (``Plant.bit_travel_m``, the axial
+state at the period's start) and the maximum over the periods so far (the hole's bottom: a
+string picked up off bottom keeps its length); when ``L`` grew, the case in force with that
+``pipe_length_m`` goes to ``Plant.set_case`` (the top section lengthens; the model carries
+the waves over without a kick). So :attr:`PeriodDriver.next_change` is then every period, and
+:attr:`PeriodDriver.pipe_length_m` is the length in force.
 """
 
 from __future__ import annotations
+
+from drill_twin.scenario.schema import LENGTH
+from drill_twin.scenario.timeline import _with_values
+
+
+def grows_from_bit(timeline, plant) -> bool:
+    """The string grows by the bit's advance: a multi_section run with axial dynamics (its
+    live change carries the axial waves over a growth; the lumped_axial string keeps its
+    length)."""
+    return bool(timeline.axial and plant.model == "multi_section" and plant.axial)
 
 
 class PeriodDriver:
@@ -36,6 +56,9 @@ class PeriodDriver:
         self.case = timeline.initial_case
         self.hoist_action = None      # the running pick_up / tag_bottom (a scenario Event)
         self.hoist_log: list = []     # (period, what) each hoist action's start and end
+        self.grows = grows_from_bit(timeline, plant)
+        self.pipe_length_m = timeline.initial_case.pipe_length_m
+        self._deepest_m = 0.0         # the bit's deepest advance from its start [m]
 
     def apply(self, k: int):
         """Apply what changes before period ``k`` (periods in increasing order; any may be
@@ -47,10 +70,14 @@ class PeriodDriver:
             self._hoist_done(k)
         change = self.timeline.change(k)
         self.next_change = self.timeline.next_change(k + 1)
+        case = None if change is None else change.case
+        if self.grows:
+            case = self._grown(case)
+            self.next_change = k + 1
+        if case is not None:
+            self.plant.set_case(case)
+            self.case = case
         if change is not None:
-            if change.case is not None:
-                self.plant.set_case(change.case)
-                self.case = change.case
             if change.setpoint_rad_s is not None:
                 self.setpoint_rad_s = change.setpoint_rad_s
             if change.hoist_m_s is not None:
@@ -65,6 +92,18 @@ class PeriodDriver:
         if self.hoist_action is not None:
             self.next_change = k + 1
         return change
+
+    def _grown(self, case):
+        """The case to apply (``case``, the timeline's new one, or ``None``) with the pipe
+        length the bit's deepest advance gives; ``None`` if nothing changes."""
+        travel = self.plant.bit_travel_m
+        if travel > self._deepest_m:
+            self._deepest_m = travel
+        length = self.timeline.initial_case.pipe_length_m + self._deepest_m
+        if case is None and length == self.pipe_length_m:
+            return None
+        self.pipe_length_m = length
+        return _with_values(self.case if case is None else case, {LENGTH: length})
 
     def _hoist_done(self, k: int) -> None:
         """End the running hoist action if its condition holds on the state at period k."""

@@ -208,6 +208,11 @@ class Timeline:
             what = f"hoist: {ev.kind}" if ev.kind in HOIST_ACTIONS else BLOCK
             raise self._error(ev, f"{what} needs axial dynamics (model lumped_axial with "
                                   f"axial_dynamics: 1.0): without them the hoist moves nothing")
+        if self.axial and any(name == ROP for name, _ in ev.values):
+            raise self._error(ev, f"{ROP} is an output with axial dynamics: the bit drills "
+                                  f"ahead by the cutting law (bit_rock_law rgd) and the string "
+                                  f"grows by the bit's own advance; set the block speed "
+                                  f"({BLOCK}) or an autodriller instead")
         if self.axial and ev.kind in ("off_bottom", "on_bottom"):
             instead = "pick_up" if ev.kind == "off_bottom" else "tag_bottom"
             raise self._error(ev, f"bit: {ev.kind} sets the weight on bit of a run without "

@@ -41,7 +41,9 @@ provides:
   reads them (the offline result's columns hold the two torques); a model with the bit's
   axial motion names :data:`AXIAL_OUTPUTS` among them, in that order, all NaN in a run whose
   axial side is off (``Plant.axial`` is then False), and says in its ``layout`` where it
-  keeps the bit's axial speed and depth (``Plant.bit_travel_m``, ``/drill/axial_states``);
+  keeps the bit's axial speed and depth (``Plant.bit_travel_m``, ``/drill/axial_states``),
+  or, where that slot moves with the string (multi_section), gives it as
+  ``bit_depth_at(params)`` (-1: none);
 * optional ``structure(case, dt_s)``: its discretisation of the string, for the observer and
   for tests (multi_section: its sub-lines), None if it has none;
 * optional ``from_waves(case, dt_s, table_speed, bit_speed, down, up, modes)`` (a wave model):
@@ -102,6 +104,7 @@ class Model:
     remap: Callable
     dt_advice: Callable | None = None
     law_offset: Callable | None = None
+    bit_depth_at: Callable | None = None
     n_inputs: int = 1
     extra_outputs: tuple[str, ...] = ()
     extra_outputs_fn: Callable | None = None

@@ -66,6 +66,12 @@ def axial_block(p):
     return o + LAW_BLOCK
 
 
+def bit_depth_at(p) -> int:
+    """The state slot of the bit's depth from its start [m] (-1: the axial side off)."""
+    q = axial_block(p)
+    return -1 if q < 0 else int(p[q + AX_XA]) + S_U
+
+
 @njit
 def _ab(q, b, na):
     return q + N_AX_HEADER + b * na

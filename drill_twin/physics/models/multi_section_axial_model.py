@@ -7,6 +7,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from drill_twin.physics.laws import rgd
+from drill_twin.physics.models import multi_section_axial_grow as grow
 from drill_twin.physics.models import multi_section_axial_lines as mal
 from drill_twin.physics.models import multi_section_kernel as ms
 from drill_twin.physics.models.multi_section_lines import history_bytes as torsional_bytes
@@ -65,15 +67,33 @@ def max_dt_s(case, torsional_dt_s: float) -> float:
 
 def remap(old_case, new_case, dt_s, x, hist, old_tl, new_tl):
     """A live change that keeps every sub-line (torsional and axial) keeps every wave and
-    mode; one that changes the string is refused (the axial re-lay is not written yet)."""
+    mode; drilling ahead (the top section's length, by at most one step of wave travel)
+    carries the waves of both grids over by :mod:`.multi_section_axial_grow`; any other
+    change of the string is refused."""
     if axial_on(old_case) != axial_on(new_case):
         raise ValueError("axial_dynamics is fixed for a run")
-    same = (old_tl.n_lines == new_tl.n_lines
-            and np.array_equal(old_tl.delay_steps, new_tl.delay_steps)
-            and np.array_equal(axial_lines_of(old_case, dt_s).delay_steps,
-                               axial_lines_of(new_case, dt_s).delay_steps))
-    if not same:
-        raise ValueError("the multi_section model with axial_dynamics 1.0 keeps its string "
-                         "for a run (a change of the sections or their lengths is not "
-                         "supported yet)")
-    return x, hist
+    old_ax, new_ax = axial_lines_of(old_case, dt_s), axial_lines_of(new_case, dt_s)
+    same_t, same_a = _same(old_tl, new_tl), _same(old_ax, new_ax)
+    if same_t and same_a:
+        return x, hist
+    tg = None if same_t else grow.lines_growth(old_case, old_tl, new_case, new_tl)
+    ag = None if same_a else grow.lines_growth(old_case, old_ax, new_case, new_ax)
+    if (tg is None and not same_t) or (ag is None and not same_a) or old_ax.wall != new_ax.wall:
+        raise ValueError(
+            "the multi_section model with axial_dynamics 1.0 changes its string only by "
+            "drilling ahead: the top section's length by at most one step of wave travel "
+            f"({new_case.wave_speed_m_s * dt_s:.4g} m at dt_s {dt_s:g}), the other sections "
+            "and every diameter kept; start a new run for another string")
+    return grow.grow_joint(old_tl, new_tl, old_ax, new_ax, x, hist, tg, ag,
+                           _node_x(old_tl) if old_ax.wall else None,
+                           _node_x(new_tl) if new_ax.wall else None)
+
+
+def _same(a, b) -> bool:
+    return a.n_lines == b.n_lines and np.array_equal(a.delay_steps, b.delay_steps) \
+        and np.array_equal(a.impedance, b.impedance)
+
+
+def _node_x(tl) -> int:
+    """Where the wall nodes' state starts (after the law's, the axial state, the surface)."""
+    return ms.MODES + tl.n_lines + rgd.N_STATE + mal.N_AX_STATE + mal.SURFACE_NODES + 4
