@@ -209,3 +209,33 @@ def test_the_hoist_slots_survive_a_growth(damped):
     assert grown.params[axial_slot(grown, "AX_V0")] == plant.params[axial_slot(plant, "AX_V0")]
     assert grown.hook_load_n == plant.hook_load_n
     assert grown.state[axial_slot(grown, "S_EL")] == plant.state[axial_slot(plant, "S_EL")]
+
+
+def test_with_the_wall_coupling_the_wall_nodes_keep_their_state():
+    """The deviated case 4 with the rgd law (the axial nodes are the torsional ones, each
+    with a stuck flag and a slip direction): a growth keeps the untouched wall nodes' state
+    bit for bit and the hook load of the next second within 1e-6 of the run without it."""
+    case = load_case("case4_deviated_rgd_4700m")
+    plant = Plant(case, "multi_section", DT_S, drive="table_speed")
+    for k in range(3000):
+        plant.set_hoist_speed(case.block_speed_m_s * LOAD_X)
+        plant.step_table_speed(min(SPEED, SPEED * (k + 1) * DT_S / 5.0))
+    new_case = _grown(case, 1.7e-3)
+    old_t, new_t = lines_of(case, DT_S), lines_of(new_case, DT_S)
+    p, old_end, new_end = lines_growth(case, old_t, new_case, new_t)
+    grown = plant.copy()
+    grown.set_case(new_case)
+    at_old, at_new = axial_slot(plant, "AX_NODE_X"), axial_slot(grown, "AX_NODE_X")
+    nodes_old = plant.state[int(plant.params[at_old]):].reshape(-1, mal.N_NODE_STATE)
+    nodes_new = grown.state[int(grown.params[at_new]):].reshape(-1, mal.N_NODE_STATE)
+    assert len(nodes_new) == new_t.n_lines
+    assert np.array_equal(nodes_old[np.r_[0:p + 1, old_end:old_t.n_lines]],
+                          nodes_new[np.r_[0:p + 1, new_end:new_t.n_lines]])
+    assert not np.isnan(grown.state).any()
+    hooks = []
+    for _ in range(1000):
+        for one in (plant, grown):
+            one.step_table_speed(SPEED)
+        hooks.append((plant.hook_load_n, grown.hook_load_n))
+    hooks = np.array(hooks)
+    assert np.abs(hooks[:, 0] - hooks[:, 1]).max() <= 1e-6 * np.abs(hooks[:, 0]).mean()
