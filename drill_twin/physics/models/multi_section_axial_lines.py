@@ -263,7 +263,7 @@ def pack(case, tl, ax: AxialLines, drive: float) -> np.ndarray:
         raise ValueError(f"bit_blade_count must be a whole number >= 1, got "
                          f"{case.bit_blade_count}")
     n, na = tl.n_lines, ax.n_lines
-    pt = pack_parameters(case.with_changes(axial_dynamics=0.0), tl, drive)
+    pt = pack_parameters(_axial_off(case), tl, drive)
     at = int(pt[ms.LAW_AT])
     law = laws.law_block(case, ms.MODES + n, law_layout(n))
     pt[at:at + law.size] = law
@@ -298,6 +298,15 @@ def pack(case, tl, ax: AxialLines, drive: float) -> np.ndarray:
                       (BA_R, ax.node_radius if ax.wall else np.zeros(na))):
         blocks[b * na:(b + 1) * na] = values
     return np.concatenate([pt[:-1], head, blocks, pt[-1:]])
+
+
+def _axial_off(case):
+    """``case`` with ``axial_dynamics`` 0.0, without re-validating it (a copy of a valid
+    case with a valid value of one key; drilling ahead packs a case every period)."""
+    off = object.__new__(type(case))
+    off.__dict__.update(case.__dict__)
+    off.__dict__["axial_dynamics"] = 0.0
+    return off
 
 
 def axial_block_at(p: np.ndarray) -> int:
