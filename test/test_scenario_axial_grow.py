@@ -10,7 +10,7 @@ import pytest
 
 from drill_twin.physics import Plant
 from drill_twin.scenario import ScenarioError, load_scenario
-from drill_twin.scenario.driver import PeriodDriver
+from drill_twin.scenario.driver import GROWTH_STEP_M, PeriodDriver
 from drill_twin.scenario.offline import run_scenario
 
 SCENARIO = """\
@@ -22,7 +22,7 @@ speed_setpoint_rpm: 60.0
 controller: {{law: pi, control_period_s: 0.01}}
 events:
   - {{at_s: 0.0, set: {{block_speed_m_s: 0.08}}}}
-  - {{at_s: 3.0, set: {{block_speed_m_s: 0.012}}}}
+  - {{at_s: 3.0, set: {{block_speed_m_s: 0.02}}}}
   - {{at_s: 5.0, hoist: pick_up, distance_m: 0.01, speed_m_s: 0.4}}
   - {{at_s: 6.5, hoist: tag_bottom, speed_m_s: 0.2}}
 {extra}"""
@@ -54,19 +54,24 @@ def test_the_string_grows_by_the_bit_s_deepest_advance(tmp_path):
     assert driver.grows
     every = int(round(tl.control_period_s / DT_S))
     l0, deepest, lengths, depths = tl.initial_case.pipe_length_m, 0.0, [], []
+    length = l0
     for k in range(tl.n_periods):
         depth = plant.bit_travel_m
         deepest = max(deepest, depth)
+        if l0 + deepest >= length + GROWTH_STEP_M:
+            length = l0 + deepest
         driver.apply(k)
-        assert plant.case.pipe_length_m == l0 + deepest == driver.pipe_length_m
-        assert plant.case.sections[0].length_m == pytest.approx(l0 + deepest, abs=1e-9)
+        assert plant.case.pipe_length_m == length == driver.pipe_length_m
+        assert plant.case.sections[0].length_m == pytest.approx(length, abs=1e-9)
+        assert 0.0 <= l0 + deepest - length < GROWTH_STEP_M
         lengths.append(plant.case.pipe_length_m)
         depths.append(depth)
         plant.step_table_speed(min(2.0 * math.pi, 2.0 * math.pi * (k + 1) * 0.01 / 2.0),
                                every)
     lengths, depths = np.array(lengths), np.array(depths)
     picked = [k for k, what in driver.hoist_log if what == "off bottom"][0]
-    assert lengths[picked] - l0 > 5e-3                  # drilled ahead by the law (11 mm)
+    assert lengths[picked] - l0 > 2 * GROWTH_STEP_M     # drilled ahead by the law
+    assert len(set(lengths)) >= 3                       # in steps
     assert depths[picked + 20] < depths[:picked].max()  # the bit lifted ...
     assert lengths[picked + 20] == lengths[picked]      # ... the string kept its length
     assert np.all(np.diff(lengths) >= 0.0)

@@ -27,16 +27,23 @@ Drilling ahead with axial dynamics (the multi_section model, ``axial_dynamics: 1
 bit's own advance, not by a scenario rate. Before each period the pipe length is
 ``L = L_0 + max(U)``, ``U`` the bit's depth from its start (``Plant.bit_travel_m``, the axial
 state at the period's start) and the maximum over the periods so far (the hole's bottom: a
-string picked up off bottom keeps its length); when ``L`` grew, the case in force with that
-``pipe_length_m`` goes to ``Plant.set_case`` (the top section lengthens; the model carries
-the waves over without a kick). So :attr:`PeriodDriver.next_change` is then every period, and
-:attr:`PeriodDriver.pipe_length_m` is the length in force.
+string picked up off bottom keeps its length). The bit is looked at every period
+(:attr:`PeriodDriver.next_change` is then the next one); once ``L`` exceeds the length in
+force by :data:`GROWTH_STEP_M`, the case in force with that ``pipe_length_m`` goes to
+``Plant.set_case`` (the top section lengthens; the model carries the waves over without a
+kick). :attr:`PeriodDriver.pipe_length_m` is the length in force, at most
+:data:`GROWTH_STEP_M` short of the bit's advance: 5 mm, against the string's own stretch of
+tens of centimetres under the weight on bit and a wave step of 3 m; a period's advance (83 um
+at 30 m/h and 10 ms) would cost a live change (0.5 ms) every period: 60 s of drilling offline
+3.4 s against 0.39 s with the 5 mm step (0.12 s without growth).
 """
 
 from __future__ import annotations
 
 from drill_twin.scenario.schema import LENGTH
 from drill_twin.scenario.timeline import _with_values
+
+GROWTH_STEP_M = 5e-3      # the string grows once the bit is this much deeper than it accounts
 
 
 def grows_from_bit(timeline, plant) -> bool:
@@ -100,8 +107,10 @@ class PeriodDriver:
         if travel > self._deepest_m:
             self._deepest_m = travel
         length = self.timeline.initial_case.pipe_length_m + self._deepest_m
-        if case is None and length == self.pipe_length_m:
-            return None
+        if length < self.pipe_length_m + GROWTH_STEP_M:
+            if case is None:
+                return None
+            length = self.pipe_length_m         # a case change keeps the length in force
         self.pipe_length_m = length
         return _with_values(self.case if case is None else case, {LENGTH: length})
 
