@@ -79,14 +79,20 @@ def test_the_string_grows_by_the_bit_s_deepest_advance(tmp_path):
 
 
 def test_the_offline_run_grows_the_string_and_stays_deterministic(tmp_path):
-    """The offline run (period by period while the string grows) drills ahead and repeats
-    itself bit for bit."""
+    """The offline run (period by period while the string grows) drills ahead, repeats
+    itself bit for bit, and its trace gives the pipe length and bit depth as run."""
     path = _write(tmp_path)
     a = run_scenario(path, output_dt_s=0.01)
     b = run_scenario(path, output_dt_s=0.01)
     np.testing.assert_array_equal(a.bit_speed_rad_s, b.bit_speed_rad_s)
     np.testing.assert_array_equal(a.extras["weight_on_bit_n"], b.extras["weight_on_bit_n"])
     assert a.extras["weight_on_bit_n"][-50:].mean() > 1e4          # on bottom again
+    l0, depth0 = a.case.pipe_length_m, a.scenario.timeline.initial_bit_depth_m
+    length = a.scenario.series("pipe_length_m", a.time_s)
+    assert length[0] == l0 and length[-1] > l0 + 2 * GROWTH_STEP_M
+    assert np.all(np.diff(length) >= 0.0)
+    np.testing.assert_array_equal(a.scenario.series("bit_depth_m", a.time_s),
+                                  depth0 + (length - l0))
 
 
 def test_lumped_axial_keeps_its_string(tmp_path):

@@ -66,6 +66,7 @@ class PeriodDriver:
         self.grows = grows_from_bit(timeline, plant)
         self.pipe_length_m = timeline.initial_case.pipe_length_m
         self._deepest_m = 0.0         # the bit's deepest advance from its start [m]
+        self.length_log: list = []    # (period, pipe length [m]) each growth by the bit
 
     def apply(self, k: int):
         """Apply what changes before period ``k`` (periods in increasing order; any may be
@@ -79,8 +80,11 @@ class PeriodDriver:
         self.next_change = self.timeline.next_change(k + 1)
         case = None if change is None else change.case
         if self.grows:
+            length = self.pipe_length_m
             case = self._grown(case)
             self.next_change = k + 1
+            if self.pipe_length_m != length:
+                self.length_log.append((k, self.pipe_length_m))
         if case is not None:
             self.plant.set_case(case)
             self.case = case

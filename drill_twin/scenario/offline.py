@@ -103,6 +103,7 @@ def run_scenario(scenario, case=None, model=None, duration_s=None, dt_s: float =
     data = run.finish()
     trace = ScenarioTrace(sc.name, sc.source, timeline, dt, every, feedback, sc.score_from_s,
                           hoist_log=tuple(run.driver.hoist_log),
+                          length_log=tuple(run.driver.length_log),
                           wob_setpoint_n=sc.wob_setpoint_n)
     extras = run.buffer.extras()
     if run.autodriller is not None:

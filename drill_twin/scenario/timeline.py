@@ -36,7 +36,10 @@ Semantics, in control periods of length T (``t_k = k T``):
   ``L(t) = L(t_a) + r (t - t_a)`` from the period ``t_a`` where that rate began, read at each
   period's midpoint and applied through ``Plant.set_case`` once per period, so the line's
   travel time grows in steps of ``r T / c`` (at 30 m/h and T = 10 ms: 83 um of pipe, 26 ns of
-  travel time per period). The bit depth grows with it.
+  travel time per period). The bit depth grows with it. With axial dynamics the rate of
+  penetration is the cutting law's output: a ``rate_of_penetration_m_h`` event is refused, and
+  the multi_section string grows by the bit's own advance
+  (:class:`~drill_twin.scenario.driver.PeriodDriver`, on the state), not by this track.
 
 Every case the run will see is checked before the run starts: at each breakpoint (an event's
 period, a ramp's end, the last period) the case in force is validated by the case schema (and,

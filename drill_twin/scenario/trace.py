@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drill_twin.scenario.schema import SETPOINT
+from drill_twin.scenario.schema import LENGTH, SETPOINT
 
 
 @dataclass
@@ -23,6 +23,7 @@ class ScenarioTrace:
     score_from_s: float
     hoist_log: tuple = ()       # (period, what): each hoist action's start and end, as run
     wob_setpoint_n: float | None = None      # the autodriller's (None: none, or ROP mode)
+    length_log: tuple = ()      # (period, pipe length [m]): each growth by the bit, as run
 
     def periods(self, time_s) -> np.ndarray:
         """Control period of each sample time (a sample at t_k belongs to period k; the final
@@ -32,8 +33,18 @@ class ScenarioTrace:
 
     def series(self, name: str, time_s) -> np.ndarray:
         """A quantity (a live case key, ``pipe_length_m``, ``bit_depth_m``,
-        ``speed_setpoint_rpm`` in rad/s, ``rate_of_penetration_m_h`` in m/s) at sample times."""
-        return self.timeline.series(name, self.periods(time_s))
+        ``speed_setpoint_rpm`` in rad/s, ``rate_of_penetration_m_h`` in m/s) at sample times;
+        a string grown by the bit (axial dynamics) gives its lengths and depths as run."""
+        periods = self.periods(time_s)
+        if self.length_log and name in (LENGTH, "bit_depth_m"):
+            tl = self.timeline
+            at = np.array([k for k, _ in self.length_log])
+            lengths = np.r_[tl.initial_case.pipe_length_m, [v for _, v in self.length_log]]
+            length = lengths[np.searchsorted(at, periods, side="right")]
+            if name == LENGTH:
+                return length
+            return tl.initial_bit_depth_m + (length - tl.initial_case.pipe_length_m)
+        return self.timeline.series(name, periods)
 
     def setpoint_rad_s(self, time_s) -> np.ndarray:
         return self.series(SETPOINT, time_s)
