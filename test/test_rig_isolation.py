@@ -366,8 +366,10 @@ def test_replay_into_a_namespace_publishes_under_it(ros, tmp_path):
 
 def test_a_writer_that_came_and_went_before_the_start_still_stops_the_rig():
     """A stray command publisher matches the rig's readers and is gone before the rig spins
-    (the graph shows nothing by the first poll): the monitor's matched events still count it,
-    so the run fails instead of starting with whatever it may have queued."""
+    (the graph shows nothing by the first poll): the matched events of the simulator's
+    command reader (the one reader of commands in one process: the monitor takes its
+    commands from it) still count it, so the run fails instead of starting with whatever it
+    may have queued."""
     import rclpy
     from rclpy.node import Node
     from std_msgs.msg import Float64
@@ -378,7 +380,7 @@ def test_a_writer_that_came_and_went_before_the_start_still_stops_the_rig():
     from rig_helpers import spin_until_or_fail
     from drill_twin.ros.spin import make_executor
 
-    def hook(_sim, _ctl, monitor, _executor):
+    def hook(sim, _ctl, _monitor, _executor):
         ctx = rclpy.Context()
         rclpy.init(args=[], context=ctx)
         ex = make_executor("single", ctx)
@@ -386,10 +388,10 @@ def test_a_writer_that_came_and_went_before_the_start_still_stops_the_rig():
             stray = Node("rig_test_passing", context=ctx)
             ex.add_node(stray)
             stray.create_publisher(Float64, topics.MOTOR_TORQUE_CMD, qos.command_qos())
-            spin_until_or_fail(ex, lambda: monitor.command_sub.get_publisher_count() == 2,
-                               what="the stray writer to match the monitor")
+            spin_until_or_fail(ex, lambda: sim.command_sub.get_publisher_count() == 2,
+                               what="the stray writer to match the simulator")
             stray.destroy_node()
-            spin_until_or_fail(ex, lambda: monitor.command_sub.get_publisher_count() == 1,
+            spin_until_or_fail(ex, lambda: sim.command_sub.get_publisher_count() == 1,
                                what="the stray writer to be gone")
         finally:
             ex.shutdown()

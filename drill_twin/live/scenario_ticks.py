@@ -107,10 +107,12 @@ class ScenarioTicks:
             self.setpoint_rad_s = float(setpoint_rad_s)
             self._unpublished = True
 
-    def before_state(self, k: int, downhole: bool = True) -> TickOutput:
+    def before_state(self, k: int, downhole: bool = True, surface: bool = True) -> TickOutput:
         """Tick ``k`` (0, 1, 2, ... in order): apply period k's change, sample the sensors;
         what to publish before the state of tick k. ``downhole=False``: no one reads the
-        downhole topic, so its messages are not built (the sensors still sample)."""
+        downhole topic, so its messages are not built (the sensors still sample);
+        ``surface=False`` likewise for the surface topic with ideal sensors (sensors with
+        noise, delays or drops build theirs: their samples are drawn in any case)."""
         if k != self.next_tick:
             raise ValueError(f"ticks run in order: expected {self.next_tick}, got {k}")
         self.next_tick += 1
@@ -125,9 +127,12 @@ class ScenarioTicks:
         p = self.plant
         now_ns = k * self.tick_ns
         if self._ideal:
+            if not (surface or downhole):
+                return TickOutput(setpoint, [], [])
             reading = PlantReading(p)
-            surface = self._reads["surface"]
-            return TickOutput(setpoint, [(now_ns, *[read(reading) for read in surface])],
+            return TickOutput(setpoint,
+                              [(now_ns, *[read(reading) for read in self._reads["surface"]])]
+                              if surface else [],
                               [(now_ns, *[read(reading) for read in self._reads["downhole"]])]
                               if downhole else [])
         delivered = self.bank.observe(k, p)

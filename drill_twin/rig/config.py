@@ -160,7 +160,6 @@ class RigConfig:
     def controller_parameters(self, min_command_subscribers: int = 1) -> dict:
         params = {**self._node_values(schema.CONTROLLER),
                   "control_period_s": 1.0 / float(self.publish_rate_hz),
-                  "use_sim_time": self.clock == "lockstep",
                   "min_command_subscribers": int(min_command_subscribers)}
         params.update({k: float(v) for k, v in self.gains.items()})
         if self.table_torque_nm is not None:

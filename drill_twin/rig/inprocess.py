@@ -113,9 +113,12 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
         ctl = ControllerNode(context=context, **ns,
                              parameter_overrides=parameter_list(cfg.controller_parameters()))
         nodes.append(ctl)
+        # the monitor takes the commands the simulator's subscription takes (the same topic,
+        # QoS and samples): one DDS delivery fewer per control period
         monitor = MonitorNode(cfg.expected_states, wait_for_commands=lockstep,
                               progress=progress, expect_axial=sim.axial_pub is not None,
-                              context=context, **ns)
+                              read_commands=False, context=context, **ns)
+        sim.command_tap = monitor.take_command
         nodes.append(monitor)
         bridge = make_bridge(context, cfg)
         if bridge is not None:
@@ -196,7 +199,7 @@ def _checks(sim, ctl, readers: Counter, lockstep: bool) -> list:
     downhole = ctl.feedback_topic == topics.DOWNHOLE_MEASUREMENTS   # else it reads the states
     checks = [("/drill/joint_states", sim.state_pub,
                2 - sensed - downhole + rec(topics.JOINT_STATES)),
-              ("/drill/motor_torque_cmd", ctl.command_pub, 2 + rec(topics.MOTOR_TORQUE_CMD)),
+              ("/drill/motor_torque_cmd", ctl.command_pub, 1 + rec(topics.MOTOR_TORQUE_CMD)),
               (topics.SPEED_SETPOINT, sim.setpoint_pub, 1 + rec(topics.SPEED_SETPOINT))]
     if sensed or rec(topics.SURFACE_MEASUREMENTS):
         checks.append((topics.SURFACE_MEASUREMENTS, sim.measurement_pub,
@@ -206,8 +209,8 @@ def _checks(sim, ctl, readers: Counter, lockstep: bool) -> list:
                        downhole + rec(topics.DOWNHOLE_MEASUREMENTS)))
     if sim.axial_pub is not None and rec(topics.AXIAL_STATES):
         checks.append((topics.AXIAL_STATES, sim.axial_pub, rec(topics.AXIAL_STATES)))
-    if lockstep:
-        checks.append(("/clock", sim.clock_pub, 1 + rec(topics.CLOCK)))
+    if lockstep and rec(topics.CLOCK):   # the controller reads no clock: its dt is the stamps'
+        checks.append(("/clock", sim.clock_pub, rec(topics.CLOCK)))
     if rec(topics.DIAGNOSTICS):
         checks.append(("/diagnostics", sim.diagnostics_pub, 1 + rec(topics.DIAGNOSTICS)))
     return checks

@@ -162,7 +162,7 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
         downhole = cfg.feedback_topic == topics.DOWNHOLE_MEASUREMENTS
         sim_params = cfg.simulator_parameters(wait_for_subscribers=2 - sensed - downhole + rec
                                               + reads_states,
-                                              wait_for_clock_subscribers=(1 + rec) if lockstep
+                                              wait_for_clock_subscribers=rec if lockstep
                                               else 0)
         sim_params["wait_for_setpoint_subscribers"] = 1 + rec
         sim_params["wait_for_measurement_subscribers"] = sensed + reads_sensors + rec

@@ -13,7 +13,8 @@ tick with one ``/drill/motor_torque_cmd``:
 
 The law's ``update()`` is the same compiled kernel ``simulate()`` runs; the update interval is
 the stamp difference of consecutive ticks (``control_period_s`` for the first one), so a
-lockstep run repeats the offline closed loop. Run it with ``use_sim_time:=true`` in lockstep.
+lockstep run repeats the offline closed loop. It reads no clock, so it needs no ``/clock``
+(``use_sim_time:=true`` only stamps its log lines in simulation time).
 
 The set-point follows ``/drill/speed_setpoint`` (rad/s, transient-local): the node starts at
 its ``speed_setpoint_rpm`` parameter, and the latest of the two wins, a message once received

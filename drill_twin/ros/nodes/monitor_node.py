@@ -3,7 +3,9 @@
 Used by :mod:`drill_twin.rig` in both modes (one process, or nodes as OS processes). It keeps
 every ``/drill/joint_states`` and ``/drill/motor_torque_cmd`` sample in growable arrays (and
 ``/drill/axial_states``) and completes ``done`` once ``expected_states`` states (and, in
-lockstep, as many commands; with ``expect_axial``, as many axial states) came in.
+lockstep, as many commands; with ``expect_axial``, as many axial states) came in. With
+``read_commands`` off it does not subscribe to the commands: whoever builds it hands them to
+:meth:`MonitorNode.take_command` (the in-process rig: those the simulator's subscription takes).
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ class MonitorNode(Node):
     """Collects the rig's topics; ``progress(fraction)`` is called every 1 % of the run."""
 
     def __init__(self, expected_states: int, wait_for_commands: bool = True, progress=None,
-                 expect_axial: bool = False, **node_kwargs):
+                 expect_axial: bool = False, read_commands: bool = True, **node_kwargs):
         super().__init__("drill_rig_monitor", **node_kwargs)
         self.expected_states, self.wait_for_commands = expected_states, wait_for_commands
         self.progress = progress
@@ -50,10 +52,12 @@ class MonitorNode(Node):
         self.state_sub = self.create_subscription(
             JointState, topics.local(topics.JOINT_STATES), self._on_state_bytes,
             qos.state_qos(), raw=True, event_callbacks=self._matched(topics.JOINT_STATES))
+        # read_commands False: the commands come through take_command (the in-process rig
+        # hands it what the simulator's own subscription takes)
         self.command_sub = self.create_subscription(
             Float64, topics.local(topics.MOTOR_TORQUE_CMD), self._on_command,
             qos.command_qos(), raw=True,
-            event_callbacks=self._matched(topics.MOTOR_TORQUE_CMD))
+            event_callbacks=self._matched(topics.MOTOR_TORQUE_CMD)) if read_commands else None
         self.axial_sub = self.create_subscription(
             JointState, topics.local(topics.AXIAL_STATES), self._on_axial_bytes,
             qos.state_qos(), raw=True, event_callbacks=self._matched(topics.AXIAL_STATES))
@@ -111,7 +115,11 @@ class MonitorNode(Node):
         self._check_done()
 
     def _on_command(self, data: bytes) -> None:
-        self.commands_nm.append(m.read_float64(data))
+        self.take_command(m.read_float64(data))
+
+    def take_command(self, value: float) -> None:
+        """One motor torque command [N m] as it arrived on the topic."""
+        self.commands_nm.append(value)
         self._check_done()
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:

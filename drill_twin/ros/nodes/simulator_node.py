@@ -1,6 +1,6 @@
 """``drill_simulator``: the drill-string plant as live ROS 2 topics (console: ``simulator_node``).
 
-Publishes ``/drill/joint_states`` (and ``/clock`` in lockstep, ``/diagnostics`` each second of
+Publishes ``/drill/joint_states`` (and ``/clock`` in lockstep while read, ``/diagnostics`` each second of
 sim time), ``/drill/speed_setpoint``, ``/drill/surface_measurements`` and
 ``/drill/downhole_measurements``, with axial dynamics ``/drill/axial_states`` (just before each
 joint state), subscribes
@@ -109,20 +109,24 @@ class SimulatorNode(Node):
         self.state_pub = self.create_publisher(
             JointState, topics.local(topics.JOINT_STATES), qos.state_qos(),
             event_callbacks=PublisherEventCallbacks(matched=self._on_matched))
+        # readers of the topics published only when read, kept from the matched events (a
+        # get_subscription_count per period costs more than the rest of the tick's Python)
+        self._readers = {"clock": 0, "measurement": 0, "downhole": 0}
         self.clock_pub = self.create_publisher(
             ClockMsg, topics.CLOCK, qos.clock_qos(),
-            event_callbacks=PublisherEventCallbacks(matched=self._on_matched)) \
-            if self.lockstep else None
+            event_callbacks=self._count_readers("clock")) if self.lockstep else None
         self.diagnostics_pub = self.create_publisher(DiagnosticArray,
                                                      topics.local(topics.DIAGNOSTICS),
                                                      qos.diagnostics_qos())
         self.setpoint_pub = self.create_publisher(Float64, topics.local(topics.SPEED_SETPOINT),
                                                   qos.setpoint_qos())
         self.measurement_pub = self.create_publisher(
-            JointState, topics.local(topics.SURFACE_MEASUREMENTS), qos.measurement_qos())
+            JointState, topics.local(topics.SURFACE_MEASUREMENTS), qos.measurement_qos(),
+            event_callbacks=self._count_readers("measurement"))
         self._measurement_bytes = m.MeasurementBytes()
         self.downhole_pub = self.create_publisher(
-            JointState, topics.local(topics.DOWNHOLE_MEASUREMENTS), qos.measurement_qos())
+            JointState, topics.local(topics.DOWNHOLE_MEASUREMENTS), qos.measurement_qos(),
+            event_callbacks=self._count_readers("downhole"))
         self._downhole_bytes = m.MeasurementBytes("downhole")
         self.axial_pub = self.create_publisher(
             JointState, topics.local(topics.AXIAL_STATES), qos.state_qos()) \
@@ -132,9 +136,13 @@ class SimulatorNode(Node):
         self.setpoint_pub.publish(self._setpoint_msg)     # latched: readers have it at start
         self.setpoints_published = 1
         self.setpoint_unacked = 0         # set-points not acknowledged in time (warned)
+        # command_tap(value): each plain command this subscription takes, as it takes it (the
+        # in-process rig's monitor reads the commands here: one DDS delivery fewer per period)
+        self.command_tap = None
+        self.matched_writers: dict[str, int] = {}    # a witness for the rig's graph guard
         self.command_sub = self.create_subscription(
             Float64, topics.local(topics.MOTOR_TORQUE_CMD), self._on_command, qos.command_qos(),
-            raw=True, event_callbacks=SubscriptionEventCallbacks(matched=self._on_matched))
+            raw=True, event_callbacks=SubscriptionEventCallbacks(matched=self._command_matched))
         self.stamped_command_sub = self.create_subscription(
             WrenchStamped, topics.local(topics.MOTOR_TORQUE_CMD_STAMPED),
             self._on_stamped_command, qos.command_qos(),
@@ -200,6 +208,25 @@ class SimulatorNode(Node):
                 self.pacing.timeout_policy = p.value
 
     # --- start ---
+    def _count_readers(self, which: str) -> PublisherEventCallbacks:
+        def on_matched(info) -> None:
+            self._readers[which] = info.current_count
+            self._on_matched(info)
+        return PublisherEventCallbacks(matched=on_matched)
+
+    def _refresh_readers(self) -> None:
+        """The reader counts from the graph (at the start: a matched event may still be
+        queued behind the check that found the readers there)."""
+        for which, pub in (("clock", self.clock_pub), ("measurement", self.measurement_pub),
+                           ("downhole", self.downhole_pub)):
+            if pub is not None:
+                self._readers[which] = pub.get_subscription_count()
+
+    def _command_matched(self, info) -> None:
+        self.matched_writers[topics.MOTOR_TORQUE_CMD] = max(
+            self.matched_writers.get(topics.MOTOR_TORQUE_CMD, 0), info.total_count)
+        self._on_matched(info)
+
     def _on_matched(self, _info) -> None:
         if self.autostart and not self.started and self.ready():
             self.start()
@@ -232,6 +259,7 @@ class SimulatorNode(Node):
         if self.started:
             return
         self._wait_setpoint_acked()   # the set-point at t = 0 is in every reader
+        self._refresh_readers()
         self._publish_state()     # first: the answer window opens once the state is out
         self.pacing.start(time.monotonic_ns())
         if not self.lockstep:
@@ -241,6 +269,8 @@ class SimulatorNode(Node):
     # --- commands, ticks and the watchdog: Pacing decides, the node acts ---
     def _on_command(self, data: bytes) -> None:
         value = m.read_float64(data)
+        if self.command_tap is not None:
+            self.command_tap(value)
         if self.lockstep and not self.pacing.awaiting:
             if self.finished and not self._last_answered:
                 self._last_answered = True        # the answer to the last state: counted
@@ -403,14 +433,16 @@ class SimulatorNode(Node):
         reader before the state it applies to: the node waits (at most
         ``command_timeout_s``) for the readers to acknowledge it (DDS does not order two
         topics)."""
-        downhole = self.downhole_pub.get_subscription_count() > 0   # volatile: none, no one
-        out = self.ticks.before_state(self.tick, downhole)          # reads: not built
+        # volatile topics: with no reader there is no one to deliver to, the ideal sensors'
+        # messages are not built
+        downhole, surface = self._readers["downhole"] > 0, self._readers["measurement"] > 0
+        out = self.ticks.before_state(self.tick, downhole, surface)
         if out.setpoint_rad_s is not None:
             self._setpoint_msg.data = out.setpoint_rad_s
             self.setpoint_pub.publish(self._setpoint_msg)
             self.setpoints_published += 1
             self._wait_setpoint_acked()
-        if self.measurement_pub.get_subscription_count():    # volatile: none, no one reads
+        if surface:
             for stamp_ns, *values in out.measurements:
                 self.measurement_pub.publish(self._measurement_bytes.pack(stamp_ns, *values))
         if downhole:
@@ -432,6 +464,8 @@ class SimulatorNode(Node):
         from the subscription's queue (both executors then find it empty)."""
         with self.command_sub.handle:
             while (taken := self.command_sub.handle.take_message(Float64, False)) is not None:
+                if self.command_tap is not None:
+                    self.command_tap(float(taken[0].data))
                 self._drop("extra", f"motor torque command {taken[0].data!r} N m arrived "
                                     f"before the state it would answer went out: a second "
                                     f"answer to an earlier state, not applied (a plain "
@@ -454,7 +488,7 @@ class SimulatorNode(Node):
         self._publish_tick()
         t_ns = self.plant.steps * self.dt_ns
         self.state_stamp_ns = t_ns
-        if self.clock_pub is not None:
+        if self.clock_pub is not None and self._readers["clock"]:   # volatile: as above
             self.clock_pub.publish(m.clock_bytes(t_ns))
         surface, bit = self.plant.torques_nm()
         p = self.plant
