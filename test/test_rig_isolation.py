@@ -465,8 +465,9 @@ def test_a_stray_command_that_reached_the_simulator_fails_the_run():
 
     def body(stray, ex, rig_executor, sim, _ctl, monitor):
         monitor.matched_writers = Blind()
+        sim.matched_writers = Blind()  # the one reader of commands here (the monitor's tap)
         pub = stray.create_publisher(Float64, topics.MOTOR_TORQUE_CMD, qos.command_qos())
-        spin_until_or_fail(ex, lambda: pub.get_subscription_count() >= 2, what="the match")
+        spin_until_or_fail(ex, lambda: pub.get_subscription_count() >= 1, what="the match")
         pub.publish(Float64(data=2000.0))
         spin_until_or_fail(rig_executor, lambda: sim.gate.received >= 1,
                            what="the stray command to reach the simulator")
