@@ -20,9 +20,10 @@ $(STAMP): requirements.txt setup.py
 demo: $(STAMP)
 	$(VENV)/bin/drill-twin demo --out out/demo
 
-# one pytest-xdist worker per core, each in its own ROS domain (test/conftest.py)
+# one pytest-xdist worker per core, each in its own ROS domain; one file per worker, the
+# longest first (test/conftest.py)
 test: $(STAMP)
-	$(PY) -m pytest -q -n auto test
+	$(PY) -m pytest -q -n auto --dist loadfile --no-loadscope-reorder test
 
 bench: $(STAMP)
 	$(PY) -m benchmarks

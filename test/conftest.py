@@ -65,3 +65,32 @@ def env():
     e = RosEnv()
     yield e
     e.close()
+
+
+# Under pytest-xdist (`make test`: `-n auto --dist loadfile --no-loadscope-reorder`) each file
+# runs on one worker, so a module-scoped fixture (a rig, an evaluate battery, a colcon build)
+# starts once, not once per worker that drew one of its tests. Files are handed out in the
+# order below: the longest first, so that none of them starts last on one worker while the
+# other idles. The list only orders; a file missing from it runs in its usual place.
+LONGEST_FIRST = (
+    "test_case_properties.py", "test_evaluate.py", "test_colcon.py", "test_cli_scenario.py",
+    "test_paper_report.py", "test_node_params_file.py", "test_cli_demo.py",
+    "test_rig_startup_signals.py", "test_cli_interrupt.py", "test_recording_integrity.py",
+    "test_physics_convergence.py", "test_physics_multi_chain.py", "test_rig_signals.py",
+    "test_architecture.py",
+)
+
+
+def pytest_collection_modifyitems(config, items):
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))   # stable: order kept
+
+
+def pytest_sessionstart(session):
+    """The controller of an xdist run loads (or, after an edit, compiles) the compiled core
+    once before the workers start: otherwise each worker, and each command a test starts
+    while the on-disk cache is still cold, compiles the same kernels (tens of seconds of
+    CPU each)."""
+    if getattr(session.config.option, "numprocesses", None) and \
+            not os.environ.get("PYTEST_XDIST_WORKER"):
+        import drill_twin.sweep.warm  # noqa: F401  (importing it runs every model briefly)
