@@ -72,12 +72,13 @@ def env():
 # starts once, not once per worker that drew one of its tests. Files are handed out in the
 # order below: the longest first, so that none of them starts last on one worker while the
 # other idles. The list only orders; a file missing from it runs in its usual place.
-LONGEST_FIRST = (
-    "test_case_properties.py", "test_evaluate.py", "test_colcon.py", "test_cli_scenario.py",
-    "test_paper_report.py", "test_node_params_file.py", "test_cli_demo.py",
-    "test_rig_startup_signals.py", "test_cli_interrupt.py", "test_recording_integrity.py",
-    "test_physics_convergence.py", "test_physics_multi_chain.py", "test_rig_signals.py",
-    "test_architecture.py",
+LONGEST_FIRST = (   # measured per file, 2026-12-24 (README, Tests)
+    "test_case_properties.py", "test_evaluate.py", "test_rig_isolation.py",
+    "test_node_params_file.py", "test_physics_multi_chain.py", "test_rig_signals.py",
+    "test_recording_integrity.py", "test_cli_scenario.py", "test_cli_number_properties.py",
+    "test_physics_models.py", "test_evaluate_dask.py", "test_physics_law_keys.py",
+    "test_colcon.py", "test_rig_startup_signals.py", "test_cli_demo.py", "test_paper_report.py",
+    "test_physics_convergence.py", "test_cli_interrupt.py", "test_architecture.py",
 )
 
 
