@@ -94,4 +94,7 @@ def pytest_sessionstart(session):
     CPU each)."""
     if getattr(session.config.option, "numprocesses", None) and \
             not os.environ.get("PYTEST_XDIST_WORKER"):
-        import drill_twin.sweep.warm  # noqa: F401  (importing it runs every model briefly)
+        try:
+            import drill_twin.sweep.warm  # noqa: F401  (importing it runs every model briefly)
+        except Exception:       # broken code: the tests themselves report it, one by one
+            pass
