@@ -47,10 +47,10 @@ GROWTH_STEP_M = 5e-3      # the string grows once the bit is this much deeper th
 
 
 def grows_from_bit(timeline, plant) -> bool:
-    """The string grows by the bit's advance: a multi_section run with axial dynamics (its
-    live change carries the axial waves over a growth; the lumped_axial string keeps its
-    length)."""
-    return bool(timeline.axial and plant.model == "multi_section" and plant.axial)
+    """The string grows by the bit's advance: a run with axial dynamics of a model whose
+    contract says so (``grows_from_bit``: its live change carries the axial waves over a
+    growth; the multi_section model's does, the lumped_axial string keeps its length)."""
+    return bool(timeline.axial and plant.spec.grows_from_bit and plant.axial)
 
 
 class PeriodDriver:

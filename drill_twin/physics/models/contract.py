@@ -46,7 +46,9 @@ provides:
   axial side is off (``Plant.axial`` is then False), and says in its ``layout`` where it
   keeps the bit's axial speed and depth (``Plant.bit_travel_m``, ``/drill/axial_states``),
   or, where that slot moves with the string (multi_section), gives it as
-  ``bit_depth_at(params)`` (-1: none);
+  ``bit_depth_at(params)`` (-1: none); optional ``grows_from_bit`` (default False): with
+  the axial side on, a scenario lengthens its string by the bit's own advance (its
+  ``remap`` carries the axial waves over a growth);
 * optional ``structure(case, dt_s)``: its discretisation of the string, for the observer and
   for tests (multi_section: its sub-lines), None if it has none;
 * optional ``from_waves(case, dt_s, table_speed, bit_speed, down, up, modes)`` (a wave model):
@@ -108,6 +110,7 @@ class Model:
     dt_advice: Callable | None = None
     law_offset: Callable | None = None
     bit_depth_at: Callable | None = None
+    grows_from_bit: bool = False
     n_inputs: int = 1
     extra_outputs: tuple[str, ...] = ()
     extra_outputs_fn: Callable | None = None

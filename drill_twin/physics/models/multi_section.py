@@ -137,7 +137,7 @@ MODEL = Model(name="multi_section", layout=ms.LAYOUT, step=msa.step,
               n_inputs=2, extra_outputs=msa.EXTRA, extra_outputs_fn=msa.extra,
               dt_advice=_dt_advice, structure=lines_of, from_waves=_from_waves,
               law_offset=lambda p: int(p[ms.LAW_AT]), inversion="sub_lines",
-              bit_depth_at=msa.bit_depth_at,
+              bit_depth_at=msa.bit_depth_at, grows_from_bit=True,
               key_notes={"pipe_damping_nm_s_rad": "C_dp belongs to the lumped model; the "
                          "multi_section string's damping is string_damping_nm_s_rad_m"},
               description="a string of sections as digital waveguides, with wall friction")
