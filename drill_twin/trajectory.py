@@ -139,14 +139,18 @@ class Trajectory:
         return summarize(self.time_s, self.table_speed_rad_s, self.bit_speed_rad_s, start_s)
 
     def to_csv(self, path, columns=CSV_COLUMNS) -> Path:
-        """Write the named signals with a header line, whole or not at all; returns the path."""
+        """Write the named signals, then a result's ``extras`` if it has any (a mapping of
+        name to one value per row: the model's axial outputs offline, the axial states on
+        the rig), with a header line, whole or not at all; returns the path."""
         from drill_twin.files.atomic import open_replacing
 
         path = Path(path)
-        table = self.table(columns)
+        extras = getattr(self, "extras", None) or {}
+        table = np.column_stack([self.table(columns), *extras.values()]) if extras \
+            else self.table(columns)
         with open_replacing(path, "w", newline="") as f:
-            np.savetxt(f, table, delimiter=",", header=",".join(columns), comments="",
-                       fmt="%.9g")
+            np.savetxt(f, table, delimiter=",", header=",".join((*columns, *extras)),
+                       comments="", fmt="%.9g")
         return path
 
     def plot(self, path=None):

@@ -37,22 +37,6 @@ class SimResult(Trajectory):
     sensed: object | None = None        # drill_twin.sensors.SensedRecord: the sensors' samples
     extras: dict | None = None          # the model's extra outputs by name (say WOB), per row
 
-    def to_csv(self, path, columns=CSV_COLUMNS):
-        """Write the named signals, then the model's extra outputs (the axial ones when the
-        axial side is on: bit_axial_velocity_m_s, weight_on_bit_n, hook_load_n,
-        depth_of_cut_m), with a header line; returns the path."""
-        if not self.extras:
-            return super().to_csv(path, columns)
-        from drill_twin.files.atomic import open_replacing
-
-        table = np.column_stack([self.table(columns), *self.extras.values()])
-        with open_replacing(path, "w", newline="") as f:
-            np.savetxt(f, table, delimiter=",", header=",".join((*columns, *self.extras)),
-                       comments="", fmt="%.9g")
-        from pathlib import Path
-
-        return Path(path)
-
     @classmethod
     def from_rows(cls, rows: np.ndarray, **metadata) -> "SimResult":
         """A result over ``rows`` (columns :data:`COLUMNS`); the signals are views of it."""

@@ -227,19 +227,6 @@ class RigResult(Trajectory):
                    wall_time_s=wall_time_s, counts=counts or {},
                    extras=_axial_columns(monitor, stamps))
 
-    def to_csv(self, path, columns=CSV_COLUMNS):
-        """Write the named signals, then with axial dynamics the axial columns
-        (:data:`AXIAL_COLUMNS`), with a header line; returns the path."""
-        if not self.extras:
-            return super().to_csv(path, columns)
-        from drill_twin.files.atomic import open_replacing
-
-        table = np.column_stack([self.table(columns), *self.extras.values()])
-        with open_replacing(path, "w", newline="") as f:
-            np.savetxt(f, table, delimiter=",", header=",".join((*columns, *self.extras)),
-                       comments="", fmt="%.9g")
-        return Path(path)
-
     def title(self) -> str:
         c = self.config
         return (f"rig: {c.case}, {c.model} model, {c.controller} at {c.setpoint_rpm:g} rpm, "
