@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks._upwind_axial import largest_step_s, upwind_parameters, upwind_run
+from benchmarks._matched import print_matched_cost
 from drill_twin.physics import load_case, simulate
 
 QUICK = os.environ.get("BENCH_QUICK", "") not in ("", "0")
@@ -123,20 +124,7 @@ def matched_accuracy(hour_s: float) -> None:
     coarse = _chain(case, CHAIN // 2)
     print(f"  the reference's own uncertainty: the chain of half as many segments is "
           f"{_error(*coarse, ref):.2e} off it")
-    worse = [(n, err, cost) for n, (err, cost) in zip(CELLS, rows) if err > target]
-    better = [(n, err, cost) for n, (err, cost) in zip(CELLS, rows) if err <= target]
-    if not worse:
-        print(f"  matched accuracy: every upwind run is as accurate; the cheapest costs "
-              f"{rows[0][1] / hour_s:.1f}x multi_section")
-        return
-    n, err, cost = worse[-1]
-    bound = cost / hour_s
-    text = f"more than {n} cells (still {err:.2e} off there, at {bound:.0f}x the model's cost)"
-    if better:
-        text += f", at most {better[0][0]} cells ({better[0][2] / hour_s:.0f}x)"
-    print(f"  matched accuracy (error {target:.2e}): the upwind scheme needs {text}; "
-          f"multi_section is at least {bound:.0f}x faster; target >= 50x: "
-          f"{'met' if bound >= 50.0 else 'MISSED'}")
+    print_matched_cost(CELLS, rows, target, hour_s, 50.0)
 
 
 def main() -> None:

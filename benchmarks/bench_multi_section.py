@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks._upwind import largest_step_s, upwind_speeds
+from benchmarks._matched import print_matched_cost
 from drill_twin.physics import load_case, simulate
 
 QUICK = os.environ.get("BENCH_QUICK", "") not in ("", "0")
@@ -167,21 +168,7 @@ def matched_accuracy(multi_hour_s: float) -> None:
     spread = float(np.nanmax(np.abs(coarse / ref["figures"] - 1.0)))
     print(f"  the reference's own uncertainty: the chain of half as many segments differs by "
           f"{spread:.2e} in the figures")
-    worse = [(n, err, cost) for n, (err, cost) in zip(CELLS, rows) if err > target]
-    better = [(n, err, cost) for n, (err, cost) in zip(CELLS, rows) if err <= target]
-    if not worse:
-        print(f"  matched accuracy: every upwind run is as accurate; the cheapest, "
-              f"{CELLS[0]} cells, costs {rows[0][1] / multi_hour_s:.1f}x multi_section")
-        return
-    n, err, cost = worse[-1]
-    bound = cost / multi_hour_s
-    text = (f"more than {n} cells (still {_text(err)} off there, at {bound:.0f}x the model's "
-            f"cost)")
-    if better:
-        text += f", at most {better[0][0]} cells ({better[0][2] / multi_hour_s:.0f}x)"
-    print(f"  matched accuracy (figure error {target:.2e}): the upwind scheme needs {text}; "
-          f"multi_section is at least {bound:.0f}x faster; target >= 20x: "
-          f"{'met' if bound >= 20.0 else 'MISSED'}")
+    print_matched_cost(CELLS, rows, target, multi_hour_s, 20.0, "figure error", _text)
 
 
 def main() -> None:
