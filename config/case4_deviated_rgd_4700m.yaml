@@ -1,8 +1,9 @@
 # Case 4 (the deviated 4700 m well) drilling through the rgd bit-rock law with the axial side
 # on: run it with the multi_section model (its axial waves, the hook, the wall friction along
 # the combined axial and tangential slip; the section "Axial waves in the multi_section
-# model" of docs/model.md). The law's rock and cutter parameters are case 5's (the published set of Aarsnes &
-# van de Wouw) on this 12 1/4 in bit; 4 blades; the block at 30 m/h. Everything else is case 4.
+# model" of docs/model.md). The law's rock and cutter parameters are case 5's (the published
+# set of Aarsnes & van de Wouw) on this 12 1/4 in bit; 4 blades; the block at 30 m/h.
+# Everything else is case 4.
 # Case 4 (not from the paper): a deviated 12 1/4 in hole drilled to 4700 m measured depth with
 # a 5 in drill string, for the multi_section model. Vertical to 500 m, building at
 # 1.64 deg/30 m to 60 deg at 1600 m, holding 60 deg to the bit. 4300 m of drill pipe, 200 m

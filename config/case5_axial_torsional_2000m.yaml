@@ -2,9 +2,10 @@
 # "Axial and torsional self-excited vibrations of a distributed drill-string",
 # J. Sound Vib. 2019: one uniform 2000 m section of 5 in drill pipe on a PDC bit that cuts
 # and rubs by the Richard-Germay-Detournay law (docs/model.md, Bit-rock law rgd).
-# Run it with the lumped_axial model at 60 rpm (a speed controller) and the block lowered at
-# 30 m/h. The lumped model needs HWDP and collar lengths: 1 m each of the same pipe, so the
-# string is uniform. The drive and the lumped dampers are case 2's (the paper gives none).
+# Run it with the lumped_axial model, or with multi_section for axial and torsional waves
+# along the string, at 60 rpm (a speed controller) and the block lowered at 30 m/h. The
+# lumped model needs HWDP and collar lengths: 1 m each of the same pipe, so the string is
+# uniform. The drive and the lumped dampers are case 2's (the paper gives none).
 /**:
   ros__parameters:
     case_name: "case5_axial_torsional_2000m"
@@ -37,7 +38,7 @@
     friction_decay_s_rad: 0.9
     bit_rock_law: "rgd"
     axial_dynamics: 1.0
-    block_speed_m_s: 8.333333333333333e-03   # 30 m/h
+    block_speed_m_s: 8.333333333333333e-03   # 30 m/h: the hoist's speed at the start
     rgd_intrinsic_specific_energy_pa: 60.0e+6   # eps
     rgd_force_ratio: 0.6                        # zeta
     rgd_contact_strength_pa: 60.0e+6            # sigma
