@@ -4,8 +4,10 @@ stops with the guard's one-line message and exit 1, never a silent mix or a hang
 
 The rigs side by side run in two threads of this process, each with its own rclpy Context
 (its own DDS participant, as two processes would have); a barrier in ``node_hook`` holds
-both until both have their nodes, so they are on the graph together, and the monitors'
-receipt times show that the runs overlapped. The second domain is reserved machine-wide
+both until both have their nodes, so they are on the graph together, and a second one in
+``start_hook`` holds both until both have matched their endpoints (a recording rig matches
+later than one without), so they start together; the monitors' receipt times show that the
+runs overlapped. The second domain is reserved machine-wide
 (drill_twin.live.domains), as the session's is in conftest.
 """
 
@@ -49,6 +51,7 @@ def _side_by_side(configs):
     """Run ``configs`` at once, one thread each: (results, [(first, last) receipt times],
     {index: (the simulator's endpoint names, the monitor)})."""
     barrier = threading.Barrier(len(configs), timeout=60)
+    start = threading.Barrier(len(configs), timeout=60)
     results, spans, errors, hooks = [None] * len(configs), [None] * len(configs), [], {}
 
     def run(i, cfg):
@@ -59,12 +62,13 @@ def _side_by_side(configs):
             barrier.wait()
 
         try:
-            results[i] = run_inprocess(cfg, node_hook=hook)
+            results[i] = run_inprocess(cfg, node_hook=hook, start_hook=start.wait)
             monitor = hooks[i][1]
             spans[i] = (monitor.first_state_s, monitor.last_state_s)
         except BaseException as exc:             # reported in the main thread
             errors.append(exc)
             barrier.abort()
+            start.abort()
 
     threads = [threading.Thread(target=run, args=(i, c)) for i, c in enumerate(configs)]
     for t in threads:

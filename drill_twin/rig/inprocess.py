@@ -66,11 +66,13 @@ def _wait_matched(executor, checks, timeout_s: float, signals=None, guard=None) 
         executor.spin_once(timeout_sec=0.05)
 
 
-def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
+def run_inprocess(cfg: RigConfig, progress=None, node_hook=None,
+                  start_hook=None) -> RigResult:
     """Run ``cfg`` on one executor in this process; returns what the monitor saw.
 
     ``node_hook(sim, ctl, monitor, executor)`` (tests, benchmarks) is called once the nodes
-    exist, before the start. Ctrl-C propagates as KeyboardInterrupt after a clean teardown.
+    exist, before their endpoints match; ``start_hook()`` once they have matched, just before
+    the start (tests that start two rigs together). Ctrl-C propagates as KeyboardInterrupt after a clean teardown.
     A recorder that fails (disk full) stops recording and the run goes on to the end; then
     :class:`RecordingStopped` says when and why.
     """
@@ -145,6 +147,8 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None) -> RigResult:
         _wait_matched(executor, checks, cfg.match_timeout_s, signals, guard)
         sim.stop_future.add_done_callback(
             lambda f: monitor.done.done() or monitor.done.set_result("stalled"))
+        if start_hook is not None:
+            start_hook()
         start = time.monotonic()
         sim.start()
         spin_until_complete(executor, monitor.done, stop=signals)
