@@ -386,6 +386,12 @@ class Plant:
         sub-lines stay (WOB, damping, wall friction), and otherwise (drilling ahead, new
         sections) the torque and speed profiles along the string.
         """
+        grown = None if self.spec.grow is None else self.spec.grow(
+            self.case, case, self.dt_s, self.state, self.history, self.params)
+        if grown is not None:           # drilling ahead: the model's shortcut, same numbers
+            self.state, self.history, self.params = grown
+            self.case = case
+            return
         self.check_case(case)
         new = parameters(case, self.model, self.dt_s, self.drive)
         self.state, self.history = self.spec.remap(self.case, case, self.dt_s, self.state,

@@ -31,6 +31,11 @@ provides:
   optional ``dt_advice(case, dt_s)``: a message of its own when ``dt_s`` is too large;
 * ``remap(old_case, new_case, dt_s, x, hist, old_p, new_p)``: (state, history) carrying the
   motion over a live case change (a new WOB, drilling ahead), without a kick;
+* optional ``grow(old_case, new_case, dt_s, x, hist, p)``: a shortcut for the live change of
+  drilling ahead (a case that only lengthens the top section): (state, history, parameters)
+  equal bit for bit to what ``parameters`` and ``remap`` give, for a change that passes
+  ``Plant.check_case`` by construction (the memory and the step limit as before), or None to
+  take the general path (multi_section: :mod:`.multi_section_drill`);
 * optional ``law_offset(p)``: where the bit-rock law's block
   (:func:`drill_twin.physics.laws.law_block`) starts in the parameter vector ``p``, for code
   that sets the law's parameters step by step (a prediction driven by a measured weight on
@@ -107,6 +112,7 @@ class Model:
     history_bytes: Callable
     max_dt_s: Callable
     remap: Callable
+    grow: Callable | None = None
     dt_advice: Callable | None = None
     law_offset: Callable | None = None
     bit_depth_at: Callable | None = None

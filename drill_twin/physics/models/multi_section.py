@@ -10,13 +10,15 @@ import numpy as np
 
 from drill_twin.physics.models import multi_section_axial as msa
 from drill_twin.physics.models import multi_section_axial_model as axial
+from drill_twin.physics.models import multi_section_drill as drill
 from drill_twin.physics.models import multi_section_kernel as ms
 from drill_twin.physics.models.contract import Model
 from drill_twin.physics.models import wave_ends as ends
+from drill_twin.physics.models.multi_section_grow import grow_string
 from drill_twin.physics.models.multi_section_lines import (bit_damping_nm_s_rad,
                                                            history_bytes, initial_state,
-                                                           max_dt_s, pack_parameters,
-                                                           sub_lines)
+                                                           max_dt_s, pack_layout,
+                                                           pack_parameters, sub_lines)
 from drill_twin.physics.models.multi_section_remap import remap_string
 
 
@@ -32,7 +34,11 @@ def lines_of(case, dt_s: float):
     hit = _RECENT.get((id(case), dt_s))
     if hit is not None and hit[0] is case:
         return hit[1]
-    layout = sub_lines(case, dt_s)
+    return _remember(case, dt_s, sub_lines(case, dt_s))
+
+
+def _remember(case, dt_s: float, layout):
+    """Keep ``layout`` as the sub-lines of ``case`` at ``dt_s``; returns it."""
     if len(_RECENT) >= 8:
         try:                                # the oldest out (another thread may be at it)
             del _RECENT[next(iter(_RECENT))]
@@ -40,6 +46,21 @@ def lines_of(case, dt_s: float):
             pass
     _RECENT[(id(case), dt_s)] = (case, layout)
     return layout
+
+
+def _grow(old_case, new_case, dt_s, x, hist, p):
+    """The contract's ``grow``: drilling ahead's shortcut (:mod:`.multi_section_drill`)."""
+    if not drill.growth_only(old_case, new_case, dt_s) or axial.axial_on(old_case):
+        return None
+    old = lines_of(old_case, dt_s)
+    change = drill.grown_lines(old, new_case, hist.shape[0])
+    if change is None:
+        return None
+    layout, growth = change
+    _remember(new_case, dt_s, layout)
+    new_p = p.copy()
+    pack_layout(new_p, new_case, layout)
+    return grow_string(old, x, hist, layout, growth) + (new_p,)
 
 
 def _parameters(case, dt_s, drive):
@@ -134,6 +155,7 @@ def _remap(old_case, new_case, dt_s, x, hist, old_p, new_p):
 MODEL = Model(name="multi_section", layout=ms.LAYOUT, step=msa.step,
               outputs=ms.multi_section_outputs, parameters=_parameters, initial=_initial,
               steady=_steady, history_bytes=_history_bytes, max_dt_s=_max_dt_s, remap=_remap,
+              grow=_grow,
               n_inputs=2, extra_outputs=msa.EXTRA, extra_outputs_fn=msa.extra,
               dt_advice=_dt_advice, structure=lines_of, from_waves=_from_waves,
               law_offset=lambda p: int(p[ms.LAW_AT]), inversion="sub_lines",

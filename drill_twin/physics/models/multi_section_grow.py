@@ -154,13 +154,12 @@ def grow_string(old_layout, x, hist, new_layout, growth):
     m_old, m = hist.shape[0], history_rows(new_layout)
     head = int(x[ms.HEAD])
     new_hist = np.empty((m, 2 * n))
-    if m == m_old:                                      # the ring keeps its rows and head
-        new_hist[:, :p] = hist[:, :p]                   # the untouched lines' columns
-        new_hist[:, new_end:n] = hist[:, old_end:n_old]
-        new_hist[:, n:n + p] = hist[:, n_old:n_old + p]
-        new_hist[:, n + new_end:] = hist[:, n_old + old_end:]
-        _tail_into(old_layout, x, hist, new_layout, p, old_end, new_end, m, new_hist,
-                   (head - np.arange(m)) % m, p, n + p)
+    if m == m_old:                   # the ring keeps its rows and head: one compiled pass
+        a, stretch = _stretch(old_layout, new_layout, p, old_end, new_end)
+        _carry_ring(hist, head, n_old, p, old_end, new_end, old_layout.top_m,
+                    old_layout.length_m, old_layout.delay_steps, old_layout.impedance,
+                    new_layout.top_m, new_layout.length_m, new_layout.delay_steps,
+                    new_layout.impedance, a, stretch, new_hist)
         new_head = head
     else:                                               # re-ordered, head 0 holds age 0
         keep_old = np.r_[0:p, old_end:n_old]            # untouched lines, old indices
@@ -174,14 +173,7 @@ def grow_string(old_layout, x, hist, new_layout, growth):
                    np.arange(m), p, n + p)
         new_hist[(-np.arange(m)) % m] = by_age
         new_head = 0
-    kept = x[ms.MODES + n_old:]                          # the bit-rock law's own state
-    new_x = np.full(ms.MODES + n + kept.size, np.nan)
-    new_x[:ms.MODES] = x[:ms.MODES]
-    new_x[ms.HEAD] = new_head
-    new_x[ms.MODES + n:] = kept
-    new_x[ms.MODES:ms.MODES + p] = x[ms.MODES:ms.MODES + p]      # the untouched lines' nodes
-    new_x[ms.MODES + new_end:ms.MODES + n] = x[ms.MODES + old_end:ms.MODES + n_old]
-    new_x[ms.MODES + p] = x[ms.MODES + p]               # the node at the tail's top stays
+    new_x = _carry_nodes(x, n_old, n, p, old_end, new_end, float(new_head))
     if new_end - p > 1:                                 # nodes inside the new tail
         a, stretch = _stretch(old_layout, new_layout, p, old_end, new_end)
         cand = np.arange(max(p, 1), min(old_end, n_old - 1) + 1)   # old tail's nodes, ends too
@@ -189,3 +181,39 @@ def grow_string(old_layout, x, hist, new_layout, growth):
         k = cand[np.argmin(np.abs(old_layout.top_m[cand][None, :] - depth[:, None]), axis=1)]
         new_x[ms.MODES + p + 1:ms.MODES + new_end] = x[ms.MODES + k]
     return new_x, new_hist
+
+
+@njit
+def _carry_ring(hist, head, n_old, p, old_end, new_end, o_top, o_len, o_delay, o_z, top,
+                length, delay, z, a, stretch, out):
+    """The ring of the same rows and head: the untouched lines' columns copied, the new
+    tail's re-sampled (:func:`_resample`) into ``out``."""
+    m, n = hist.shape[0], out.shape[1] // 2
+    for r in range(m):
+        for j in range(p):
+            out[r, j] = hist[r, j]
+            out[r, n + j] = hist[r, n_old + j]
+        for i in range(n - new_end):
+            out[r, new_end + i] = hist[r, old_end + i]
+            out[r, n + new_end + i] = hist[r, n_old + old_end + i]
+    slots = np.empty(m, np.int64)
+    for age in range(m):
+        slots[age] = ((head - age) % m + m) % m
+    _resample(hist, head, n_old, p, old_end, o_top, o_len, o_delay, o_z, new_end, top, length,
+              delay, z, a, stretch, m, out, slots, p, n + p)
+
+
+@njit
+def _carry_nodes(x, n_old, n, p, old_end, new_end, head):
+    """The new state: the drive's, the bit's and the law's own entries kept, the untouched
+    lines' node modes kept, the node at the tail's top kept, ``head`` the ring's; the nodes
+    inside a new tail of more than one line NaN (the caller sets them)."""
+    kept = x.size - (ms.MODES + n_old)                 # the bit-rock law's own state
+    new_x = np.full(ms.MODES + n + kept, np.nan)
+    new_x[:ms.MODES] = x[:ms.MODES]
+    new_x[ms.HEAD] = head
+    new_x[ms.MODES + n:] = x[ms.MODES + n_old:]
+    new_x[ms.MODES:ms.MODES + p] = x[ms.MODES:ms.MODES + p]      # the untouched lines' nodes
+    new_x[ms.MODES + new_end:ms.MODES + n] = x[ms.MODES + old_end:ms.MODES + n_old]
+    new_x[ms.MODES + p] = x[ms.MODES + p]               # the node at the tail's top stays
+    return new_x

@@ -51,6 +51,7 @@ class SubLines:
     bit_damping: float              # ... and on the bit
     bit_static_nm: float            # wall friction of the last half sub-line, at the bit
     bit_coulomb_nm: float
+    sections: np.ndarray            # the section_table() it was laid out from
 
     @property
     def n_lines(self) -> int:
@@ -223,10 +224,20 @@ def _nodes(section, length, wall, z_of, q_r_of, c_string, mu_s, mu_c):
             c_string * (0.5 * length[n - 1]), mu_s * bit_wall, mu_c * bit_wall)
 
 
+def section_table(case) -> np.ndarray:
+    """Per section (rows, surface first): top, length, bottom [m], impedance [N m s/rad],
+    buoyed weight per metre times outer radius [N]: what the layout reads of the sections."""
+    return np.array([(s.top_depth_m, s.length_m, s.bottom_depth_m, s.impedance_nm_s_rad,
+                      s.buoyed_weight_n_m * s.outer_radius_m) for s in case.sections])
+
+
 def sub_lines(case, dt_s: float) -> SubLines:
+    return lay_out(case, dt_s, section_table(case))
+
+
+def lay_out(case, dt_s: float, per: np.ndarray) -> SubLines:
+    """The sub-lines of ``case`` from its :func:`section_table` ``per``."""
     k = _steps_per_node(case, dt_s)
-    per = np.array([(s.top_depth_m, s.length_m, s.bottom_depth_m, s.impedance_nm_s_rad,
-                     s.buoyed_weight_n_m * s.outer_radius_m) for s in case.sections])
     section, top, length, delay, wall_top, wall_length = _lines(
         per[:, 0], per[:, 1], per[:, 2], case.wave_speed_m_s, dt_s, k)
     # each line's upper and lower half: damping c*l/2, wall integral with its own section
@@ -238,7 +249,8 @@ def sub_lines(case, dt_s: float) -> SubLines:
                     delay_steps=delay, impedance=z, node_damping=node_damp,
                     node_static_nm=node_static, node_coulomb_nm=node_coulomb,
                     top_damping=float(top_damp), bit_damping=float(bit_damp),
-                    bit_static_nm=float(bit_static), bit_coulomb_nm=float(bit_coulomb))
+                    bit_static_nm=float(bit_static), bit_coulomb_nm=float(bit_coulomb),
+                    sections=per)
 
 
 def pack_parameters(case, layout: SubLines, drive: float = TABLE_TORQUE) -> np.ndarray:
@@ -253,6 +265,14 @@ def pack_parameters(case, layout: SubLines, drive: float = TABLE_TORQUE) -> np.n
     p[ms.LAW_AT] = at
     p[ms.J_MS] = case.drive_inertia_kg_m2
     p[ms.J_B] = case.bit_inertia_kg_m2
+    pack_layout(p, case, layout)
+    return p
+
+
+def pack_layout(p: np.ndarray, case, layout: SubLines) -> None:
+    """Write into ``p`` every slot that depends on the sub-lines: the ends' damping and wall
+    friction, the line count, the per-line blocks (the rest of ``p`` is the case's alone)."""
+    n = layout.n_lines
     p[ms.C_TOP] = case.drive_damping_nm_s_rad + layout.top_damping
     p[ms.C_BIT] = case.bha_damping_nm_s_rad + layout.bit_damping
     p[ms.T_WS_BIT] = layout.bit_static_nm
@@ -263,7 +283,6 @@ def pack_parameters(case, layout: SubLines, drive: float = TABLE_TORQUE) -> np.n
                  ms.block(ms.B_INV, n), ms.block(ms.B_TS, n), ms.block(ms.B_TC, n),
                  ms.block(ms.B_C, n), layout.delay_steps, layout.impedance,
                  layout.node_damping, layout.node_static_nm, layout.node_coulomb_nm)
-    return p
 
 
 @njit
