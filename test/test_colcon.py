@@ -135,6 +135,9 @@ def test_sourced_install_finds_the_package(ws):
     assert Path(share) == _prefix(ws) / "share" / PACKAGE
     assert Path(prefix) == _prefix(ws)
     assert Path(module).is_relative_to(_prefix(ws) / "lib"), module
+    # the rig's Fast DDS profile is package data: installed beside its module
+    profile = Path(module).parent / "live" / "fastdds_profile.xml"
+    assert profile.read_bytes() == (REPO / PACKAGE / "live" / "fastdds_profile.xml").read_bytes()
 
 
 def test_installed_simulator_node_help_runs(ws):

@@ -19,8 +19,12 @@ PR_SET_PDEATHSIG = 1
 
 def child_environment(base: dict | None = None) -> dict:
     """The environment for a node process of this (rig) process: ``base`` (default
-    ``os.environ``) and the parent's pid."""
-    return {**(os.environ if base is None else base), PARENT_ENV: str(os.getpid())}
+    ``os.environ``), the parent's pid and the rig's Fast DDS profile
+    (:mod:`drill_twin.live.fastdds`, unless ``base`` names one)."""
+    from drill_twin.live import fastdds
+
+    env = os.environ if base is None else base
+    return {**env, **fastdds.changes(env), PARENT_ENV: str(os.getpid())}
 
 
 def stop_with_parent() -> None:

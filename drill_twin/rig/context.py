@@ -5,6 +5,7 @@ run when another rig or a stray node publishes on its topics."""
 
 from __future__ import annotations
 
+import os
 import threading
 
 from drill_twin.live import isolation
@@ -44,7 +45,12 @@ def init_context(context, cfg) -> None:
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
+    from drill_twin.live import fastdds
+
     with _ENV_LOCK, isolation.applied(cfg.network):
+        # kept after the init: Fast DDS reads it when the context's first node creates the
+        # participant, once per process (a process-wide setting, as the file is)
+        os.environ.update(fastdds.changes())
         rclpy.init(args=[], context=context, domain_id=cfg.domain_id,
                    signal_handler_options=SignalHandlerOptions.NO)
 

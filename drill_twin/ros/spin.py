@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import os
 import signal
 import sys
 import textwrap
@@ -216,6 +217,9 @@ def run_node(node_class, args=None, prog: str | None = None, description: str | 
         from drill_twin.live.rt_priority import enable
 
         enable(opts.rt_priority)
+    from drill_twin.live import fastdds
+
+    os.environ.update(fastdds.changes())     # the rig's Fast DDS profile, unless one is named
     try:
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:  # noqa: BLE001 -- rcl's RCLError: ROS arguments it cannot parse

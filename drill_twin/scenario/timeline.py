@@ -133,6 +133,9 @@ class Timeline:
         self._initial = {**{n: getattr(c, n) for n in self.case_tracks},
                          SETPOINT: self.initial_setpoint_rad_s, ROP: 0.0,
                          BLOCK: c.block_speed_m_s}
+        # the case tracks that ever differ from the initial case (the others read as it)
+        self._case_moving = tuple(n for n in self.case_tracks
+                                  if self.tracks[n].pieces != [("const", self._initial[n])])
         self._check_cases(model, dt_s)
 
     def _check_latencies(self) -> None:
@@ -290,9 +293,10 @@ class Timeline:
         return {name: track.at(k) for name, track in self.tracks.items()}
 
     def case(self, k: int):
-        """The case in force during period ``k``."""
+        """The case in force during period ``k`` (the tracks that never leave the initial
+        case's value are its own: read as it)."""
         return _with_values(self.initial_case,
-                            {name: self.tracks[name].at(k) for name in self.case_tracks})
+                            {name: self.tracks[name].at(k) for name in self._case_moving})
 
     def setpoint_rad_s(self, k: int) -> float:
         return self.tracks[SETPOINT].at(k)
