@@ -9,7 +9,9 @@ In the same benchmark, alternating so that both see the same machine:
   ``--workers`` rule, drill_twin.evaluate.plan.default_workers);
 * the rig path: one law (``DRILL_TWIN_BENCH_EVAL_LAW``, default pi) with ``--on-rig`` (every
   run on the lockstep rig, recorded to MCAP) on one worker and on two (the rig side of the
-  rule), beside the same law offline; its CSV must be the offline one, byte for byte.
+  rule), beside the same law offline; its CSV must be the offline one, byte for byte;
+* an outside controller (``examples/outside_pi.py``, plain rclpy, its own process per run)
+  on the rig, on the default workers and on two (target: at most 60 s on this machine).
 
 Medians of ``BENCH_REPEATS`` (default 1: the rig side takes minutes) rounds; the CPU time of
 all the evaluation's processes; the load average before and after (the machine is shared).
@@ -33,6 +35,9 @@ from pathlib import Path
 REPEATS = int(os.environ.get("BENCH_REPEATS", "1"))
 LAW = os.environ.get("DRILL_TWIN_BENCH_EVAL_LAW", "pi")
 TARGET_S = 20.0
+OUTSIDE_TARGET_S = 60.0        # one outside controller on the standard battery
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "outside_pi.py"
+OUTSIDE = f"outside={sys.executable} {EXAMPLE}"
 
 
 _RUN = re.compile(r"^\[\s*\d+/\d+\] .*\((offline|rig), (\d+\.\d+) s, (\d+\.\d+) s CPU\)$")
@@ -65,6 +70,9 @@ KINDS = (
     (f"{LAW} on the rig (--on-rig), default workers", ("--controller", LAW, "--on-rig")),
     (f"{LAW} on the rig (--on-rig), --workers 2", ("--controller", LAW, "--on-rig",
                                                    "--workers", "2")),
+    ("outside controller on the rig, default workers", ("--controller-cmd", OUTSIDE)),
+    ("outside controller on the rig, --workers 2", ("--controller-cmd", OUTSIDE,
+                                                    "--workers", "2")),
 )
 
 
@@ -113,6 +121,11 @@ def main() -> None:
         len(csvs[law_offline]) == 1
     print(f"{LAW}'s scorecard.csv offline and on the rig (1 and 2 workers) byte-identical: "
           f"{'yes' if same else 'NO'}")
+    outside = KINDS[6][0]
+    ok = "meets" if med[outside] <= OUTSIDE_TARGET_S else "MISSES"
+    print(f"{outside}: median {med[outside]:.1f} s -> {ok} the {OUTSIDE_TARGET_S:.0f} s "
+          f"target; its scorecard.csv the same on every worker count: "
+          f"{'yes' if len(set().union(*(csvs[k] for k, _ in KINDS[6:]))) == 1 else 'NO'}")
     four = set().union(*(csvs[k] for k, _ in KINDS[:3]))
     print(f"the four laws' scorecard.csv the same on every worker count: "
           f"{'yes' if len(four) == 1 else 'NO'}")

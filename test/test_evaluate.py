@@ -329,3 +329,23 @@ def test_sigterm_ends_controllers_that_ignore_signals_or_daemonise_and_says_so(t
     for s in stages:
         assert not processes_mentioning(s), s
     assert not (out / "scorecard.csv").exists() and not list(out.glob(".partial-*"))
+
+
+def test_the_shipped_example_controller_is_scored_as_the_same_pi(battery):
+    """examples/outside_pi.py (the docs' outside controller) on the rig: its runs are ok, one
+    answer per state, and it is the test's own PI (the same gains, its integral over the
+    fixed period instead of the stamps' differences): the same figures to rounding."""
+    from pathlib import Path
+
+    example = Path(__file__).resolve().parents[1] / "examples" / "outside_pi.py"
+    out = battery["root"] / "example"
+    assert _evaluate("--controller-cmd", f"example={sys.executable} {example}",
+                     "--scenarios", battery["scenarios"], "--out", out) == 0
+    rows, mine = _rows(out), _rows(battery["out"])
+    for s in ("fast", "slow"):
+        r = rows[("example", s)]
+        assert r["status"] == "ok" and int(r["states"]) == 201, r
+        assert int(r["commands_received"]) >= 200 and int(r["commands_rejected"]) == 0
+    r, m = rows[("example", "slow")], mine[("mine", "slow")]
+    for name in ("drive_energy_j", "speed_error_rms_rad_s"):
+        assert float(r[name]) == pytest.approx(float(m[name]), rel=1e-6), name
