@@ -6,8 +6,11 @@ The standard battery's hour of drilling ahead (``standard/drill_ahead_1h_case4``
 incremental growth of the waves). This measures, on the scenario's own cases from t = 200 s:
 
 * the timeline's change of a period (``Timeline.change``: the new case);
-* ``Plant.set_case`` of that case, and its parts: the layout and parameters, the check, the
-  growth of the state;
+* ``Plant.set_case`` of that case (the model's drilling-ahead shortcut,
+  drill_twin/physics/models/multi_section_drill.py) and, alternating with it, the general
+  change (a copy of the plant whose contract has no ``grow``; each on cases of its own, so
+  neither finds the other's layout cached); the general change's parts: the layout and
+  parameters, the check;
 * beside them, in the same run, the plant's own period: 200 steps of 1 ms (the kernel), the
   baseline: the case change costs that many periods of physics;
 * the scenario's whole hour with the stiff PI through ``simulate`` (the offline evaluation
@@ -22,6 +25,7 @@ from __future__ import annotations
 import os
 import statistics
 import time
+from dataclasses import replace
 
 REPEATS = int(os.environ.get("BENCH_REPEATS", "5"))
 QUICK = os.environ.get("BENCH_QUICK", "") not in ("", "0")
@@ -49,7 +53,7 @@ def main() -> None:
     dt = 1e-3
     tl = sc.timeline(model="multi_section", dt_s=dt)
     every = round(sc.controller.control_period_s / dt)
-    rounds = 2 * REPEATS + 2        # each round of set_case needs cases it has not seen
+    rounds = 3 * REPEATS + 2        # each round of set_case needs cases it has not seen
 
     def cases(i):
         start = FIRST + i * PERIODS
@@ -68,7 +72,14 @@ def main() -> None:
                                                                 FIRST + (i + 1) * PERIODS)],
                          REPEATS)
     fresh = iter(batches[:-1])
-    set_case = _per_period(lambda i: [plant.set_case(c) for c in next(fresh)], REPEATS)
+    general = plant.copy()                  # the same plant through the general change
+    general.spec = replace(general.spec, grow=None)
+    set_case, general_case = [], []
+    for i in range(REPEATS):                # alternating: both see the same machine, each
+        mine, theirs = next(fresh), next(fresh)      # its own cases (nothing cached for it)
+        general_case.append(_per_period(lambda _i: [general.set_case(c) for c in theirs], 1))
+        set_case.append(_per_period(lambda _i: [plant.set_case(c) for c in mine], 1))
+    set_case, general_case = statistics.median(set_case), statistics.median(general_case)
     params = _per_period(lambda i: [parameters(c, "multi_section", dt)
                                     for c in next(fresh)], REPEATS)
     check = _per_period(lambda i: [plant.check_case(c) for c in batches[-1]], REPEATS)
@@ -76,7 +87,8 @@ def main() -> None:
                          REPEATS)
     print(f"  per period (median of {REPEATS} x {PERIODS}, CPU):")
     for what, us in (("Timeline.change (the new case)", change),
-                     ("Plant.set_case", set_case),
+                     ("Plant.set_case (the drilling-ahead shortcut)", set_case),
+                     ("Plant.set_case, the general change", general_case),
                      ("  of which the layout and parameters", params),
                      ("  of which the check", check),
                      (f"the plant's period ({every} steps): baseline", kernel)):

@@ -110,9 +110,9 @@ def test_the_plain_modules_load_no_ros():
 def test_default_workers_follow_the_measured_rule():
     from drill_twin.evaluate.plan import default_workers
 
-    # offline: one per core; on the rig: one per two cores; never more than the runs
+    # one per core, offline and on the rig; never more than the runs
     assert [default_workers("offline", 40, cores) for cores in (1, 2, 8)] == [1, 2, 8]
-    assert [default_workers("rig", 40, cores) for cores in (1, 2, 3, 8)] == [1, 1, 1, 4]
+    assert [default_workers("rig", 40, cores) for cores in (1, 2, 3, 8)] == [1, 2, 3, 8]
     assert default_workers("offline", 3, 8) == 3 and default_workers("rig", 0, 8) == 1
 
 

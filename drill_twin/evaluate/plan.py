@@ -179,9 +179,11 @@ def scenario_files(items: list[str]) -> list[Path]:
 
 # --workers by default, from the cores this process may use (measured on a 2-core machine,
 # docs/scorecard.md "Workers"): an offline run is one single-threaded compiled loop, so one per
-# core; a lockstep rig run keeps more than a core busy (its executor, the DDS threads, the
-# recorder), and two side by side on 2 cores took longer than the same runs one after another
-CORES_PER_RIG_RUN = 2
+# core; a lockstep rig run since the delivery cuts and the rig's Fast DDS profile keeps about
+# one core busy, and two side by side on 2 cores beat one after another (the built-in pi on
+# the rig 30.7 s against 52.8 s, an outside controller 94.7 s against 101.7 s), so one per
+# core there too (before those cuts two side by side had been slower)
+CORES_PER_RIG_RUN = 1
 
 
 def default_workers(path: str, n_jobs: int, cores: int | None = None) -> int:
