@@ -384,7 +384,9 @@ class Plant:
         along the pipe, re-sampled to the new wave travel time and re-split into waves with
         the new impedance; the multi_section model keeps every wave and node mode when its
         sub-lines stay (WOB, damping, wall friction), and otherwise (drilling ahead, new
-        sections) the torque and speed profiles along the string.
+        sections) the torque and speed profiles along the string. A period's drilling ahead
+        (only a longer top section) goes through the model's shortcut where its contract has
+        one (``grow``; multi_section), to the same numbers at half the cost.
         """
         grown = None if self.spec.grow is None else self.spec.grow(
             self.case, case, self.dt_s, self.state, self.history, self.params)
