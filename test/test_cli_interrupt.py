@@ -76,6 +76,45 @@ def test_a_sigint_python_drops_stays_pending_and_the_next_stage_honours_it(saved
     assert not interrupt.pending()
 
 
+def test_an_rclpy_object_cut_half_built_by_the_interrupt_dies_silently(saved_handler,
+                                                                       monkeypatch):
+    """The interrupt can land inside an rclpy constructor (RcutilsLogger.__init__ during a
+    node's start-up); the half-built object's __del__ then raises (an attribute its
+    __init__ never set), which Python hands to sys.unraisablehook (printed as a traceback).
+    Once the interrupt fired, that is dropped; before, and for anything not rclpy's, the
+    previous hook still gets it."""
+    import gc
+    import sys
+
+    from rclpy.impl.rcutils_logger import RcutilsLogger
+
+    class Mine:
+        def __del__(self):
+            raise AttributeError("our own bug")
+
+    def half_built():
+        RcutilsLogger.__new__(RcutilsLogger)   # __init__ never ran: __del__ fails
+        gc.collect()
+
+    seen = []
+    monkeypatch.setattr(sys, "unraisablehook", lambda args: seen.append(args.object))
+    previous = interrupt.install()            # keeps that hook as the previous one
+    try:
+        half_built()
+        assert [o.__qualname__ for o in seen] == ["RcutilsLogger.__del__"]  # not yet fired
+        with pytest.raises(KeyboardInterrupt):
+            os.kill(os.getpid(), signal.SIGINT)
+            pytest.fail("no KeyboardInterrupt")
+        half_built()
+        Mine()
+        gc.collect()
+        assert [o.__qualname__ for o in seen] == ["RcutilsLogger.__del__",
+                                                  f"{Mine.__qualname__}.__del__"]
+    finally:
+        interrupt.caught()
+        interrupt.release(previous, own_process=False)
+
+
 def test_a_ctrl_c_a_library_turns_into_a_failure_of_its_own_exits_130(saved_handler, monkeypatch,
                                                                       capsys):
     """A message type's C-extension import reports a KeyboardInterrupt that lands in it as

@@ -232,11 +232,14 @@ def test_a_stray_command_publisher_that_comes_up_mid_run_stops_it(stray, env):
 def test_a_second_rig_on_the_same_domain_and_namespace_stops_both(tmp_path):
     """A realtime rig runs; a lockstep rig starts on the same domain and namespace. The
     running one stops with the message. The second stops too, or, if the first was gone
-    before it looked, ran alone, and then its recording is the lone run's bit for bit."""
+    before it looked, ran alone, and then its recording is the lone run's bit for bit.
+    The second is long enough to be seen (200 s lockstep, about 12 s alone): discovery
+    under load took up to about 7 s here, and a 20 s run (1.3 s) came and went unseen by
+    either rig in 2 of 14 tries (then neither had a message of the other: nothing mixed)."""
     first = _rig("--clock", "realtime", "--duration", "60")
     seen = _until_progress(first)
     second_mcap = tmp_path / "second.mcap"
-    second = _rig("--duration", "20", "--quiet", record=second_mcap)
+    second = _rig("--duration", "200", "--quiet", record=second_mcap)
     code1, _out1, err1 = _finish(first, seen)
     code2, out2, err2 = _finish(second)
     assert code1 == 1, err1[-3000:]
@@ -251,7 +254,7 @@ def test_a_second_rig_on_the_same_domain_and_namespace_stops_both(tmp_path):
         return
     assert code2 == 0, err2[-3000:]
     lone_mcap = tmp_path / "lone.mcap"
-    run_inprocess(replace(_config(), duration_s=20.0, record=str(lone_mcap)))
+    run_inprocess(replace(_config(), duration_s=200.0, record=str(lone_mcap)))
     assert _payloads(second_mcap) == _payloads(lone_mcap)
 
 

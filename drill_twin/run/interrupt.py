@@ -41,10 +41,20 @@ def _on_sigint(signum, _frame) -> None:
 
 def unraisable(args) -> None:
     """``sys.unraisablehook`` while installed: our KeyboardInterrupt dropped where Python
-    cannot raise stays pending, silently; anything else goes to the previous hook."""
-    if issubclass(args.exc_type, KeyboardInterrupt) and _state["fired"]:
+    cannot raise stays pending, silently; so does, once it fired, an error in the
+    ``__del__`` of an rclpy object (the interrupt can cut an rclpy constructor short, and
+    the half-built object's ``__del__`` then fails: ``RcutilsLogger.__del__`` reads an
+    attribute its ``__init__`` never set); anything else goes to the previous hook."""
+    if _state["fired"] and (issubclass(args.exc_type, KeyboardInterrupt)
+                            or _rclpy_finaliser(args.object)):
         return
     (_state["hook"] or sys.__unraisablehook__)(args)
+
+
+def _rclpy_finaliser(obj) -> bool:
+    """``obj`` (what an unraisable exception was raised in) is an rclpy ``__del__``."""
+    return getattr(obj, "__name__", "") == "__del__" and \
+        str(getattr(obj, "__module__", "") or "").startswith("rclpy.")
 
 
 def install():
