@@ -31,6 +31,8 @@ from __future__ import annotations
 from functools import cached_property
 from operator import itemgetter
 
+from drill_twin.case.string import section_geometry
+
 from drill_twin.physics.models.multi_section_grow import _compare_lines
 from drill_twin.physics.models.multi_section_lines import history_rows, lay_out
 
@@ -53,9 +55,8 @@ def _keys(cls, d: dict):
 
 
 def _lengths(case) -> tuple:
-    """The section lengths as :func:`drill_twin.case.string.section_geometry` gives them."""
-    return case.section_lengths_m or (case.pipe_length_m, case.hwdp_length_m,
-                                      case.collar_length_m)
+    """The section lengths, surface first, as the case defines them (its sections' rule)."""
+    return tuple(length for _name, length, _do, _di in section_geometry(case))
 
 
 def growth_only(old_case, new_case, dt_s: float) -> bool:
