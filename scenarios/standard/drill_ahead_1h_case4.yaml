@@ -6,9 +6,9 @@
 # 10 s), the impedance-matching ztorque does not. The controller runs at 5 Hz
 # (control_period_s 0.2 s, the live rig's publish rate): 50 samples per stick-slip cycle,
 # and 18 000 control periods in the hour. Each period of drilling ahead hands the plant the
-# longer string (Plant.set_case: the layout rebuilt, only the top section's tail re-sampled,
-# about 0.2 ms, more than the period's 200 steps of physics), which dominates the cost of the
-# run, so the rate is no higher than the control needs.
+# longer string (Plant.set_case through the multi_section model's drilling-ahead shortcut:
+# only the top section's tail re-sampled, about 0.1 ms, near the period's 200 steps of
+# physics), a large part of the run's cost, so the rate is no higher than the control needs.
 name: drill_ahead_1h_case4
 description: an hour of drilling ahead at 30 m/h on the deviated case 4 well, 50 rpm, 5 Hz control
 case: case4
