@@ -13,7 +13,7 @@ run on the same executor, since the machine is shared.
   tick more than T late; those are the **missed slots**); a tick is **late** if it starts
   more than T/2 after its slot (also given: more than T); jitter = ``|interval - T|`` between
   consecutive tick starts, p50/p99; how far sim time is behind wall time at the end; round
-  trip = the simulator's ``state_pub.publish`` call for state j -> its command callback
+  trip = the simulator's ``write_state`` call for state j -> its command callback
   entered for the j-th command (the controller answers each state once, in order; checked),
   p50/p99; CPU of this process (all nodes) from the start to the last state; the VM's CPU
   steal meanwhile. Baselines: a bare 1 kHz timer pinging an echo node (same executor, same
@@ -75,7 +75,7 @@ def rig_realtime(duration_s: float, executor: str, rt_priority: int | None = Non
 
     def hook(sim, ctl, monitor, _executor):
         sim.enable_timing(n)
-        start, publish, on_command = sim.start, sim.state_pub.publish, sim.command_sub.callback
+        start, publish, on_command = sim.start, sim.write_state, sim.command_sub.callback
 
         def timed_start():                  # the tick timer is created at its end
             start()
@@ -94,7 +94,7 @@ def rig_realtime(duration_s: float, executor: str, rt_priority: int | None = Non
 
         sim.start = timed_start
         monitor.done.add_done_callback(lambda _f: cpu.append(time.process_time()))
-        sim.state_pub.publish, sim.command_sub.callback = timed_publish, timed_command
+        sim.write_state, sim.command_sub.callback = timed_publish, timed_command
         nodes.update(sim=sim, ctl=ctl)
 
     res = run_inprocess(cfg, node_hook=hook)

@@ -53,6 +53,7 @@ class ControlLaw:
     def __init__(self, case, setpoint_rpm: float = 0.0, **gain_overrides):
         self.case = case
         self._overrides: dict[str, float] = {}
+        self._overrides_key: tuple = ()      # the overrides as a key, kept by set_gains
         self._cache_key = self._cache = None
         self.set_gains(**gain_overrides)
         self.setpoint_rad_s = float(setpoint_rpm) * RAD_S_PER_RPM
@@ -84,6 +85,7 @@ class ControlLaw:
                                  f"{'> 0' if name in _POSITIVE else '>= 0'}"
                                  f" [{GAIN_UNITS[name]}], got {value!r}")
         self._overrides.update({n: float(v) for n, v in overrides.items()})
+        self._overrides_key = tuple(sorted(self._overrides.items()))
 
     def gains_vector(self, case=None) -> np.ndarray:
         """The kernel's gain vector (``kernel.N_GAINS``) for ``case`` (default: own case)."""
@@ -117,7 +119,7 @@ class ControlLaw:
         case for a new one, and a frozen case compares by value, so an equal case may share
         the vector and a different one never does.
         """
-        key = (self.setpoint_rad_s, tuple(sorted(self._overrides.items())), self.case)
+        key = (self.setpoint_rad_s, self._overrides_key, self.case)
         if self._cache_key != key:
             self._cache_key, self._cache = key, self.gains_vector(self.case)
         return self._cache

@@ -258,7 +258,11 @@ def run_external(cfg, argv, label: str, scenario: str, domain_id: int, log_path,
         sim = SimulatorNode(context=context, parameter_overrides=parameter_list(
             cfg.simulator_parameters(autostart=False)))
         nodes.append(sim)
-        monitor = MonitorNode(cfg.expected_states, wait_for_commands=False, context=context)
+        # the commands as the simulator's subscription takes them (as the in-process rig
+        # does): one DDS delivery and callback fewer per control period
+        monitor = MonitorNode(cfg.expected_states, wait_for_commands=False,
+                              read_commands=False, context=context)
+        sim.command_tap = monitor.take_command
         nodes.append(monitor)
         taps.hook(sim, None, monitor, None)
         executor = make_executor(cfg.executor, context)

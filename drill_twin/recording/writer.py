@@ -28,6 +28,7 @@ import yaml
 
 from drill_twin import __version__
 from drill_twin.recording import msgdefs
+from drill_twin.recording.lean_messages import lean_messages
 from drill_twin.recording.output import OutputPathError, SafeOutput
 from drill_twin.recording.offered_qos import dump_profiles, profile_dict
 
@@ -114,6 +115,10 @@ class RecordingWriter:
         self._mcap = Writer(self.out, chunk_size=int(chunk_size_bytes), compression=kind)
         if not self._guard(self._start):
             raise OutputPathError(self.failed) from self.error
+        # each message through the lean path (same bytes, a fraction of the Python), or
+        # through add_message where the mcap version is not the one it knows
+        lean = lean_messages(self._mcap)
+        self._add_message = lean.add if lean is not None else self._mcap.add_message
 
     # ---- public API -------------------------------------------------------------------
     def add_topic(self, topic: str, type_name: str, offered_qos=(), type_hash: str | None = None,
@@ -205,12 +210,15 @@ class RecordingWriter:
     def _write(self, topic, data, log_ns, pub_ns, now, sequence) -> None:
         info = self._topics[topic]
         before = self.out.tell()
-        self._mcap.add_message(channel_id=info.channel_id, log_time=log_ns, data=bytes(data),
-                               publish_time=pub_ns, sequence=sequence)
+        self._add_message(info.channel_id, log_ns, bytes(data), pub_ns, sequence)
         self._written[topic] += 1
-        lo, hi = self._log_range
-        self._log_range = [log_ns if lo is None else min(lo, log_ns),
-                           log_ns if hi is None else max(hi, log_ns)]
+        span = self._log_range
+        if span[0] is None:
+            span[0] = span[1] = log_ns
+        elif log_ns < span[0]:
+            span[0] = log_ns
+        elif log_ns > span[1]:
+            span[1] = log_ns
         if self.out.tell() != before:          # the size bound closed a chunk: commit it
             self._commit()
         elif self._chunk_opened_at is None:

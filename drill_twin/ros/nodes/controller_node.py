@@ -49,6 +49,7 @@ from drill_twin.control.laws import GAIN_UNITS, check_surface_feedback
 from drill_twin.live import topics
 from drill_twin.ros import messages as m
 from drill_twin.ros import qos
+from drill_twin.ros.raw_io import raw_writer
 from drill_twin.ros.param_guard import LiveParameters
 from drill_twin.ros.params import (changed_case, declare_case_parameters, declare_run_parameters,
                                    float_descriptor)
@@ -105,6 +106,7 @@ class ControllerNode(Node):
         self.command_pub = self.create_publisher(
             Float64, topics.local(topics.MOTOR_TORQUE_CMD), qos.command_qos(),
             event_callbacks=PublisherEventCallbacks(matched=self._on_matched))
+        self.write_command = raw_writer(self.command_pub)     # once per period: raw_io
         # before the feedback subscription: the simulator's change is in the reader before the
         # state it applies to (it waits for the acknowledgement); the EventsExecutor runs the
         # callbacks in arrival order, the SingleThreadedExecutor a node's ready subscriptions
@@ -226,7 +228,7 @@ class ControllerNode(Node):
 
     def _send(self, motor_torque_nm: float) -> None:
         self.last_command_nm = motor_torque_nm
-        self.command_pub.publish(m.float64_bytes(motor_torque_nm))
+        self.write_command(m.float64_bytes(motor_torque_nm))
 
     def _join_states(self) -> None:
         """Subscribe to the states once the command publisher sees

@@ -72,6 +72,7 @@ class RecorderNode(Node):
         self._received: dict[str, int] = {}
         self._subs, self._types, self._reliable, self._pending = {}, {}, {}, set()
         self._warned: set[str] = set()
+        self._stamped: dict[str, bool] = {}     # {topic: its type starts with a stamp}
         # {topic: the most writers a subscription of it ever matched} (the rig's graph guard)
         self.matched_writers: dict[str, int] = {}
         try:
@@ -135,6 +136,7 @@ class RecorderNode(Node):
         if topic in self._subs:
             self.destroy_subscription(self._subs.pop(topic))
         self._types[topic], self._reliable[topic] = type_name, reliable
+        self._stamped.pop(topic, None)
         self._subs[topic] = self.create_subscription(
             cls, local(topic), lambda data, t=topic: self._on_message(t, data),
             self._qos(reliable, latched), raw=True, event_callbacks=SubscriptionEventCallbacks(
@@ -177,11 +179,18 @@ class RecorderNode(Node):
             self.get_logger().error(text)
 
     # ---- recording --------------------------------------------------------------------
+    def _now_ns(self) -> int:
+        """The node clock now [ns] (sim time if it is on), without the Time object that
+        ``get_clock().now()`` builds: read once per message."""
+        handle = self.get_clock().handle
+        with handle:
+            return handle.get_now().nanoseconds
+
     def _on_message(self, topic: str, data: bytes) -> None:
         self._received[topic] += 1
         if self.failed or self._closed:
             return
-        now_ns = self.get_clock().now().nanoseconds
+        now_ns = self._now_ns()
         if not self.writer.has_topic(topic):
             infos = self.get_publishers_info_by_topic(local(topic))
             hashes = [str(i.topic_type_hash) for i in infos if str(i.topic_type_hash)]
@@ -192,7 +201,10 @@ class RecorderNode(Node):
                 self._warn_once(topic, f"cannot record {topic}: {exc}")
                 return
         publish_ns = now_ns
-        if msgdefs.has_leading_stamp(self._types[topic]) and len(data) >= 12:
+        stamped = self._stamped.get(topic)
+        if stamped is None:
+            stamped = self._stamped[topic] = msgdefs.has_leading_stamp(self._types[topic])
+        if stamped and len(data) >= 12:
             publish_ns = leading_stamp_ns(data)
         if not self.writer.write(topic, data, now_ns, publish_ns) or self.writer.failed:
             self._stop()

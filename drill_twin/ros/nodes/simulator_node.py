@@ -56,6 +56,7 @@ from drill_twin.physics import Plant, check_dt
 from drill_twin.ros import messages as m
 from drill_twin.ros import qos
 from drill_twin.ros.param_guard import LiveParameters
+from drill_twin.ros.raw_io import raw_taker, raw_writer
 from drill_twin.ros.params import (case_key_names, changed_case, declare_case_parameters,
                                    declare_run_parameters)
 from drill_twin.run import schema
@@ -150,6 +151,15 @@ class SimulatorNode(Node):
         self.hoist_sub = self.create_subscription(
             Float64, topics.local(topics.HOIST_SPEED_CMD), self._on_hoist, qos.command_qos(),
             raw=True, event_callbacks=SubscriptionEventCallbacks(matched=self._on_matched))
+        # the per-period publishes and takes at the middleware call's cost (raw_io); the
+        # state's writer is an attribute of its own so that a benchmark can time it
+        self.write_state = raw_writer(self.state_pub)
+        self._write_clock = raw_writer(self.clock_pub) if self.clock_pub is not None else None
+        self._write_measurement = raw_writer(self.measurement_pub)
+        self._write_downhole = raw_writer(self.downhole_pub)
+        self._write_axial = raw_writer(self.axial_pub) if self.axial_pub is not None else None
+        self._take_plain_command = raw_taker(self.command_sub)
+        self._take_hoist = raw_taker(self.hoist_sub)
         self._last_hoist_answered = False     # lockstep: the last state's hoist answer
         self.state_stamp_ns = -1          # the stamp of the newest state published
         self._last_answered = False       # lockstep: the last state got its (one) answer
@@ -444,10 +454,10 @@ class SimulatorNode(Node):
             self._wait_setpoint_acked()
         if surface:
             for stamp_ns, *values in out.measurements:
-                self.measurement_pub.publish(self._measurement_bytes.pack(stamp_ns, *values))
+                self._write_measurement(self._measurement_bytes.pack(stamp_ns, *values))
         if downhole:
             for stamp_ns, *values in out.downhole:
-                self.downhole_pub.publish(self._downhole_bytes.pack(stamp_ns, *values))
+                self._write_downhole(self._downhole_bytes.pack(stamp_ns, *values))
 
     def _wait_setpoint_acked(self) -> None:
         if not self.setpoint_pub.wait_for_all_acked(
@@ -462,25 +472,24 @@ class SimulatorNode(Node):
         """Lockstep, before the next state goes out: a plain command already here cannot
         answer it (it was sent before the state): an extra answer to an earlier one. Taken
         from the subscription's queue (both executors then find it empty)."""
-        with self.command_sub.handle:
-            while (taken := self.command_sub.handle.take_message(Float64, False)) is not None:
-                if self.command_tap is not None:
-                    self.command_tap(float(taken[0].data))
-                self._drop("extra", f"motor torque command {taken[0].data!r} N m arrived "
-                                    f"before the state it would answer went out: a second "
-                                    f"answer to an earlier state, not applied (a plain "
-                                    f"Float64 cannot say which state it answers; use "
-                                    f"{topics.MOTOR_TORQUE_CMD_STAMPED})")
+        while (data := self._take_plain_command()) is not None:
+            value = m.read_float64(data)
+            if self.command_tap is not None:
+                self.command_tap(value)
+            self._drop("extra", f"motor torque command {value!r} N m arrived "
+                                f"before the state it would answer went out: a second "
+                                f"answer to an earlier state, not applied (a plain "
+                                f"Float64 cannot say which state it answers; use "
+                                f"{topics.MOTOR_TORQUE_CMD_STAMPED})")
         if not self.hoist_answers:
             return
-        with self.hoist_sub.handle:
-            while (taken := self.hoist_sub.handle.take_message(Float64, False)) is not None:
-                n = self.gate.drop_hoist()
-                self.get_logger().warning(
-                    f"hoist speed command {taken[0].data!r} m/s arrived before the state it "
-                    f"would answer went out: a second answer to an earlier state, not applied "
-                    f"({n} hoist_extra so far)", throttle_duration_sec=1.0,
-                    throttle_time_source_type=self._steady)
+        while (data := self._take_hoist()) is not None:
+            n = self.gate.drop_hoist()
+            self.get_logger().warning(
+                f"hoist speed command {m.read_float64(data)!r} m/s arrived before the state "
+                f"it would answer went out: a second answer to an earlier state, not applied "
+                f"({n} hoist_extra so far)", throttle_duration_sec=1.0,
+                throttle_time_source_type=self._steady)
 
     def _publish_state(self) -> None:
         if self.lockstep:
@@ -489,15 +498,15 @@ class SimulatorNode(Node):
         t_ns = self.plant.steps * self.dt_ns
         self.state_stamp_ns = t_ns
         if self.clock_pub is not None and self._readers["clock"]:   # volatile: as above
-            self.clock_pub.publish(m.clock_bytes(t_ns))
+            self._write_clock(m.clock_bytes(t_ns))
         surface, bit = self.plant.torques_nm()
         p = self.plant
         if self.axial_pub is not None:          # the Plant's axial properties, in one read
             ax = p.extra_outputs()
-            self.axial_pub.publish(self._axial_bytes.pack(
+            self._write_axial(self._axial_bytes.pack(
                 t_ns, p.hook_travel_m, p.bit_travel_m, p.hoist_speed_m_s,
                 ax["bit_axial_velocity_m_s"], ax["hook_load_n"], ax["weight_on_bit_n"]))
-        self.state_pub.publish(self._state_bytes.pack(
+        self.write_state(self._state_bytes.pack(
             t_ns, p.table_angle_rad, p.bit_angle_rad, p.table_speed_rad_s, p.bit_speed_rad_s,
             surface, bit))
         if self.tick % self._diagnostics_every == 0:
