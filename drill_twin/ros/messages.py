@@ -75,6 +75,13 @@ class JointStateBytes:
                 runs.append((start, at + 1, lay.template[start:at + 1]))
                 start = None
         self._runs = tuple(runs)
+        # the meaningful bytes as one little-endian integer: read() compares them with one
+        # AND and one compare instead of a slice per run
+        mask = bytearray(lay.size)
+        for a, b, _blob in runs:
+            mask[a:b] = b"\xff" * (b - a)
+        self._mask = int.from_bytes(mask, "little")
+        self._expected = int.from_bytes(lay.template, "little") & self._mask
         fmt, pos = "<4xiI", 12
         for a in ARRAYS:
             fmt += f"{lay.data[a] - pos}x2d"
@@ -99,11 +106,9 @@ class JointStateBytes:
         return bytes(buf)
 
     def read(self, data: bytes):
-        if len(data) != self.size:
+        if len(data) != self.size or \
+                int.from_bytes(data, "little") & self._mask != self._expected:
             return None
-        for a, b, blob in self._runs:
-            if data[a:b] != blob:
-                return None
         return self._values.unpack_from(data)
 
 

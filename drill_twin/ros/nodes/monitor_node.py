@@ -99,7 +99,8 @@ class MonitorNode(Node):
         n = len(self.stamps_ns)
         if self.progress is not None and n % self._every == 0:
             self.progress(min(1.0, n / self.expected_states))
-        self._check_done()
+        if n >= self.expected_states:        # (_check_done's own first test, without a call)
+            self._check_done()
 
     def _on_axial_bytes(self, data: bytes) -> None:
         row = self._axial_fast.read(data)
@@ -120,7 +121,8 @@ class MonitorNode(Node):
     def take_command(self, value: float) -> None:
         """One motor torque command [N m] as it arrived on the topic."""
         self.commands_nm.append(value)
-        self._check_done()
+        if len(self.stamps_ns) >= self.expected_states:
+            self._check_done()
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
         for status in msg.status:
