@@ -211,8 +211,9 @@ def _checks(sim, ctl, readers: Counter, lockstep: bool) -> list:
     if downhole or rec(topics.DOWNHOLE_MEASUREMENTS):
         checks.append((topics.DOWNHOLE_MEASUREMENTS, sim.downhole_pub,
                        downhole + rec(topics.DOWNHOLE_MEASUREMENTS)))
-    if sim.axial_pub is not None and rec(topics.AXIAL_STATES):
-        checks.append((topics.AXIAL_STATES, sim.axial_pub, rec(topics.AXIAL_STATES)))
+    if sim.axial_pub is not None:     # the monitor waits for every axial state (volatile)
+        checks.append((topics.AXIAL_STATES, sim.axial_pub,
+                       1 + (ctl.hoist_pub is not None) + rec(topics.AXIAL_STATES)))
     if lockstep and rec(topics.CLOCK):   # the controller reads no clock: its dt is the stamps'
         checks.append(("/clock", sim.clock_pub, rec(topics.CLOCK)))
     if rec(topics.DIAGNOSTICS):

@@ -131,9 +131,10 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
     try:
         from drill_twin.physics.plant import has_axial_dynamics
 
+        expect_axial = has_axial_dynamics(cfg.check(), cfg.model)
         monitor = MonitorNode(cfg.expected_states, wait_for_commands=lockstep,
                               progress=progress, context=context, **node_kwargs(cfg),
-                              expect_axial=has_axial_dynamics(cfg.check(), cfg.model))
+                              expect_axial=expect_axial)
         executor = make_executor(cfg.executor or DEFAULT_EXECUTOR, context)
         executor.add_node(monitor)
         bridge = make_bridge(context, cfg)
@@ -167,7 +168,8 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
         sim_params["wait_for_setpoint_subscribers"] = 1 + rec
         sim_params["wait_for_measurement_subscribers"] = sensed + reads_sensors + rec
         sim_params["wait_for_downhole_subscribers"] = downhole + rec
-        sim_params["wait_for_axial_subscribers"] = rec     # without axial dynamics: unused
+        sim_params["wait_for_axial_subscribers"] = axial_readers(
+            expect_axial, bool(sim_params.get("hoist_answers")), rec)
         sim_params["case"] = str(case_file)
         ctl_params = cfg.controller_parameters(min_command_subscribers=2 + rec)
         ctl_params["case"] = str(case_file)
@@ -229,6 +231,16 @@ def _verdict(result, children, codes, recorder_stop_s, log_dir) -> RigResult:
     return result
 
 
+def axial_readers(expect_axial: bool, controller_reads: bool, recorded: int) -> int:
+    """The readers of ``/drill/axial_states`` the simulator waits for before its first state
+    (volatile: a reader matched later misses the states before it): the monitor's, which
+    waits for every axial state of a run with axial dynamics; the controller's when it
+    answers the hoist (the scenario's autodriller reads them); the recorder's."""
+    if not expect_axial:
+        return 0        # no axial states are published
+    return 1 + int(controller_reads) + int(recorded)
+
+
 def _spin_until_done(executor, monitor, children, cfg, signals, guard) -> float | None:
     """Spin the monitor until it saw the whole run; the sim time [s] at which the recorder
     exited, if it did. RigError if the simulator or the controller exits or all stalls,
@@ -255,7 +267,8 @@ def _spin_until_done(executor, monitor, children, cfg, signals, guard) -> float 
         if n != last_n:
             last_n, last_change = n, time.monotonic()
         elif time.monotonic() - last_change > stall_s:
-            raise RigError(f"no new state for {stall_s:g} s after {n} states; logs:\n"
+            raise RigError(f"no new state for {stall_s:g} s after {n} states "
+                           f"({monitor.counts_text()} in); logs:\n"
                            + "\n".join(c.tail() for c in children))
     if guard.check(final=True):      # still there at the end
         raise RigError(guard.conflict)

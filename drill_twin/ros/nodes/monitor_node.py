@@ -128,6 +128,16 @@ class MonitorNode(Node):
         for status in msg.status:
             self.diagnostics[status.name] = {kv.key: kv.value for kv in status.values}
 
+    def counts_text(self) -> str:
+        """What has come in against what the run waits for, e.g. ``1201 of 1201 states,
+        1200 commands, 1201 axial states`` (for a stalled run's message)."""
+        parts = [f"{len(self.stamps_ns)} of {self.expected_states} states"]
+        if self.wait_for_commands:
+            parts.append(f"{len(self.commands_nm)} commands")
+        if self.expect_axial:
+            parts.append(f"{len(self.axial_stamps_ns)} axial states")
+        return ", ".join(parts)
+
     @property
     def sim_time_s(self) -> float:
         """Stamp of the newest state received [s] (0 before the first)."""
