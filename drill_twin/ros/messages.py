@@ -68,18 +68,11 @@ class JointStateBytes:
 
         lay = joint_state_layout(b"", [n.encode() for n in names], dict.fromkeys(ARRAYS, 2))
         self.size = lay.size
-        runs, start = [], None
-        for i, at in enumerate(lay.structure.tolist()):    # contiguous meaningful bytes
-            start = at if start is None else start
-            if i + 1 == len(lay.structure) or lay.structure[i + 1] != at + 1:
-                runs.append((start, at + 1, lay.template[start:at + 1]))
-                start = None
-        self._runs = tuple(runs)
-        # the meaningful bytes as one little-endian integer: read() compares them with one
-        # AND and one compare instead of a slice per run
+        # the meaningful bytes (not the padding) as one little-endian integer: read()
+        # compares them with one AND and one compare
         mask = bytearray(lay.size)
-        for a, b, _blob in runs:
-            mask[a:b] = b"\xff" * (b - a)
+        for at in lay.structure.tolist():
+            mask[at] = 0xFF
         self._mask = int.from_bytes(mask, "little")
         self._expected = int.from_bytes(lay.template, "little") & self._mask
         fmt, pos = "<4xiI", 12

@@ -136,7 +136,7 @@ class RecorderNode(Node):
         if topic in self._subs:
             self.destroy_subscription(self._subs.pop(topic))
         self._types[topic], self._reliable[topic] = type_name, reliable
-        self._stamped.pop(topic, None)
+        self._stamped[topic] = msgdefs.has_leading_stamp(type_name)
         self._subs[topic] = self.create_subscription(
             cls, local(topic), lambda data, t=topic: self._on_message(t, data),
             self._qos(reliable, latched), raw=True, event_callbacks=SubscriptionEventCallbacks(
@@ -201,10 +201,7 @@ class RecorderNode(Node):
                 self._warn_once(topic, f"cannot record {topic}: {exc}")
                 return
         publish_ns = now_ns
-        stamped = self._stamped.get(topic)
-        if stamped is None:
-            stamped = self._stamped[topic] = msgdefs.has_leading_stamp(self._types[topic])
-        if stamped and len(data) >= 12:
+        if self._stamped[topic] and len(data) >= 12:
             publish_ns = leading_stamp_ns(data)
         if not self.writer.write(topic, data, now_ns, publish_ns) or self.writer.failed:
             self._stop()
