@@ -144,3 +144,33 @@ def test_an_error_without_a_ctrl_c_is_not_taken_for_one(saved_handler, monkeypat
     monkeypatch.setattr(simulate, "run", failing_run)
     with pytest.raises(ImportError, match="a real one"):
         main(["simulate"])
+
+
+def test_a_ctrl_c_a_c_extension_prints_with_pyerr_print_is_silent(saved_handler, tmp_path,
+                                                                  monkeypatch, capfd):
+    """numpy's import_array() (in numba's, scipy's, h5py's extension modules) calls
+    PyErr_Print() when its import of numpy fails, then raises an ImportError: a Ctrl-C that
+    landed in that import used to print a KeyboardInterrupt traceback before "interrupted".
+    PyRun_SimpleString ends in the same PyErr_Print. Once the interrupt fired, that print is
+    silent; any other error still prints its traceback."""
+    import ctypes
+    import sys
+
+    (tmp_path / "kbd_in_import.py").write_text(
+        "import signal\nsignal.raise_signal(signal.SIGINT)\n")
+    (tmp_path / "error_in_import.py").write_text("raise ValueError('a real one')\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    previous = interrupt.install()
+    try:
+        assert ctypes.pythonapi.PyRun_SimpleString(b"import error_in_import") == -1
+        assert "ValueError: a real one" in capfd.readouterr().err      # before any Ctrl-C
+        assert ctypes.pythonapi.PyRun_SimpleString(b"import kbd_in_import") == -1
+        assert interrupt.pending()
+        assert capfd.readouterr().err == ""
+        sys.modules.pop("error_in_import", None)
+        assert ctypes.pythonapi.PyRun_SimpleString(b"import error_in_import") == -1
+        assert "ValueError: a real one" in capfd.readouterr().err      # and after one
+    finally:
+        interrupt.caught()
+        interrupt.release(previous, own_process=False)
+    assert sys.excepthook is not interrupt.excepthook         # the caller's hook is back

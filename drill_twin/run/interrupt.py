@@ -11,11 +11,18 @@ between two stages or while the last outputs are written also exits 130, never -
 
 Python cannot raise everywhere: a KeyboardInterrupt raised inside a weakref callback, a
 ``__del__`` or a garbage-collector callback (importlib's module locks use one) is "ignored"
-(printed with a traceback, then dropped), and library code may catch it. So the signal stays
-*pending* until the entry point has caught it: :func:`unraisable` keeps such a drop silent,
-and the stages honour a pending one where they start (:func:`check` after the options are
-parsed, :class:`drill_twin.ros.spin.StopSignals` and :func:`drill_twin.cli.common.
-interrupt_on_signals` when they take over the signals, the entry point at the end).
+(printed with a traceback, then dropped), and library code may catch it. A C extension can
+also print it: numpy's ``import_array()``, in the module init of every extension built on
+numpy's C API (numba's ``_helperlib``, ``_dispatcher``, ``_nrt_python``, scipy's, h5py's),
+calls ``PyErr_Print()`` when its import of numpy fails and then raises an ImportError of its
+own, so a Ctrl-C that landed in that import printed a KeyboardInterrupt traceback before
+"interrupted". ``PyErr_Print`` prints through ``sys.excepthook``: :func:`excepthook` keeps
+our KeyboardInterrupt silent there once it fired, and hands anything else to the previous
+hook. So the signal stays *pending* until the entry point has caught it:
+:func:`unraisable` keeps a drop silent, and the stages honour a pending one where they start
+(:func:`check` after the options are parsed, :class:`drill_twin.ros.spin.StopSignals` and
+:func:`drill_twin.cli.common.interrupt_on_signals` when they take over the signals, the
+entry point at the end).
 
 When ``drill-twin`` owns the process (the console script), :func:`release` ignores SIGINT
 from the moment the exit code is known, so a late Ctrl-C cannot turn it into a death by
@@ -29,7 +36,7 @@ from __future__ import annotations
 import signal
 import sys
 
-_state = {"fired": False, "caught": False, "hook": None, "term": None}
+_state = {"fired": False, "caught": False, "hook": None, "term": None, "excepthook": None}
 
 
 def _on_sigint(signum, _frame) -> None:
@@ -51,6 +58,15 @@ def unraisable(args) -> None:
     (_state["hook"] or sys.__unraisablehook__)(args)
 
 
+def excepthook(exc_type, value, tb) -> None:
+    """``sys.excepthook`` while installed: our KeyboardInterrupt, printed by a C extension
+    that caught it (``PyErr_Print``), is silent once it fired; anything else goes to the
+    previous hook."""
+    if _state["fired"] and issubclass(exc_type, KeyboardInterrupt):
+        return
+    (_state["excepthook"] or sys.__excepthook__)(exc_type, value, tb)
+
+
 def _rclpy_finaliser(obj) -> bool:
     """``obj`` (what an unraisable exception was raised in) is an rclpy ``__del__``."""
     return getattr(obj, "__name__", "") == "__del__" and \
@@ -59,11 +75,13 @@ def _rclpy_finaliser(obj) -> bool:
 
 def install():
     """Install the handler (and the hook); returns what it replaced, for :func:`release`."""
-    _state.update(fired=False, caught=False, hook=sys.unraisablehook)
+    _state.update(fired=False, caught=False, hook=sys.unraisablehook,
+                  excepthook=sys.excepthook)
     previous = signal.getsignal(signal.SIGINT)
     if previous is not signal.SIG_IGN:
         signal.signal(signal.SIGINT, _on_sigint)
         sys.unraisablehook = unraisable
+        sys.excepthook = excepthook
     # SIGTERM as Ctrl-C for the whole command, not only while a stage holds the signals
     # (interrupt_on_signals): one between two stages or at the end exits 130, not -15
     _state["term"] = signal.getsignal(signal.SIGTERM)
@@ -95,7 +113,7 @@ def caught() -> None:
 
 def release(previous, own_process: bool) -> None:
     """After the exit code is known: ignore SIGINT (``own_process``) or restore ``previous``
-    and the unraisable hook."""
+    and the two hooks."""
     if own_process:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
@@ -105,4 +123,6 @@ def release(previous, own_process: bool) -> None:
         signal.signal(signal.SIGTERM, _state["term"])
     if sys.unraisablehook is unraisable:
         sys.unraisablehook = _state["hook"] or sys.__unraisablehook__
+    if sys.excepthook is excepthook:
+        sys.excepthook = _state["excepthook"] or sys.__excepthook__
     _state.update(fired=False, caught=False)     # the caller's own handling from here on
