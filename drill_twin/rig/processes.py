@@ -258,9 +258,11 @@ def _spin_until_done(executor, monitor, children, cfg, signals, guard) -> float 
             code = child.proc.poll()
             if code is None:
                 continue
-            if child.name != "recorder":
+            if child.name != "recorder":        # what came in, and every node's last lines
                 raise RigError(f"the {child.name} process exited with code {code} before the "
-                               f"run finished:\n{child.tail()}")
+                               f"run finished ({monitor.counts_text()} in):\n"
+                               + "\n".join(c.tail() for c in
+                                            [child, *(c for c in children if c is not child)]))
             if recorder_stop_s is None:      # the run goes on without it
                 recorder_stop_s = monitor.sim_time_s
         n = len(monitor.stamps_ns)
