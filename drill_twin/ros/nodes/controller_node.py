@@ -26,6 +26,14 @@ answered with one ``/drill/hoist_speed_cmd`` (the block speed [m/s, down positiv
 update interval again the stamp difference; the simulator waits for both answers in
 lockstep (its ``hoist_answers``), so the run repeats ``simulate(scenario=...)``.
 
+Start-up: the node subscribes to its feedback only once its command publisher has every
+reader the run needs (``min_command_subscribers``), the latched set-point is in (when its
+writer is in the graph), and the feedback's writer is in this process's graph, so that the
+new reader matches that writer on its own side first. Until the first feedback has been
+handled, a 50 ms poll also takes what the readers hold (:mod:`drill_twin.ros.take_pending`):
+a first message the executor leaves undelivered costs one poll, not a stalled lockstep run,
+and the node logs it.
+
 Parameters: ``controller`` (open_loop | pi | soft_torque | ztorque), ``speed_setpoint_rpm``
 (live), ``feedback_topic``, the law's gains (live; defaults derived from the case, see
 :mod:`drill_twin.control.tuning`), ``control_period_s``, ``min_command_subscribers``, and the
@@ -50,6 +58,7 @@ from drill_twin.live import topics
 from drill_twin.ros import messages as m
 from drill_twin.ros import qos
 from drill_twin.ros.raw_io import raw_writer
+from drill_twin.ros.take_pending import take_pending
 from drill_twin.ros.param_guard import LiveParameters
 from drill_twin.ros.params import (changed_case, declare_case_parameters, declare_run_parameters,
                                    float_descriptor)
@@ -57,6 +66,7 @@ from drill_twin.run import schema
 from drill_twin.units import RAD_S_PER_RPM
 
 SETPOINT = "speed_setpoint_rpm"
+START_UP_POLL_S = 0.05      # the join poll, then the first messages' safety net (below)
 
 
 class ControllerNode(Node):
@@ -118,7 +128,9 @@ class ControllerNode(Node):
             Float64, topics.local(topics.SPEED_SETPOINT), self._on_setpoint, qos.setpoint_qos(),
             event_callbacks=self._witness(topics.SPEED_SETPOINT))
         self.state_sub = None             # joined once the answers can reach their readers
-        self._join_poll = self.create_timer(0.05, self._join_states, clock=self._steady)
+        self.start_up_takes = 0           # first messages the start-up poll took itself
+        self._join_poll = self.create_timer(START_UP_POLL_S, self._start_up_poll,
+                                            clock=self._steady)
         self._join_states()
         self.live_parameters = LiveParameters(self, self._check_change, self._apply_change)
         self.get_logger().info(f"{name} at {setpoint:g} rpm on {self.feedback_topic}: " +
@@ -247,7 +259,8 @@ class ControllerNode(Node):
         if self.state_sub is None and \
                 self.command_pub.get_subscription_count() >= self.min_command_subscribers \
                 and (self.hoist_pub is None or self.hoist_pub.get_subscription_count() >= 1) \
-                and (self.setpoints or not self.setpoint_sub.get_publisher_count()):
+                and (self.setpoints or not self.setpoint_sub.get_publisher_count()) \
+                and self._feedback_writer_known():
             if self.hoist_pub is not None:        # first: the simulator waits for the states'
                 self.axial_sub = self.create_subscription(
                     JointState, topics.local(topics.AXIAL_STATES), self._on_axial_bytes,
@@ -258,7 +271,41 @@ class ControllerNode(Node):
                 self._on_state_bytes if self._truth else self._on_measurement,
                 qos.state_qos() if self._truth else qos.measurement_qos(), raw=self._truth,
                 event_callbacks=self._witness(self.feedback_topic))
+
+    def _feedback_writer_known(self) -> bool:
+        """This process's graph has a writer of the feedback topic (and of the axial states,
+        when the hoist is answered): a reader created now matches it at once, on its own
+        side, before the writer can match the reader and send. A reader created before its
+        process knew the writer was matched by the writer first, and the writer's first
+        samples then race the reader's own match."""
+        topics_read = [self.feedback_topic] + ([topics.AXIAL_STATES] if self.hoist_pub else [])
+        return all(self.count_publishers(self.resolve_topic_name(topics.local(t))) >= 1
+                   for t in topics_read)
+
+    def _start_up_poll(self) -> None:
+        """Join (:meth:`_join_states`); once joined, until the first feedback (and the
+        first axial state, when the hoist is answered) has been handled, take what the
+        readers hold, set-point first (:mod:`drill_twin.ros.take_pending`): a first
+        message the executor does not deliver costs one poll period, not a stall."""
+        if self.state_sub is None:
+            self._join_states()
+            return
+        fed = self.updates or self.bad_states
+        axial_fed = self.axial_sub is None or self.hoist_updates
+        if fed and axial_fed:
             self._join_poll.cancel()
+            return
+        take_pending(self.setpoint_sub)
+        for sub, done in ((self.axial_sub, axial_fed), (self.state_sub, fed)):
+            if done:
+                continue
+            n, age_ns = take_pending(sub)
+            if n:
+                self.start_up_takes += n
+                late = age_ns > START_UP_POLL_S * 1e9 / 2
+                self.get_logger().info(
+                    f"took {n} message(s) on {sub.topic_name} that the executor had not "
+                    f"delivered{f' in {age_ns / 1e6:.0f} ms' if late else ''} (start-up poll)")
 
     def _on_matched(self, _info) -> None:
         self._join_states()
