@@ -134,6 +134,37 @@ def test_an_existing_output_fails_at_start_and_leaves_the_context_usable(ros, tm
     assert describe(taken).complete
 
 
+def test_sigint_is_ignored_from_the_moment_the_spin_ends(tmp_path, monkeypatch, capsys):
+    """A node's clean-up (the recording finished, the node destroyed) must find Ctrl-C
+    ignored from its first line: the spin's StopSignals used to give SIGINT back its own
+    handler, and a Ctrl-C pressed again in the instant before the clean-up ignored it raised
+    a KeyboardInterrupt there (test_recorder_process.py's repeated Ctrl-C caught it once in
+    a ten-run series). After run_node the caller's handler is back."""
+    import signal
+
+    from drill_twin.recording.writer import RecordingWriter
+    from drill_twin.ros import spin
+    from drill_twin.ros.nodes import recorder_node
+
+    def failing_tick(self, now_s=None):
+        self.failed = "injected: the recorder stops by itself"
+
+    seen = []
+
+    class Watched(spin.StopSignals):
+        def __exit__(self, *exc):
+            super().__exit__(*exc)
+            seen.append(signal.getsignal(signal.SIGINT))
+
+    monkeypatch.setattr(RecordingWriter, "tick", failing_tick)
+    monkeypatch.setattr(spin, "StopSignals", Watched)
+    before = signal.getsignal(signal.SIGINT)
+    recorder_node.main(["recorder_node", "--output", str(tmp_path / "run.mcap")])
+    capsys.readouterr()
+    assert seen == [signal.SIG_IGN]
+    assert signal.getsignal(signal.SIGINT) is before
+
+
 def test_recorder_script_runs_through_run_node(tmp_path, monkeypatch, capsys):
     """``recorder_node.main`` in this process (pytest's stderr has no file descriptor, which
     the EventsExecutor needs: run_node hands it the real one), its writer failing after the

@@ -58,12 +58,17 @@ class StopSignals:
     A busy executor (a lockstep rig: every callback queues the next event) never returns
     from a timed spin, so a signal also completes the wake-up future that
     :func:`spin_until_complete` spins on (:meth:`wake_for`); from a helper thread, because
-    the handler runs in the main thread, which may hold that future's lock just then."""
+    the handler runs in the main thread, which may hold that future's lock just then.
+
+    ``sigint_after``: what SIGINT gets on exit instead of the handler it had (a node's
+    clean-up follows the spin, and Ctrl-C pressed again must find it ignored at once: the
+    handler restored in between raised a KeyboardInterrupt into the clean-up's first line)."""
 
     SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
-    def __init__(self):
+    def __init__(self, sigint_after=None):
         self.signum: int | None = None
+        self._sigint_after = sigint_after
         self._saved: dict = {}
         self._wakes: dict = {}            # id(future) -> (future, its wake-up future)
 
@@ -104,6 +109,8 @@ class StopSignals:
 
     def __exit__(self, *_exc) -> None:
         for sig, handler in self._saved.items():
+            if sig == signal.SIGINT and self._sigint_after is not None:
+                handler = self._sigint_after
             signal.signal(sig, handler)
         self._saved.clear()
         self._wakes.clear()
@@ -226,6 +233,7 @@ def run_node(node_class, args=None, prog: str | None = None, description: str | 
         return _bad_input(prog, f"the ROS arguments cannot be used: {exc}")
     node = executor = None
     code = EXIT_OK
+    original = signal.getsignal(signal.SIGINT)     # given back after the clean-up
     try:
         try:
             node = build(opts, **node_kwargs) if build else node_class(**node_kwargs)
@@ -234,13 +242,13 @@ def run_node(node_class, args=None, prog: str | None = None, description: str | 
         executor = make_executor(opts.executor)
         executor.add_node(node)
         stop = getattr(node, "stop_future", None) or Future()
-        with StopSignals() as signals:
+        with StopSignals(sigint_after=signal.SIG_IGN) as signals:   # held from here on
             spin_until_complete(executor, stop, stop=signals)
         code = EXIT_FAILED if stop.done() else EXIT_OK
     except (KeyboardInterrupt, ExternalShutdownException):
         code = EXIT_OK
     finally:
-        with _ctrl_c_held():             # a second Ctrl-C must not cut the clean-up short
+        with _ctrl_c_held(original):     # a second Ctrl-C must not cut the clean-up short
             if executor is not None:
                 executor.shutdown()
             if node is not None:
@@ -253,19 +261,21 @@ def run_node(node_class, args=None, prog: str | None = None, description: str | 
 
 
 @contextlib.contextmanager
-def _ctrl_c_held():
-    """SIGINT ignored while a node closes (its recording finished, its node destroyed):
-    the signal that stopped it may come again (a user pressing twice, the kernel's parent
-    death signal beside the rig's own), and a KeyboardInterrupt there would leave a file
-    half-written. SIGTERM and SIGKILL still end a clean-up that hangs."""
+def _ctrl_c_held(restore):
+    """SIGINT ignored while a node closes (its recording finished, its node destroyed),
+    ``restore`` given back after: the signal that stopped it may come again (a user
+    pressing twice, the kernel's parent death signal beside the rig's own), and a
+    KeyboardInterrupt there would leave a file half-written. The spin's StopSignals leaves
+    SIGINT ignored already (``sigint_after``), so no handler that raises comes back in
+    between. SIGTERM and SIGKILL still end a clean-up that hangs."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    saved = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, saved)
+        signal.signal(signal.SIGINT, restore)
 
 
 def _bad_input(prog: str, exc) -> int:
