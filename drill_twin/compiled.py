@@ -84,6 +84,13 @@ def njit(fn=None, *, nogil: bool = False, inline: bool = False):
     return fn
 
 
+def python_of(kernel):
+    """The plain Python function behind a kernel of :func:`njit` (itself without numba):
+    for the few calls made from Python on scalars, where loading the compiled code would
+    cost more than the call (a first call of any kernel in a process: about 0.9 s of CPU)."""
+    return getattr(kernel, "py_func", kernel)
+
+
 def any_compiled() -> bool:
     """True once any kernel has been compiled or loaded in this process."""
     return any(kernel.signatures for kernel in KERNELS)

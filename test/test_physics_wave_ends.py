@@ -352,3 +352,15 @@ def test_a_massless_bit_comes_from_the_case_key_too():
     plant.step(14000.0, 2000)
     t, table, bit = _plant_run(case, 0.0, lambda t: 14000.0, 1e-3, 2.0)
     assert (plant.table_speed_rad_s, plant.bit_speed_rad_s) == (table[-1], bit[-1])
+
+
+def test_the_step_limit_in_python_takes_the_compiled_weight_bit_for_bit():
+    """:func:`~.wave_ends.bit_max_dt_s` runs in Python (a case check loads no compiled
+    code) on the plain function behind the kernel ``psi``: both give the same numbers, on
+    either side of the series' switch and far out."""
+    from drill_twin.compiled import python_of
+
+    x = np.concatenate([np.geomspace(1e-12, 1e4, 4000),
+                        ends.SERIES_BELOW * (1.0 + np.linspace(-1e-6, 1e-6, 201))])
+    plain = python_of(ends.psi)
+    assert all(plain(float(v)) == ends.psi(float(v)) for v in x)

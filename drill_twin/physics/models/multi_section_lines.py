@@ -126,9 +126,9 @@ _SURVEY: tuple = (None, None)    # the last well path and its stations as arrays
 
 
 def _survey(well_path) -> tuple[np.ndarray, np.ndarray]:
-    """The well path's stations as arrays (``np.interp`` would convert its tuples on every
-    call; drilling ahead lays the string out once per control period, and its cases share
-    one well path object). One tuple, read and replaced whole: safe across threads."""
+    """The well path's stations as arrays (drilling ahead lays the string out once per
+    control period, and its cases share one well path object). One tuple, read and replaced
+    whole: safe across threads."""
     global _SURVEY
     last = _SURVEY
     if last[0] is not well_path:
@@ -137,37 +137,56 @@ def _survey(well_path) -> tuple[np.ndarray, np.ndarray]:
     return last[1]
 
 
-def _wall_integral(case, top_m: np.ndarray, length_m: np.ndarray) -> np.ndarray:
-    """integral of sin(inclination) dx over each [top, top + length] [m]: the midpoint rule,
-    each row on its own (so any rows may be stacked into one call). The mean is
-    ``add.reduce / n``, as ``ndarray.mean`` computes it, without its Python overhead."""
-    if case.well_path.vertical:
-        return np.zeros(len(top_m))
-    x = top_m[:, None] + _FRACTIONS[None, :] * length_m[:, None]
-    depths, inclinations = _survey(case.well_path)
+@njit
+def _midpoint_sines(depths, inclinations, fractions, top, length):
+    """integral of sin(inclination) dx over [top, top + length] [m] by the midpoint rule at
+    ``fractions`` of the stretch (the inclination interpolated linearly between the survey
+    stations, held beyond them). Its sixteen sines are summed as numpy sums sixteen values
+    (eight running sums folded pairwise), so that this equals the numpy expression
+    ``np.add.reduce(np.sin(np.radians(np.interp(x, depths, inclinations)))) / 16 * length``
+    bit for bit (``test/test_physics_wall_integral.py``)."""
+    x = np.empty(QUADRATURE_POINTS)
+    for q in range(QUADRATURE_POINTS):
+        x[q] = top + fractions[q] * length
     sines = np.sin(np.radians(np.interp(x, depths, inclinations)))
-    return np.add.reduce(sines, axis=1) / QUADRATURE_POINTS * length_m
+    r = np.empty(8)
+    for q in range(8):
+        r[q] = sines[q] + sines[q + 8]
+    total = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    return total / QUADRATURE_POINTS * length
+
+
+@njit
+def _fresh_wall(depths, inclinations, fractions, top, length, last_top, last_length,
+                last_wall, out):
+    """``out``: the wall integral of each row (:func:`_midpoint_sines`); a row whose top and
+    length equal the same row of the last layout's (``last_*``, empty: none) keeps its
+    value, the same number as computing it anew (the rows are independent)."""
+    same_size = last_top.size == top.size
+    for r in range(top.size):
+        if same_size and last_top[r] == top[r] and last_length[r] == length[r]:
+            out[r] = last_wall[r]
+        else:
+            out[r] = _midpoint_sines(depths, inclinations, fractions, top[r], length[r])
 
 
 _LAST_WALL: dict = {}        # well path -> (tops, lengths, integrals) of its last layout
+_NONE = np.empty(0)
 
 
 def _wall_rows(case, top_m: np.ndarray, length_m: np.ndarray) -> np.ndarray:
-    """:func:`_wall_integral` of each row; a row equal to the same row of the well path's
-    last call keeps its value (the same number as computing it anew: the rows are
-    independent). Drilling ahead lays the string out once per control period, and all but
-    its few moved sub-lines (the top section's tail and the sections below) keep their
-    place. The arrays are kept: the caller must not change them."""
+    """integral of sin(inclination) dx over each row's [top, top + length] (one compiled
+    pass, :func:`_fresh_wall`): drilling ahead lays the string out once per control period,
+    and all but its few moved sub-lines (the top section's tail and the sections below) keep
+    the place they had in the well path's last layout, so only those are integrated. The
+    arrays are kept: the caller must not change them."""
     if case.well_path.vertical:
         return np.zeros(len(top_m))
     last = _LAST_WALL.get(case.well_path)
-    if last is not None and last[0].size == top_m.size:
-        fresh = np.flatnonzero((last[0] != top_m) | (last[1] != length_m))
-        wall = last[2].copy()
-        if fresh.size:
-            wall[fresh] = _wall_integral(case, top_m[fresh], length_m[fresh])
-    else:
-        wall = _wall_integral(case, top_m, length_m)
+    depths, inclinations = _survey(case.well_path)
+    wall = np.empty(top_m.size)
+    _fresh_wall(depths, inclinations, _FRACTIONS, top_m, length_m,
+                *(last if last is not None else (_NONE, _NONE, _NONE)), wall)
     if last is None and len(_LAST_WALL) >= 4:
         _LAST_WALL.clear()
     _LAST_WALL[case.well_path] = (top_m, length_m, wall)

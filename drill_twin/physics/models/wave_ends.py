@@ -33,7 +33,7 @@ to round-off. A sliding bit keeps sliding while its sliding solution keeps its d
 
 import math
 
-from drill_twin.compiled import njit
+from drill_twin.compiled import njit, python_of
 import drill_twin.physics.laws as laws
 
 SERIES_BELOW = 0.1      # psi(x) by its series below this x (no cancellation)
@@ -164,12 +164,13 @@ def bit_max_dt_s(inertia: float, damp: float, slope: float) -> float:
     if inertia == 0.0:
         return 0.0
     target = damp / slope                    # psi(x) < target, psi increasing from 0 to 1
+    weight = python_of(psi)                  # a check made in Python: no compiled code
     lo, hi = 0.0, 1.0
-    while psi(hi) < target:
+    while weight(hi) < target:
         hi *= 2.0
     for _ in range(200):
         mid = 0.5 * (lo + hi)
-        if psi(mid) < target:
+        if weight(mid) < target:
             lo = mid
         else:
             hi = mid
