@@ -65,3 +65,31 @@ def test_sweep_whose_worker_is_killed_from_outside_still_has_every_level(tmp_pat
     assert len(par.rows["lumped"]) == len(torques)
     assert par.rows == ser.rows
     assert (tmp_path / "par.csv").read_bytes() == (tmp_path / "ser.csv").read_bytes()
+
+
+def test_a_pool_started_early_forks_its_workers_from_that_server(tmp_path):
+    """``start_local_pool`` (evaluate calls it before it checks its runs) starts the
+    forkserver that ``run_tasks`` then forks its workers from: every worker's parent is the
+    server started early, and the tasks give their results as ever."""
+    import subprocess
+    import sys
+
+    (tmp_path / "early_tasks.py").write_text(
+        "import os\n\ndef parent(value):\n    return os.getppid(), 2 * value\n")
+    script = (
+        "import sys\n"
+        f"sys.path.insert(0, {str(tmp_path)!r})\n"
+        "from multiprocessing import forkserver\n"
+        "from drill_twin.sweep.executor import run_tasks, start_local_pool\n"
+        "import early_tasks\n"
+        "start_local_pool()\n"
+        "server = forkserver._forkserver._forkserver_pid\n"
+        "got = {}\n"
+        "run_tasks(early_tasks.parent, list(range(6)), got.__setitem__, workers=2)\n"
+        "assert server is not None\n"
+        "assert {p for p, _ in got.values()} == {server}, (server, got)\n"
+        "assert [got[i][1] for i in range(6)] == [0, 2, 4, 6, 8, 10]\n"
+        "print('ok')\n")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr[-3000:]

@@ -116,6 +116,10 @@ def _plan(args):
         rig = len(specs) * len(files) - offline
         workers, offline_workers = (args.workers, args.workers) if args.workers is not None \
             else (default_workers("rig", rig), default_workers("offline", offline + len(files)))
+        if not args.scheduler and offline and offline_workers > 1:
+            from drill_twin.sweep.executor import start_local_pool
+
+            start_local_pool()      # it loads the compiled core while the runs are checked
         if args.scheduler:          # reachable before any output is written
             from drill_twin.sweep.executor import SchedulerError, connect
 

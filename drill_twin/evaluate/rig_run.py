@@ -333,6 +333,7 @@ def run_external(cfg, argv, label: str, scenario: str, domain_id: int, log_path,
         finally:
             teardown(context, executor, nodes)
             signals.__exit__()
+    signals.raise_if_stopped()   # caught after the run (drain, stops): the worker stops
     out = taps.outcome(label, scenario, ok, reason, time.monotonic() - start, cfg.record)
     bad = garbage_reason(out.counts)
     return out.failing(bad) if bad and out.success else out

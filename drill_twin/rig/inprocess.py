@@ -180,6 +180,7 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None,
         finally:
             signals.__exit__()       # after the teardown: a second Ctrl-C cannot cut it short
             restore_rt(rt)
+    signals.raise_if_stopped()   # caught after the monitor was done (drains, teardown): a stop
     if recorder is not None and recorder.failed:
         end_s = float(result.time_s[-1]) if len(result.time_s) else 0.0
         raise RecordingStopped(result, stopped_at_s[0] if stopped_at_s else end_s,

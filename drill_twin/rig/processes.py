@@ -210,6 +210,7 @@ def run_processes(cfg: RigConfig, progress=None) -> RigResult:
         if context.ok():
             rclpy.shutdown(context=context)
         restore_rt(rt)
+    signals.raise_if_stopped()   # caught after the monitor was done (drains, stops): a stop
     return _verdict(result, children, codes, recorder_stop_s, log_dir)
 
 

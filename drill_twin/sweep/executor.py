@@ -73,6 +73,18 @@ def _mp_context():
     return multiprocessing.get_context("spawn")  # pragma: no cover - Windows
 
 
+def start_local_pool() -> None:
+    """Start the local pool's forkserver now (``run_tasks`` would start it at its first
+    task): its preload, the compiled core (about 1.5 s), then runs while this process still
+    has other work to do, and the pool's first workers fork at once. It ends with this
+    process, used or not."""
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        from multiprocessing import forkserver
+
+        _mp_context()
+        forkserver.ensure_running()
+
+
 def run_tasks(fn: Callable, tasks: Sequence, on_result: Callable[[int, object], None],
               workers: int | None = None, scheduler=None,
               max_restarts: int = MAX_RESTARTS) -> None:
