@@ -76,7 +76,7 @@ LONGEST_FIRST = (   # measured per file, 2026-12-24 (README, Tests)
     "test_case_properties.py", "test_evaluate.py", "test_rig_isolation.py",
     "test_node_params_file.py", "test_physics_multi_chain.py", "test_rig_signals.py",
     "test_recording_integrity.py", "test_cli_scenario.py", "test_cli_number_properties.py",
-    "test_physics_models.py", "test_evaluate_dask.py", "test_physics_law_keys.py",
+    "test_recipes.py", "test_evaluate_dask.py",
     "test_colcon.py", "test_rig_startup_signals.py", "test_cli_demo.py", "test_paper_report.py",
     "test_physics_convergence.py", "test_cli_interrupt.py", "test_architecture.py",
 )

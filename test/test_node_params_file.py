@@ -3,9 +3,14 @@ strict as ``load_case``: each defect of a case file is one line on stderr, the v
 ``load_case`` gives, exit 2, no traceback; a missing key is never filled from another case
 (a case-3 file without pipe_length_m ran as case3_5700m with case 2's 2000 m).
 
-The scripts run as subprocesses (their console scripts), a few at a time.
+Every defect goes through every script's ``main()`` in this process (the same code from its
+argument list on; ``rclpy.init`` is made to fail, so a defect the check let through fails the
+test instead of starting a node); each console script also runs as a subprocess, a few at a
+time, on one defect and on the other cases below (an interpreter start-up per defect had
+been 27 of them, about 35 s of CPU).
 """
 
+import importlib
 import select
 import signal
 import subprocess
@@ -13,6 +18,7 @@ import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
@@ -75,18 +81,32 @@ def _one_line(proc, script):
 LISTED = ("missing", "unknown", "misspelt", "duplicate", "empty", "two_documents", "malformed")
 
 
-def test_every_case_file_defect_is_the_load_case_message_on_one_line(tmp_path):
-    jobs, expected = [], []
+def _in_process(script, argv, capsys):
+    """``script``'s ``main()`` here, as its console script calls it: (returncode, stderr)."""
+    code = importlib.import_module(f"drill_twin.ros.nodes.{script}").main([script, *argv])
+    return SimpleNamespace(returncode=code, stderr=capsys.readouterr().err)
+
+
+def _no_node(*_args, **_kwargs):
+    raise AssertionError("the script went past its --params-file check")
+
+
+def test_every_case_file_defect_is_the_load_case_message_on_one_line(tmp_path, capsys,
+                                                                       monkeypatch):
+    import rclpy
+
+    monkeypatch.setattr(rclpy, "init", _no_node)
+    expected = []
     for name, text in CASE_DEFECTS.items():
         path = tmp_path / f"{name}.yaml"
         path.write_text(text)
         with pytest.raises(CaseError) as info:
             load_case(path)
         for script in SCRIPTS if name in LISTED else SCRIPTS[:1]:
-            jobs.append((script, ["--ros-args", "--params-file", str(path)]))
+            proc = _in_process(script, ["--ros-args", "--params-file", str(path)], capsys)
+            assert _one_line(proc, script) == str(info.value), (name, script)
             expected.append((name, script, str(info.value)))
-    for proc, (name, script, message) in zip(_all(jobs), expected):
-        assert _one_line(proc, script) == message, (name, script)
+    assert len(expected) == 27
     messages = {name: msg for name, _s, msg in expected}
     assert messages["missing"].endswith("missing key(s) 'pipe_length_m'")
     assert "(did you mean 'pipe_length_m'?)" in messages["misspelt"]
@@ -95,6 +115,17 @@ def test_every_case_file_defect_is_the_load_case_message_on_one_line(tmp_path):
     # read as ROS 2's own parameter parser reads it: a double (YAML 1.1 read it as text)
     assert messages["unsigned_exponent"].split(": ", 1)[1] == \
         messages["huge_gear_ratio"].split(": ", 1)[1]
+
+
+def test_each_console_script_gives_a_case_file_defect_on_one_line(tmp_path):
+    """The scripts themselves, started as a user starts them: the same one line."""
+    path = tmp_path / "misspelt.yaml"
+    path.write_text(CASE_DEFECTS["misspelt"])
+    with pytest.raises(CaseError) as info:
+        load_case(path)
+    for proc, script in zip(_all([(s, ["--ros-args", "--params-file", str(path)])
+                                  for s in SCRIPTS]), SCRIPTS):
+        assert _one_line(proc, script) == str(info.value), script
 
 
 NODE_ENTRY_DEFECTS = [   # (file text, script, words of the one line)
