@@ -5,7 +5,9 @@ before it. The monitor waits for every axial state of a run with axial dynamics,
 simulator must wait for the monitor's reader too, not only the recorder's (a run in separate
 processes once lost its first 13 axial states this way, and the monitor then waited for them
 until the stall timeout). Both rig modes are checked here; the runs themselves are in
-``test_scenario_hoist.py`` and ``test_rig_hoist.py``.
+``test_scenario_hoist.py`` and ``test_rig_hoist.py``. In one process the monitor has no
+reader: it keeps the bytes the simulator publishes (its ``state_tap`` and ``axial_tap``), so
+the simulator waits for the controller's and the recorder's readers only.
 """
 
 from collections import Counter
@@ -34,11 +36,14 @@ def _nodes(axial: bool, hoist: bool):
     return sim, ctl
 
 
-def test_one_process_waits_for_the_monitors_axial_reader_without_a_recorder():
-    for hoist, recorded, expected in ((False, 0, 1), (True, 0, 2), (True, 1, 3)):
+def test_one_process_waits_for_every_axial_reader_and_the_monitor_has_none():
+    for hoist, recorded, expected in ((False, 0, 0), (True, 0, 1), (True, 1, 2)):
         sim, ctl = _nodes(axial=True, hoist=hoist)
-        readers = Counter({topics.AXIAL_STATES: recorded})
-        axial = [n for _w, p, n in _checks(sim, ctl, readers, True) if p is sim.axial_pub]
+        readers = Counter({topics.AXIAL_STATES: recorded, topics.JOINT_STATES: recorded})
+        checks = _checks(sim, ctl, readers, True)
+        axial = [n for _w, p, n in checks if p is sim.axial_pub]
         assert axial == [expected], (hoist, recorded)
+        states = [n for _w, p, n in checks if p is sim.state_pub]
+        assert states == [1 + recorded], (hoist, recorded)     # the controller (+ recorder)
     sim, ctl = _nodes(axial=False, hoist=False)
     assert all(p is not None for _w, p, _n in _checks(sim, ctl, Counter(), True))

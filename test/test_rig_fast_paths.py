@@ -103,10 +103,10 @@ def test_monitor_stores_any_layout_and_counts_bad_states():
     monitor = MonitorNode(expected_states=10, context=ctx)
     try:
         a, b = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0), (-1.0, -2.0, -3.0, -4.0, -5.0, -6.0)
-        monitor._on_state_bytes(_serialised(10_000_000, a))                      # fast path
-        monitor._on_state_bytes(_serialised(20_000_000, b, frame_id="world"))    # general path
+        monitor.take_state(_serialised(10_000_000, a))                      # fast path
+        monitor.take_state(_serialised(20_000_000, b, frame_id="world"))    # general path
         short = JointState(name=["rotary_table"], position=[1.0], velocity=[1.0], effort=[1.0])
-        monitor._on_state_bytes(serialize_message(short))
+        monitor.take_state(serialize_message(short))
         assert list(monitor.stamps_ns) == [10_000_000, 20_000_000]
         assert list(monitor.values) == [*a, *b]
         assert monitor.bad_states == 1

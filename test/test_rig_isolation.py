@@ -482,3 +482,38 @@ def test_a_stray_command_that_reached_the_simulator_fails_the_run():
     with pytest.raises(RigError, match=r"reached this rig: the simulator received \d+ motor "
                                        r"torque commands where this rig's controller sent"):
         run_inprocess(replace(_config(), duration_s=1.0), node_hook=_passing(body))
+
+
+def test_a_stray_state_that_reached_the_controller_fails_the_run():
+    """A state of another source reaches the rig's controller before the first one of the
+    rig, gone before the guard looks and missed by the witnesses. The monitor never sees it
+    (it keeps the simulator's own states), but the controller answered one state more than
+    the simulator published: the run fails and says so."""
+    from sensor_msgs.msg import JointState
+
+    from drill_twin.rig import RigError
+    from drill_twin.ros import messages as m
+    from drill_twin.ros import qos
+    from rig_helpers import spin_until_or_fail
+
+    class Blind(dict):                 # a witness that missed the writer's match
+        def __setitem__(self, _key, _value):
+            pass
+
+    def body(stray, ex, rig_executor, sim, ctl, monitor):
+        for node in (sim, ctl, monitor):
+            node.matched_writers = Blind()
+        pub = stray.create_publisher(JointState, topics.JOINT_STATES, qos.state_qos())
+        spin_until_or_fail(rig_executor, lambda: ctl.state_sub is not None,
+                           what="the controller to join the states")
+        spin_until_or_fail(ex, lambda: pub.get_subscription_count() >= 1, what="the match")
+        msg = JointState(name=["rotary_table", "bit"], position=[0.0, 0.0],
+                         velocity=[1.0, 1.0], effort=[0.0, 0.0])
+        msg.header.stamp = m.time_msg(-1_000_000_000)     # before the rig's first state
+        pub.publish(msg)
+        spin_until_or_fail(rig_executor, lambda: ctl.updates >= 1,
+                           what="the stray state to reach the controller")
+
+    with pytest.raises(RigError, match=r"reached this rig: the controller answered or refused "
+                                       r"(\d+) states where this rig's simulator published"):
+        run_inprocess(replace(_config(), duration_s=1.0), node_hook=_passing(body))

@@ -176,14 +176,17 @@ class _Watch:
 
 def _guard(monitor, nodes, domain_id: int, on_conflict):
     """The graph guard on the topics only the simulator publishes: another node's publisher
-    there (the controller's own, or anything it started) fails the run, named."""
+    there (the controller's own, or anything it started) fails the run, named. Its
+    witnesses: every reader here (the monitor's, the recorder's, the simulator's)."""
     from drill_twin.ros.graph_guard import GraphGuard
 
     own = [topics.JOINT_STATES, topics.CLOCK, topics.SPEED_SETPOINT,
            topics.SURFACE_MEASUREMENTS]
     ours = {(n.get_namespace(), n.get_name()) for n in nodes}
     guard = GraphGuard(monitor, own, ours, own_nodes=nodes, where=f"ROS domain {domain_id}",
-                       on_conflict=on_conflict, witnesses=[monitor.matched_writers],
+                       on_conflict=on_conflict,
+                       witnesses=[n.matched_writers for n in nodes
+                                  if isinstance(getattr(n, "matched_writers", None), dict)],
                        advice="only the simulator publishes there; the controller reads it")
     guard.start()
     return guard
@@ -258,11 +261,13 @@ def run_external(cfg, argv, label: str, scenario: str, domain_id: int, log_path,
         sim = SimulatorNode(context=context, parameter_overrides=parameter_list(
             cfg.simulator_parameters(autostart=False)))
         nodes.append(sim)
-        # the commands as the simulator's subscription takes them (as the in-process rig
-        # does): one DDS delivery and callback fewer per control period
+        # the commands as the simulator's subscription takes them and the states as the
+        # simulator publishes them (as the in-process rig does): two DDS deliveries and
+        # callbacks fewer per control period
         monitor = MonitorNode(cfg.expected_states, wait_for_commands=False,
-                              read_commands=False, context=context)
+                              read_commands=False, read_states=False, context=context)
         sim.command_tap = monitor.take_command
+        sim.state_tap, sim.axial_tap = monitor.take_state, monitor.take_axial
         nodes.append(monitor)
         taps.hook(sim, None, monitor, None)
         executor = make_executor(cfg.executor, context)

@@ -90,16 +90,20 @@ def make_guard(monitor, cfg, on_conflict, own_nodes=None, node_names=()):
 
 
 def foreign_traffic(cfg, monitor, counts: dict, commands_sent: int | None = None,
-                    setpoints: tuple[int, int] | None = None) -> str | None:
+                    setpoints: tuple[int, int] | None = None,
+                    states_taken: int | None = None) -> str | None:
     """Why the run's streams were not the rig's alone, from what arrived (None: they were).
 
     Exact, whatever the graph showed and when: the built-in controller answers each state
     once, so a command the simulator counts as beyond one per state (``extra``, ``dropped``)
     or more commands than the rig's controller sent (``commands_sent``, known in one
     process) came from elsewhere, as do more set-points than the simulator published
-    (``setpoints``: published, received by the controller; in one process); the monitor's states come from one simulator, their
-    stamps strictly increasing (not so if another simulator's interleave), and its commands
-    one per state at most."""
+    (``setpoints``: published, received by the controller; in one process), and the
+    controller takes no more ticks than the simulator published states (``states_taken``:
+    the ticks it answered, and the states it refused; in one process, where the monitor
+    keeps the simulator's own states); the monitor's states come from one simulator, their stamps
+    strictly increasing (not so if another simulator's interleave, as the processes rig's
+    monitor reads them off the topic), and its commands one per state at most."""
     import numpy as np
 
     received = int(counts.get("received", 0))
@@ -110,6 +114,10 @@ def foreign_traffic(cfg, monitor, counts: dict, commands_sent: int | None = None
     if setpoints is not None and setpoints[1] > setpoints[0]:
         return (f"the controller received {setpoints[1]} speed set-points where this rig's "
                 f"simulator published {setpoints[0]}")
+    published = len(monitor.stamps_ns)
+    if states_taken is not None and states_taken > published:
+        return (f"the controller answered or refused {states_taken} states where this "
+                f"rig's simulator published {published}")
     if beyond:
         return (f"{beyond} motor torque command(s) answered no state of this simulator "
                 f"(more than one answer per state)")

@@ -14,6 +14,7 @@ from drill_twin.errors import RecordingStopped, RigError
 from drill_twin.rig.config import RigConfig, RigResult
 
 DRAIN_S = 0.3      # after the last state: let the recorder take what is still queued
+SETTLE_S = 1.0     # after the last state: at most this for the controller's last take
 
 
 def parameter_list(params: dict) -> list:
@@ -116,11 +117,15 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None,
                              parameter_overrides=parameter_list(cfg.controller_parameters()))
         nodes.append(ctl)
         # the monitor takes the commands the simulator's subscription takes (the same topic,
-        # QoS and samples): one DDS delivery fewer per control period
+        # QoS and samples) and the states and axial states the simulator publishes (their
+        # bytes as they go out): two DDS deliveries fewer per control period. Another
+        # simulator's states would reach the controller, not the monitor: foreign_traffic
+        # counts the controller's answers against the states published
         monitor = MonitorNode(cfg.expected_states, wait_for_commands=lockstep,
                               progress=progress, expect_axial=sim.axial_pub is not None,
-                              read_commands=False, context=context, **ns)
+                              read_commands=False, read_states=False, context=context, **ns)
         sim.command_tap = monitor.take_command
+        sim.state_tap, sim.axial_tap = monitor.take_state, monitor.take_axial
         nodes.append(monitor)
         bridge = make_bridge(context, cfg)
         if bridge is not None:
@@ -158,8 +163,10 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None,
             raise RigError(guard.conflict)
         if sim.failure:
             raise RigError(sim.failure)
+        if lockstep:
+            _settle(executor, sim, ctl, signals)
         why = foreign_traffic(cfg, monitor, sim.gate.counts(), ctl.updates,
-                              (sim.setpoints_published, ctl.setpoints))
+                              (sim.setpoints_published, ctl.setpoints), _states_taken(ctl))
         if why:                        # whatever the graph showed: what arrived says so
             raise RigError(foreign_error(cfg, why))
         if observer is not None:
@@ -188,6 +195,28 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None,
     return result
 
 
+def _settle(executor, sim, ctl, signals, timeout_s: float = SETTLE_S) -> None:
+    """Lockstep, once the monitor is done: spin until the controller took the simulator's
+    last state and the simulator has every answer the controller sent, so that the counts
+    :func:`foreign_traffic` compares are final (a stray state taken meanwhile shows as one
+    tick more; a run of the rig's own streams is settled at once). At most ``timeout_s``."""
+    deadline = time.monotonic() + timeout_s
+    while not (ctl.last_stamp_ns == sim.state_stamp_ns and sim.gate.received >= ctl.updates):
+        signals.raise_if_stopped()
+        if time.monotonic() > deadline:
+            return
+        executor.spin_once(timeout_sec=0.01)
+
+
+def _states_taken(ctl) -> int:
+    """The ticks the controller took: answered, and on the states also refused (each state of
+    this simulator is one or the other; a tick's several measurement messages are not)."""
+    from drill_twin.live import topics
+
+    refused = ctl.bad_states if ctl.feedback_topic == topics.JOINT_STATES else 0
+    return ctl.updates + refused
+
+
 def _bridge_topics(bridge) -> set:
     return set() if bridge is None else {t.topic for t in bridge.topics}
 
@@ -202,8 +231,8 @@ def _checks(sim, ctl, readers: Counter, lockstep: bool) -> list:
 
     sensed = ctl.feedback_topic == topics.SURFACE_MEASUREMENTS
     downhole = ctl.feedback_topic == topics.DOWNHOLE_MEASUREMENTS   # else it reads the states
-    checks = [("/drill/joint_states", sim.state_pub,
-               2 - sensed - downhole + rec(topics.JOINT_STATES)),
+    checks = [("/drill/joint_states", sim.state_pub,      # the monitor: the simulator's tap
+               1 - sensed - downhole + rec(topics.JOINT_STATES)),
               ("/drill/motor_torque_cmd", ctl.command_pub, 1 + rec(topics.MOTOR_TORQUE_CMD)),
               (topics.SPEED_SETPOINT, sim.setpoint_pub, 1 + rec(topics.SPEED_SETPOINT))]
     if sensed or rec(topics.SURFACE_MEASUREMENTS):
@@ -212,9 +241,9 @@ def _checks(sim, ctl, readers: Counter, lockstep: bool) -> list:
     if downhole or rec(topics.DOWNHOLE_MEASUREMENTS):
         checks.append((topics.DOWNHOLE_MEASUREMENTS, sim.downhole_pub,
                        downhole + rec(topics.DOWNHOLE_MEASUREMENTS)))
-    if sim.axial_pub is not None:     # the monitor waits for every axial state (volatile)
+    if sim.axial_pub is not None:     # every reader sees every axial state (volatile)
         checks.append((topics.AXIAL_STATES, sim.axial_pub,
-                       1 + (ctl.hoist_pub is not None) + rec(topics.AXIAL_STATES)))
+                       (ctl.hoist_pub is not None) + rec(topics.AXIAL_STATES)))
     if lockstep and rec(topics.CLOCK):   # the controller reads no clock: its dt is the stamps'
         checks.append(("/clock", sim.clock_pub, rec(topics.CLOCK)))
     if rec(topics.DIAGNOSTICS):

@@ -137,6 +137,11 @@ class ControllerNode(Node):
                                ", ".join(f"{k} = {v:.6g}" for k, v in self.law.gains().items()))
 
     # --- the loop ---
+    @property
+    def last_stamp_ns(self) -> int | None:
+        """The stamp of the last tick answered [ns] (None before the first)."""
+        return self._last_stamp_ns
+
     def _on_state_bytes(self, data: bytes) -> None:
         """A state as CDR bytes: the simulator's layout read directly, any other deserialised
         and checked (:meth:`_on_state`)."""

@@ -6,6 +6,11 @@ every ``/drill/joint_states`` and ``/drill/motor_torque_cmd`` sample in growable
 lockstep, as many commands; with ``expect_axial``, as many axial states) came in. With
 ``read_commands`` off it does not subscribe to the commands: whoever builds it hands them to
 :meth:`MonitorNode.take_command` (the in-process rig: those the simulator's subscription takes).
+With ``read_states`` off it does not subscribe to the states and axial states either: whoever
+builds it hands it the bytes the simulator published (:meth:`MonitorNode.take_state`,
+:meth:`MonitorNode.take_axial`; the simulator node's ``state_tap`` and ``axial_tap``), one
+DDS delivery fewer per control period. Only a monitor in the simulator's process can do that;
+the processes rig's monitor reads the topics.
 """
 
 from __future__ import annotations
@@ -30,7 +35,8 @@ class MonitorNode(Node):
     """Collects the rig's topics; ``progress(fraction)`` is called every 1 % of the run."""
 
     def __init__(self, expected_states: int, wait_for_commands: bool = True, progress=None,
-                 expect_axial: bool = False, read_commands: bool = True, **node_kwargs):
+                 expect_axial: bool = False, read_commands: bool = True, read_states: bool = True,
+                 **node_kwargs):
         super().__init__("drill_rig_monitor", **node_kwargs)
         self.expected_states, self.wait_for_commands = expected_states, wait_for_commands
         self.progress = progress
@@ -49,9 +55,11 @@ class MonitorNode(Node):
         self._fast = m.JointStateBytes()    # the simulator's layout, read without messages
         # {topic: the most writers each reader ever matched} (the rig's graph guard)
         self.matched_writers: dict[str, int] = {}
+        # read_states False: the states come through take_state and take_axial
         self.state_sub = self.create_subscription(
-            JointState, topics.local(topics.JOINT_STATES), self._on_state_bytes,
-            qos.state_qos(), raw=True, event_callbacks=self._matched(topics.JOINT_STATES))
+            JointState, topics.local(topics.JOINT_STATES), self.take_state,
+            qos.state_qos(), raw=True,
+            event_callbacks=self._matched(topics.JOINT_STATES)) if read_states else None
         # read_commands False: the commands come through take_command (the in-process rig
         # hands it what the simulator's own subscription takes)
         self.command_sub = self.create_subscription(
@@ -59,8 +67,9 @@ class MonitorNode(Node):
             qos.command_qos(), raw=True,
             event_callbacks=self._matched(topics.MOTOR_TORQUE_CMD)) if read_commands else None
         self.axial_sub = self.create_subscription(
-            JointState, topics.local(topics.AXIAL_STATES), self._on_axial_bytes,
-            qos.state_qos(), raw=True, event_callbacks=self._matched(topics.AXIAL_STATES))
+            JointState, topics.local(topics.AXIAL_STATES), self.take_axial,
+            qos.state_qos(), raw=True,
+            event_callbacks=self._matched(topics.AXIAL_STATES)) if read_states else None
         # a witness only (the rig's graph guard): the set-point's writers, counted
         self.create_subscription(Float64, topics.local(topics.SPEED_SETPOINT), lambda _m: None,
                                  qos.setpoint_qos(),
@@ -76,7 +85,8 @@ class MonitorNode(Node):
                                               info.total_count)
         return SubscriptionEventCallbacks(matched=on_matched)
 
-    def _on_state_bytes(self, data: bytes) -> None:
+    def take_state(self, data: bytes) -> None:
+        """One ``/drill/joint_states`` sample as CDR bytes (as it went out on the topic)."""
         row = self._fast.read(data)
         if row is None:                     # another layout: the general path
             self._on_state(deserialize_message(data, JointState))
@@ -102,7 +112,8 @@ class MonitorNode(Node):
         if n >= self.expected_states:        # (_check_done's own first test, without a call)
             self._check_done()
 
-    def _on_axial_bytes(self, data: bytes) -> None:
+    def take_axial(self, data: bytes) -> None:
+        """One ``/drill/axial_states`` sample as CDR bytes (as it went out on the topic)."""
         row = self._axial_fast.read(data)
         if row is None:
             msg = deserialize_message(data, JointState)

@@ -140,6 +140,9 @@ class SimulatorNode(Node):
         # command_tap(value): each plain command this subscription takes, as it takes it (the
         # in-process rig's monitor reads the commands here: one DDS delivery fewer per period)
         self.command_tap = None
+        # state_tap(data), axial_tap(data): the bytes of each state and axial state, as they
+        # are published (the in-process rig's monitor keeps them: no reader of its own)
+        self.state_tap = self.axial_tap = None
         self.matched_writers: dict[str, int] = {}    # a witness for the rig's graph guard
         self.command_sub = self.create_subscription(
             Float64, topics.local(topics.MOTOR_TORQUE_CMD), self._on_command, qos.command_qos(),
@@ -503,12 +506,18 @@ class SimulatorNode(Node):
         p = self.plant
         if self.axial_pub is not None:          # the Plant's axial properties, in one read
             ax = p.extra_outputs()
-            self._write_axial(self._axial_bytes.pack(
+            data = self._axial_bytes.pack(
                 t_ns, p.hook_travel_m, p.bit_travel_m, p.hoist_speed_m_s,
-                ax["bit_axial_velocity_m_s"], ax["hook_load_n"], ax["weight_on_bit_n"]))
-        self.write_state(self._state_bytes.pack(
+                ax["bit_axial_velocity_m_s"], ax["hook_load_n"], ax["weight_on_bit_n"])
+            self._write_axial(data)
+            if self.axial_tap is not None:
+                self.axial_tap(data)
+        data = self._state_bytes.pack(
             t_ns, p.table_angle_rad, p.bit_angle_rad, p.table_speed_rad_s, p.bit_speed_rad_s,
-            surface, bit))
+            surface, bit)
+        self.write_state(data)
+        if self.state_tap is not None:
+            self.state_tap(data)
         if self.tick % self._diagnostics_every == 0:
             self._publish_diagnostics(t_ns)
 
