@@ -52,6 +52,20 @@ def _fresh_joint_state(t_ns, values) -> JointState:
     return msg
 
 
+def _meaning(data: bytes) -> bytes:
+    """The bytes of a serialised simulator-layout JointState that carry meaning: rclpy's
+    serialiser leaves the CDR padding as it finds the buffer (not always zero)."""
+    from drill_twin.live.topics import JOINT_NAMES
+    from drill_twin.recording.cdr import ARRAYS, joint_state_layout
+
+    lay = joint_state_layout(b"", [n.encode() for n in JOINT_NAMES], dict.fromkeys(ARRAYS, 2))
+    assert len(data) == lay.size
+    at = [*lay.structure.tolist(), *range(4, 12)]          # the structure and the stamp
+    for a in ARRAYS:
+        at.extend(range(lay.data[a], lay.data[a] + 16))   # and the two values of each array
+    return bytes(data[i] for i in sorted(at))
+
+
 def test_reused_joint_state_serialises_like_a_fresh_one():
     msg = m.new_joint_state()
     rows = [(0, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)),
@@ -60,7 +74,8 @@ def test_reused_joint_state_serialises_like_a_fresh_one():
     for t_ns, values in rows:
         filled = m.fill_joint_state(msg, t_ns, *values)
         assert filled is msg
-        assert serialize_message(msg) == serialize_message(_fresh_joint_state(t_ns, values))
+        assert _meaning(serialize_message(msg)) == \
+            _meaning(serialize_message(_fresh_joint_state(t_ns, values)))
         assert m.stamp_ns(msg.header.stamp) == t_ns
 
 
@@ -113,6 +128,70 @@ def test_monitor_stores_any_layout_and_counts_bad_states():
     finally:
         monitor.destroy_node()
         rclpy.shutdown(context=ctx)
+
+
+def test_read_all_gives_what_read_gives_one_by_one_and_refuses_any_other_layout():
+    reader = m.JointStateBytes()
+    rng = np.random.default_rng(7)
+    stamps = [-1_000_000_000, 0, 7, *rng.integers(0, 10 ** 13, 40).tolist()]
+    rows = [rng.normal(0.0, 1e4, 6).tolist() for _ in stamps]
+    rows[3][2], rows[4][5] = float("nan"), float("-inf")
+    blobs = [reader.pack(t, *v) for t, v in zip(stamps, rows)]
+    got_stamps, got_values = reader.read_all(b"".join(blobs))
+    for blob, t, v in zip(blobs, got_stamps.tolist(), got_values):
+        sec, nanosec, *one = reader.read(blob)
+        assert t == sec * m.NS_PER_S + nanosec
+        assert np.array(one).tobytes() == v.tobytes()          # bit for bit, NaN included
+    assert got_stamps.tolist() == stamps
+    other = _serialised(0, rows[0], frame_id="base")
+    assert reader.read_all(b"".join(blobs[:3]) + other) is None
+    assert reader.read_all(b"".join(blobs[:3]) + b"\x00") is None
+    assert [len(x) for x in reader.read_all(b"")] == [0, 0]
+
+
+def test_monitor_keeps_the_simulators_own_states_in_order_with_the_others(monkeypatch):
+    import rclpy
+
+    from drill_twin.ros.nodes import monitor_node
+    from drill_twin.ros.nodes.monitor_node import MonitorNode
+
+    monkeypatch.setattr(monitor_node, "OWN_BYTES", 64 * m.JointStateBytes().size)
+    ctx = rclpy.Context()
+    rclpy.init(args=[], context=ctx)
+    monitor = MonitorNode(expected_states=4000, read_states=False, context=ctx)
+    try:
+        assert monitor.state_sub is None and monitor.axial_sub is None
+        pack = m.JointStateBytes().pack
+        expect_stamps, expect_values = [], []
+        for k in range(3000):                   # past OWN_BYTES: read in slices meanwhile
+            values = (0.5 * k, -k, 1.0, 2.0, 3e3 + k, -4.0)
+            if k % 1000 == 999:                 # another layout, through take_state
+                monitor.take_state(_serialised(k * 10_000_000, values, frame_id="world"))
+            else:
+                monitor.take_own_state(pack(k * 10_000_000, *values))
+            expect_stamps.append(k * 10_000_000)
+            expect_values.extend(values)
+        assert len(monitor._own) < monitor_node.OWN_BYTES      # the slices were read
+        assert monitor.states == 3000 and not monitor.done.done()
+        assert list(monitor.stamps_ns) == expect_stamps
+        assert list(monitor.values) == expect_values
+        assert monitor.sim_time_s == 29.99 and monitor.bad_states == 0
+    finally:
+        monitor.destroy_node()
+        rclpy.shutdown(context=ctx)
+
+
+def test_state_row_is_the_four_reads_and_the_torques():
+    case = load_case("case2")
+    for model in ("lumped", "distributed", "multi_section"):
+        plant = Plant(case, model, 1e-3)
+        for k in range(300):
+            plant.step(9250.0 + 900.0 * np.sin(0.05 * k), 10)
+            row = plant.state_row()
+            reads = (plant.table_angle_rad, plant.bit_angle_rad, plant.table_speed_rad_s,
+                     plant.bit_speed_rad_s, *plant.torques_nm())
+            assert all(type(x) is float for x in row), model
+            assert np.array(row).tobytes() == np.array(reads).tobytes(), (model, k)
 
 
 STATES = [(0, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)),

@@ -267,7 +267,7 @@ def run_external(cfg, argv, label: str, scenario: str, domain_id: int, log_path,
         monitor = MonitorNode(cfg.expected_states, wait_for_commands=False,
                               read_commands=False, read_states=False, context=context)
         sim.command_tap = monitor.take_command
-        sim.state_tap, sim.axial_tap = monitor.take_state, monitor.take_axial
+        sim.state_tap, sim.axial_tap = monitor.take_own_state, monitor.take_axial
         nodes.append(monitor)
         taps.hook(sim, None, monitor, None)
         executor = make_executor(cfg.executor, context)

@@ -93,6 +93,14 @@ def plant_steps(model, x, hist, p, u, dt_s, n_steps):
         plant_step(model, x, hist, p, u, dt_s)
 
 
+@njit
+def plant_row(model, x, hist, p, at):
+    """The state values at the four indices ``at`` and :func:`plant_outputs`, in one call:
+    ``(x[at[0]], ..., x[at[3]], surface torque, torque on bit)`` (the live node's state)."""
+    surface, bit = plant_outputs(model, x, hist, p)
+    return x[at[0]], x[at[1]], x[at[2]], x[at[3]], surface, bit
+
+
 _build()
 models.on_register(_build)
 laws.on_register(_build)

@@ -132,6 +132,9 @@ class Plant:
                          advice="use a larger dt_s")
         self.case = case
         self.layout: StateLayout = self.spec.layout
+        lay = self.layout                   # what state_row reads, in its order
+        self._row_at = np.array([lay.table_angle_rad, lay.bit_angle_rad, lay.table_speed_rad_s,
+                                 lay.bit_speed_rad_s], dtype=np.int64)
         self.drive = drive
         self.params = parameters(case, model, self.dt_s, drive)
         self.state, self.history = self.spec.initial(case, self.dt_s, self.params)
@@ -197,6 +200,7 @@ class Plant:
         dispatch.plant_steps(self.model_id, self.state.copy(), self.history.copy(),
                              self.params, np.zeros_like(self.inputs), self.dt_s, 1)
         dispatch.plant_outputs(self.model_id, self.state, self.history, self.params)
+        self.state_row()
 
     def start_steady(self, speed_rad_s: float, surface_torque_nm: float) -> None:
         """Put the plant in the model's steady state: table and bit turning at
@@ -344,6 +348,13 @@ class Plant:
     @property
     def bit_stuck(self) -> bool:
         return bool(self.state[self.layout.bit_stuck])
+
+    def state_row(self) -> tuple:
+        """(table angle, bit angle [rad], table speed, bit speed [rad/s], surface pipe torque,
+        torque on bit [N m]) in one compiled call: the same numbers as the four reads and
+        :meth:`torques_nm` (what a state message carries)."""
+        return dispatch.plant_row(self.model_id, self.state, self.history, self.params,
+                                  self._row_at)
 
     def torques_nm(self) -> tuple[float, float]:
         """(surface pipe torque, torque on bit T_ab) [N m]."""

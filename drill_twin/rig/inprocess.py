@@ -125,7 +125,7 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None,
                               progress=progress, expect_axial=sim.axial_pub is not None,
                               read_commands=False, read_states=False, context=context, **ns)
         sim.command_tap = monitor.take_command
-        sim.state_tap, sim.axial_tap = monitor.take_state, monitor.take_axial
+        sim.state_tap, sim.axial_tap = monitor.take_own_state, monitor.take_axial
         nodes.append(monitor)
         bridge = make_bridge(context, cfg)
         if bridge is not None:
@@ -197,11 +197,12 @@ def run_inprocess(cfg: RigConfig, progress=None, node_hook=None,
 
 def _settle(executor, sim, ctl, signals, timeout_s: float = SETTLE_S) -> None:
     """Lockstep, once the monitor is done: spin until the controller took the simulator's
-    last state and the simulator has every answer the controller sent, so that the counts
-    :func:`foreign_traffic` compares are final (a stray state taken meanwhile shows as one
-    tick more; a run of the rig's own streams is settled at once). At most ``timeout_s``."""
+    last state and the simulator has the answer to it, so that the counts
+    :func:`foreign_traffic` compares are final (a stray state or command counts once more;
+    the monitor, done at as many commands as states, may be done one answer early then). A
+    run of the rig's own streams is settled at once. At most ``timeout_s``."""
     deadline = time.monotonic() + timeout_s
-    while not (ctl.last_stamp_ns == sim.state_stamp_ns and sim.gate.received >= ctl.updates):
+    while not (sim.last_answered and ctl.last_stamp_ns == sim.state_stamp_ns):
         signals.raise_if_stopped()
         if time.monotonic() > deadline:
             return

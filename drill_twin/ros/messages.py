@@ -104,6 +104,26 @@ class JointStateBytes:
             return None
         return self._values.unpack_from(data)
 
+    def read_all(self, data) -> tuple | None:
+        """Many states in this layout, back to back (``size`` bytes each), at once: (stamps
+        [ns] as int64, the 6 values of each as an (n, 6) float64 array), the numbers
+        :meth:`read` gives one by one; None if any of them is not in this layout."""
+        import numpy as np
+
+        rows = np.frombuffer(data, dtype=np.uint8)
+        if rows.size % self.size:
+            return None
+        rows = rows.reshape(-1, self.size)
+        mask = np.frombuffer(self._mask.to_bytes(self.size, "little"), dtype=np.uint8)
+        expected = np.frombuffer(self._expected.to_bytes(self.size, "little"), dtype=np.uint8)
+        if not np.array_equal(rows & mask, np.broadcast_to(expected, rows.shape)):
+            return None
+        sec = rows[:, 4:8].copy().view("<i4")[:, 0].astype(np.int64)
+        nanosec = rows[:, 8:12].copy().view("<u4")[:, 0].astype(np.int64)
+        values = np.concatenate([rows[:, at:at + 16].copy().view("<f8")
+                                 for at in self._pairs], axis=1)
+        return sec * NS_PER_S + nanosec, values
+
 
 CDR_LE = b"\x00\x01\x00\x00"        # encapsulation header: plain CDR, little endian
 _CLOCK = struct.Struct("<4siI")

@@ -7,10 +7,11 @@ lockstep, as many commands; with ``expect_axial``, as many axial states) came in
 ``read_commands`` off it does not subscribe to the commands: whoever builds it hands them to
 :meth:`MonitorNode.take_command` (the in-process rig: those the simulator's subscription takes).
 With ``read_states`` off it does not subscribe to the states and axial states either: whoever
-builds it hands it the bytes the simulator published (:meth:`MonitorNode.take_state`,
+builds it hands it the bytes the simulator published (:meth:`MonitorNode.take_own_state`,
 :meth:`MonitorNode.take_axial`; the simulator node's ``state_tap`` and ``axial_tap``), one
-DDS delivery fewer per control period. Only a monitor in the simulator's process can do that;
-the processes rig's monitor reads the topics.
+DDS delivery fewer per control period. The simulator's own states are kept as bytes and read
+all at once when ``stamps_ns`` or ``values`` is read (the same numbers). Only a monitor in the
+simulator's process can do that; the processes rig's monitor reads the topics.
 """
 
 from __future__ import annotations
@@ -31,6 +32,9 @@ from drill_twin.ros import messages as m
 from drill_twin.ros import qos
 
 
+OWN_BYTES = 1 << 20      # the simulator's own states are read at least every 1 MiB of them
+
+
 class MonitorNode(Node):
     """Collects the rig's topics; ``progress(fraction)`` is called every 1 % of the run."""
 
@@ -40,8 +44,10 @@ class MonitorNode(Node):
         super().__init__("drill_rig_monitor", **node_kwargs)
         self.expected_states, self.wait_for_commands = expected_states, wait_for_commands
         self.progress = progress
-        self.stamps_ns = array("q")
-        self.values = array("d")          # 6 per state: positions, velocities, efforts
+        self._stamps_ns = array("q")      # stamps_ns, values: with the unread own states
+        self._values = array("d")         # 6 per state: positions, velocities, efforts
+        self._own = bytearray()           # the simulator's own states not read yet
+        self.states = 0                   # states received
         self.commands_nm = array("d")
         self.expect_axial = expect_axial
         self.axial_stamps_ns = array("q")
@@ -85,6 +91,45 @@ class MonitorNode(Node):
                                               info.total_count)
         return SubscriptionEventCallbacks(matched=on_matched)
 
+    @property
+    def stamps_ns(self) -> array:
+        """The stamp of each state received [ns]."""
+        if self._own:
+            self._read_own()
+        return self._stamps_ns
+
+    @property
+    def values(self) -> array:
+        """6 values per state received: positions, velocities, efforts."""
+        if self._own:
+            self._read_own()
+        return self._values
+
+    def take_own_state(self, data: bytes) -> None:
+        """One state as the simulator publishes it (its own layout: the bytes of its
+        ``state_tap``), kept as it is and read with the others when they are read."""
+        self._own += data
+        if len(self._own) >= OWN_BYTES:
+            self._read_own()
+        self._received()
+
+    def _read_own(self) -> None:
+        own, self._own = bytes(self._own), bytearray()
+        rows = self._fast.read_all(own)
+        if rows is None:                 # not the simulator's layout after all: one by one
+            size = self._fast.size
+            for at in range(0, len(own) - size + 1, size):
+                row = self._fast.read(own[at:at + size])
+                if row is None:
+                    self.bad_states += 1
+                else:
+                    self._stamps_ns.append(row[0] * m.NS_PER_S + row[1])
+                    self._values.extend(row[2:])
+            return
+        stamps, values = rows
+        self._stamps_ns.frombytes(stamps.tobytes())
+        self._values.frombytes(values.tobytes())
+
     def take_state(self, data: bytes) -> None:
         """One ``/drill/joint_states`` sample as CDR bytes (as it went out on the topic)."""
         row = self._fast.read(data)
@@ -101,12 +146,17 @@ class MonitorNode(Node):
 
     def _store(self, stamp_ns: int, values) -> None:
         """One state: stamp [ns] and positions, velocities, efforts (6 values)."""
+        if self._own:
+            self._read_own()              # in the order they came
+        self._stamps_ns.append(stamp_ns)
+        self._values.extend(values)
+        self._received()
+
+    def _received(self) -> None:
         self.last_state_s = time.monotonic()
         if self.first_state_s is None:
             self.first_state_s = self.last_state_s
-        self.stamps_ns.append(stamp_ns)
-        self.values.extend(values)
-        n = len(self.stamps_ns)
+        self.states = n = self.states + 1
         if self.progress is not None and n % self._every == 0:
             self.progress(min(1.0, n / self.expected_states))
         if n >= self.expected_states:        # (_check_done's own first test, without a call)
@@ -132,7 +182,7 @@ class MonitorNode(Node):
     def take_command(self, value: float) -> None:
         """One motor torque command [N m] as it arrived on the topic."""
         self.commands_nm.append(value)
-        if len(self.stamps_ns) >= self.expected_states:
+        if self.states >= self.expected_states:
             self._check_done()
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
@@ -142,7 +192,7 @@ class MonitorNode(Node):
     def counts_text(self) -> str:
         """What has come in against what the run waits for, e.g. ``1201 of 1201 states,
         1200 commands, 1201 axial states`` (for a stalled run's message)."""
-        parts = [f"{len(self.stamps_ns)} of {self.expected_states} states"]
+        parts = [f"{self.states} of {self.expected_states} states"]
         if self.wait_for_commands:
             parts.append(f"{len(self.commands_nm)} commands")
         if self.expect_axial:
@@ -160,7 +210,7 @@ class MonitorNode(Node):
         return 0.0 if self.first_state_s is None else self.last_state_s - self.first_state_s
 
     def _check_done(self) -> None:
-        if self.done.done() or len(self.stamps_ns) < self.expected_states:
+        if self.done.done() or self.states < self.expected_states:
             return
         if self.wait_for_commands and len(self.commands_nm) < self.expected_states:
             return

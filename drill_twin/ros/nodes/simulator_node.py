@@ -180,6 +180,11 @@ class SimulatorNode(Node):
                f", scenario {self.scenario.name} ({self.duration_s:g} s, "
                f"{len(timeline.events)} events)"))
 
+    @property
+    def last_answered(self) -> bool:
+        """Lockstep: the answer to the last state came in."""
+        return self._last_answered
+
     # --- what the pacing knows, for the rig, tests and diagnostics ---
     tick = property(lambda self: self.pacing.tick)          # index k of the last state sent
     started = property(lambda self: self.pacing.started)
@@ -502,7 +507,6 @@ class SimulatorNode(Node):
         self.state_stamp_ns = t_ns
         if self.clock_pub is not None and self._readers["clock"]:   # volatile: as above
             self._write_clock(m.clock_bytes(t_ns))
-        surface, bit = self.plant.torques_nm()
         p = self.plant
         if self.axial_pub is not None:          # the Plant's axial properties, in one read
             ax = p.extra_outputs()
@@ -512,9 +516,7 @@ class SimulatorNode(Node):
             self._write_axial(data)
             if self.axial_tap is not None:
                 self.axial_tap(data)
-        data = self._state_bytes.pack(
-            t_ns, p.table_angle_rad, p.bit_angle_rad, p.table_speed_rad_s, p.bit_speed_rad_s,
-            surface, bit)
+        data = self._state_bytes.pack(t_ns, *p.state_row())
         self.write_state(data)
         if self.state_tap is not None:
             self.state_tap(data)
