@@ -61,7 +61,7 @@ class MonitorNode(Node):
         self._fast = m.JointStateBytes()    # the simulator's layout, read without messages
         # {topic: the most writers each reader ever matched} (the rig's graph guard)
         self.matched_writers: dict[str, int] = {}
-        # read_states False: the states come through take_state and take_axial
+        # read_states False: the states come through take_own_state and take_axial
         self.state_sub = self.create_subscription(
             JointState, topics.local(topics.JOINT_STATES), self.take_state,
             qos.state_qos(), raw=True,
