@@ -116,6 +116,19 @@ def test_default_workers_follow_the_measured_rule():
     assert default_workers("offline", 3, 8) == 3 and default_workers("rig", 0, 8) == 1
 
 
+def test_the_workers_take_the_rig_runs_longest_first_then_the_offline_runs():
+    """With rig runs, the offline ones (the reference's, the built-in laws') share the rig's
+    workers after them: the rig runs' order decides the end, the offline runs fill in."""
+    from drill_twin.evaluate.pool import run_order
+
+    jobs = [{"name": n, "path": p, "duration_s": d} for n, p, d in
+            [("ref_long", "offline", 3600.0), ("rig_short", "rig", 100.0),
+             ("ref_short", "offline", 100.0), ("rig_long", "rig", 3600.0),
+             ("rig_mid", "rig", 130.0)]]
+    assert [j["name"] for j in sorted(jobs, key=run_order)] == [
+        "rig_long", "rig_mid", "rig_short", "ref_long", "ref_short"]
+
+
 def test_the_markdown_shows_states_not_infinities():
     import re
     from types import SimpleNamespace

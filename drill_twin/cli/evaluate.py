@@ -116,7 +116,7 @@ def _plan(args):
         rig = len(specs) * len(files) - offline
         workers, offline_workers = (args.workers, args.workers) if args.workers is not None \
             else (default_workers("rig", rig), default_workers("offline", offline + len(files)))
-        if not args.scheduler and offline and offline_workers > 1:
+        if not args.scheduler and offline and not rig and offline_workers > 1:
             from drill_twin.sweep.executor import start_local_pool
 
             start_local_pool()      # it loads the compiled core while the runs are checked
@@ -141,10 +141,14 @@ def run(args) -> int:
     n = len(ev.jobs)
     start = time.monotonic()
     if not quiet:
-        where = f"on the Dask cluster {ev.scheduler}" if ev.scheduler else \
-            ", ".join(f"{sum(j['path'] == p for j in ev.jobs)} {p} on {w} worker(s)"
-                      for p, w in (("offline", ev.offline_workers), ("rig", ev.workers))
-                      if p in ev.paths)
+        count = {p: sum(j["path"] == p for j in ev.jobs) for p in ("offline", "rig")}
+        if ev.scheduler:
+            where = f"on the Dask cluster {ev.scheduler}"
+        elif count["rig"]:          # the offline runs then share the rig's workers
+            where = (f"{count['offline']} offline and " if count["offline"] else "") + \
+                f"{count['rig']} rig on {ev.workers} worker(s)"
+        else:
+            where = f"{count['offline']} offline on {ev.offline_workers} worker(s)"
         print(f"evaluate: {n} run(s), {len(ev.specs)} controller(s) x {len(ev.scenarios)} "
               f"scenario(s), {where}; output in {ev.final}",
               file=sys.stderr, flush=True)

@@ -1,8 +1,8 @@
 """Run the jobs on N worker processes (:mod:`drill_twin.evaluate.worker`); no rclpy here.
 
 Each worker holds its own ROS domain id for its whole life, so runs in parallel never see
-each other. A thread per worker hands it one job at a time (longest first, so the last
-runs to finish are short) and waits for its answer; the main thread only collects them,
+each other. A thread per worker hands it one job at a time (the rig runs longest first, then
+any offline runs: :func:`run_order`) and waits for its answer; the main thread only collects them,
 so Ctrl-C and SIGTERM (a KeyboardInterrupt there) are handled at once: every worker gets
 SIGTERM (its run stops cleanly: recording finished, controller stopped), then SIGKILL after
 a grace; the workers' controllers stop with them. A worker that dies during a job fails that
@@ -103,11 +103,18 @@ class Worker:
         self.launchers.clear()
 
 
+def run_order(job: dict) -> tuple:
+    """The order the workers take the jobs in: the rig runs first, longest first (so the last
+    runs to finish are short), then the offline runs, longest first (each a small share of a
+    rig run's cost: they fill the cores as the rig runs end)."""
+    return job["path"] == "offline", -job["duration_s"]
+
+
 def run_jobs(jobs: list[dict], workers: int, on_done, on_lost, log_dir: Path) -> None:
     """Run every job; ``on_done(job)`` when its outcome file is written, ``on_lost(job,
     reason)`` when its worker died. Both are called in this (the main) thread."""
     todo: queue.Queue = queue.Queue()
-    for job in sorted(jobs, key=lambda j: -j["duration_s"]):
+    for job in sorted(jobs, key=run_order):
         todo.put(job)
     results: queue.Queue = queue.Queue()
     live: list[Worker] = []

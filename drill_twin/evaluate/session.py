@@ -246,8 +246,11 @@ def draw_figure(ev: Evaluation, scenario, outcomes: dict) -> Path:
 def execute(ev: Evaluation, report=None, figures: bool = True) -> dict:
     """Run every job; ``{(controller, scenario): RunOutcome}``. ``report(i, n, outcome)``
     after each run. With ``figures``, a scenario's figure is drawn as soon as its last run
-    is in, while the other runs go on. The built-in laws' offline runs go first (seconds),
-    then the rig's; with a scheduler both go to the Dask cluster."""
+    is in, while the other runs go on. Without rig runs, the offline runs (the built-in
+    laws', the reference's) go to the offline pool; with rig runs, all go to the rig's
+    workers, the offline ones after the rig's (they then fill the cores as the rig runs
+    end, where a phase of their own before the rig's left a core idle behind its longest
+    run); with a scheduler all go to the Dask cluster."""
     outcomes: dict = {}
     by_name = {sc.name: sc for sc in ev.scenarios}
 
@@ -270,14 +273,14 @@ def execute(ev: Evaluation, report=None, figures: bool = True) -> dict:
     offline = sorted([job for job in ev.jobs if job["path"] == "offline"] + ev.reference_jobs,
                      key=lambda job: -job["duration_s"])      # longest first, as on the rig
     rig = [job for job in ev.jobs if job["path"] == "rig"]
-    if offline:
+    if rig:
+        _run_rig(ev, rig + offline, keep)
+    elif offline:
         from drill_twin.evaluate.offline import run_offline
         from drill_twin.sweep.executor import run_tasks
 
         run_tasks(run_offline, offline, lambda _i, outcome: keep(outcome),
                   workers=ev.offline_workers)
-    if rig:
-        _run_rig(ev, rig, keep)
     return outcomes
 
 
@@ -287,6 +290,7 @@ def _run_rig(ev: Evaluation, jobs: list, keep) -> None:
     with tempfile.TemporaryDirectory(prefix="drill_twin_evaluate_") as tmp:
         for job in jobs:
             job["outcome"] = str(Path(tmp) / f"{job['index']}.npz")
+            job.setdefault("log", str((ev.out / "logs" / f"{job['name']}.log").resolve()))
 
         def done(job):
             keep(RunOutcome.load(job["outcome"]))

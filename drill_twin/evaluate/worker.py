@@ -44,6 +44,10 @@ def run_job(job: dict, domain_id: int, on_launch=None):
     from drill_twin.evaluate.plan import ControllerSpec
     from drill_twin.evaluate.rig_run import run_builtin, run_external
 
+    if job["path"] == "offline":     # with rig runs, the offline ones share their workers
+        from drill_twin.evaluate.offline import run_offline
+
+        return run_offline(job)
     spec = ControllerSpec.from_dict(job["controller"])
     try:
         cfg = job_config(job)
