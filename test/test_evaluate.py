@@ -84,6 +84,15 @@ def test_every_rig_run_is_recorded_to_mcap(battery):
         assert counts["/drill/joint_states"] == 201 and counts["/drill/speed_setpoint"] >= 1
 
 
+def test_the_offline_runs_beside_rig_runs_ran_on_the_rigs_workers(battery):
+    """pi's runs go through the offline core, on the rig's workers (after the rig runs): each
+    has the log a worker writes for its job, and no recording."""
+    assert "through the offline core" in (battery["out"] / "scorecard.md").read_text()
+    for s in ("fast", "slow"):
+        assert (battery["out"] / "logs" / f"pi__{s}.log").is_file()
+        assert not (battery["out"] / "runs" / f"pi__{s}.mcap").exists()
+
+
 def test_the_builtin_scorecard_is_the_offline_one(battery):
     """The lockstep rig gives the offline closed loop bit for bit, so the rig's scorecard,
     as written to the CSV, is the offline run's sampled at the control period."""
@@ -343,6 +352,9 @@ def test_the_shipped_example_controller_is_scored_as_the_same_pi(battery):
                      "--scenarios", battery["scenarios"], "--out", out) == 0
     rows, mine = _rows(out), _rows(battery["out"])
     for s in ("fast", "slow"):
+        # it stopped at the launcher's first signal: nothing left to stop or kill
+        assert "[drill_twin.launch]" not in (out / "logs" / f"example__{s}.controller.log"
+                                             ).read_text()
         r = rows[("example", s)]
         assert r["status"] == "ok" and int(r["states"]) == 201, r
         assert int(r["commands_received"]) >= 200 and int(r["commands_rejected"]) == 0
