@@ -11,7 +11,8 @@ In the same benchmark, alternating so that both see the same machine:
   run on the lockstep rig, recorded to MCAP) on one worker and on two (the rig side of the
   rule), beside the same law offline; its CSV must be the offline one, byte for byte;
 * an outside controller (``examples/outside_pi.py``, plain rclpy, its own process per run)
-  on the rig, on the default workers and on two (target: at most 60 s on this machine).
+  on the rig, on the default workers (one per core) and on one more (target: at most 60 s on
+  this machine).
 
 Medians of ``BENCH_REPEATS`` (default 1: the rig side takes minutes) rounds; the CPU time of
 all the evaluation's processes; the load average before and after (the machine is shared).
@@ -62,6 +63,7 @@ def evaluation(out: Path, *options: str) -> tuple[float, float, bytes]:
     return wall, max(cpu, runs), (out / "scorecard.csv").read_bytes()
 
 
+_CORES = len(os.sched_getaffinity(0))      # the rig's rule: one run per core; one more here
 KINDS = (
     ("four laws offline, default workers", ()),
     ("four laws offline, --workers 1", ("--workers", "1")),
@@ -71,8 +73,8 @@ KINDS = (
     (f"{LAW} on the rig (--on-rig), --workers 2", ("--controller", LAW, "--on-rig",
                                                    "--workers", "2")),
     ("outside controller on the rig, default workers", ("--controller-cmd", OUTSIDE)),
-    ("outside controller on the rig, --workers 2", ("--controller-cmd", OUTSIDE,
-                                                    "--workers", "2")),
+    (f"outside controller on the rig, --workers {_CORES + 1}",
+     ("--controller-cmd", OUTSIDE, "--workers", str(_CORES + 1))),
 )
 
 
