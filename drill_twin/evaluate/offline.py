@@ -23,7 +23,7 @@ def run_offline(job: dict) -> RunOutcome:
     """The outcome of one built-in law's job (the dict :func:`~drill_twin.evaluate.session.
     prepare` builds) through ``simulate()``; a failure of the core is a failed run."""
     from drill_twin.evaluate.plan import ControllerSpec
-    from drill_twin.evaluate.worker import job_config
+    from drill_twin.evaluate.plan import job_config
     from drill_twin.physics import simulate
 
     spec = ControllerSpec.from_dict(job["controller"])

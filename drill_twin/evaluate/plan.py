@@ -195,3 +195,17 @@ def default_workers(path: str, n_jobs: int, cores: int | None = None) -> int:
         cores = usable_cores()
     per_run = 1 if path == "offline" else CORES_PER_RIG_RUN
     return max(1, min(cores // per_run, n_jobs))
+
+
+def job_config(job: dict):
+    """The :class:`~drill_twin.rig.RigConfig` of a job (the parent checked it already)."""
+    from drill_twin.rig import RigConfig
+
+    spec = ControllerSpec.from_dict(job["controller"])
+    options = dict(record=job["record"], overwrite=True,
+                   command_timeout_s=job["command_timeout_s"])
+    if spec.external:      # no controller node runs; the config still names a law to check
+        options.update(controller="pi")
+    else:
+        options.update(controller=spec.law, gains=dict(spec.gains))
+    return RigConfig.from_scenario(job["scenario"], **options)

@@ -154,7 +154,7 @@ def prepare(specs, scenario_files, out, overwrite: bool, workers: int,
     """Everything checked before any run (one-line errors: PlanError, ScenarioError,
     ParamError, CaseError, DtError). A built-in law runs through the offline core unless
     ``on_rig``; a user's command always on the rig."""
-    from drill_twin.evaluate.worker import job_config
+    from drill_twin.evaluate.plan import job_config
     from drill_twin.scenario import load_scenario
 
     if workers < 1:

@@ -4,7 +4,8 @@ It reserves a ROS domain id for its whole life (:mod:`drill_twin.live.domains`, 
 machine-wide lock) before rclpy is imported, so its rigs, and the user controllers they
 start, never meet another worker's or anyone else's. It talks JSON lines with the parent
 (:mod:`drill_twin.evaluate.pool`): it says ``{"ready": ..., "domain_id": ...}``, then for each
-job line runs the rig (:mod:`drill_twin.evaluate.rig_run`) and answers ``{"index": ...}``
+job line runs the rig (:mod:`drill_twin.evaluate.rig_run`), or the offline core for an offline
+job beside the rig runs (:mod:`drill_twin.evaluate.offline`), and answers ``{"index": ...}``
 once the job's :class:`~drill_twin.evaluate.outcome.RunOutcome` is saved. During a job the
 process's stdout and stderr (the nodes' logs) go to the job's log file. SIGINT or SIGTERM
 during a run stops it cleanly (the recording finished, the controller stopped); the worker
@@ -24,24 +25,9 @@ from drill_twin.live.parent import stop_with_parent
 DOMAIN_RANGE = (1, 232)
 
 
-def job_config(job: dict):
-    """The :class:`~drill_twin.rig.RigConfig` of a job (the parent checked it already)."""
-    from drill_twin.evaluate.plan import ControllerSpec
-    from drill_twin.rig import RigConfig
-
-    spec = ControllerSpec.from_dict(job["controller"])
-    options = dict(record=job["record"], overwrite=True,
-                   command_timeout_s=job["command_timeout_s"])
-    if spec.external:      # no controller node runs; the config still names a law to check
-        options.update(controller="pi")
-    else:
-        options.update(controller=spec.law, gains=dict(spec.gains))
-    return RigConfig.from_scenario(job["scenario"], **options)
-
-
 def run_job(job: dict, domain_id: int, on_launch=None):
     from drill_twin.evaluate.outcome import RunOutcome
-    from drill_twin.evaluate.plan import ControllerSpec
+    from drill_twin.evaluate.plan import ControllerSpec, job_config
     from drill_twin.evaluate.rig_run import run_builtin, run_external
 
     if job["path"] == "offline":     # with rig runs, the offline ones share their workers
