@@ -121,7 +121,7 @@ def main() -> None:
     print(f"rig / offline for {LAW}: {med[law_rig] / med[law_offline]:.1f}x the wall time")
     same = csvs[law_offline] == csvs[law_rig] == csvs[KINDS[5][0]] and \
         len(csvs[law_offline]) == 1
-    print(f"{LAW}'s scorecard.csv offline and on the rig (1 and 2 workers) byte-identical: "
+    print(f"{LAW}'s scorecard.csv offline and on the rig (default and 2 workers) byte-identical: "
           f"{'yes' if same else 'NO'}")
     outside = KINDS[6][0]
     ok = "meets" if med[outside] <= OUTSIDE_TARGET_S else "MISSES"

@@ -270,17 +270,16 @@ def execute(ev: Evaluation, report=None, figures: bool = True) -> dict:
 
         run_on_cluster(ev, keep)
         return outcomes
-    offline = sorted([job for job in ev.jobs if job["path"] == "offline"] + ev.reference_jobs,
-                     key=lambda job: -job["duration_s"])      # longest first, as on the rig
+    offline = [job for job in ev.jobs if job["path"] == "offline"] + ev.reference_jobs
     rig = [job for job in ev.jobs if job["path"] == "rig"]
     if rig:
-        _run_rig(ev, rig + offline, keep)
+        _run_rig(ev, rig + offline, keep)       # in the workers' order (pool.run_order)
     elif offline:
         from drill_twin.evaluate.offline import run_offline
         from drill_twin.sweep.executor import run_tasks
 
-        run_tasks(run_offline, offline, lambda _i, outcome: keep(outcome),
-                  workers=ev.offline_workers)
+        run_tasks(run_offline, sorted(offline, key=lambda job: -job["duration_s"]),
+                  lambda _i, outcome: keep(outcome), workers=ev.offline_workers)
     return outcomes
 
 
